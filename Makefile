@@ -1,0 +1,25 @@
+# The two commands of the README. Both do all the set-up first (scripts/setup.sh).
+VENV ?= .venv
+PY := $(VENV)/bin/python
+SNAKEGP := $(VENV)/bin/snakegp
+
+.PHONY: setup demo test lint bench clean
+
+setup:
+	@bash scripts/setup.sh
+
+demo: setup
+	$(SNAKEGP) simulate --serpenoid 0.5,0.25,0.31416,0.7,1.5708
+
+test: setup
+	$(PY) -m pytest -q
+
+lint: setup
+	$(VENV)/bin/ruff check snakebot cli tests benchmarks
+	$(VENV)/bin/mypy snakebot cli
+
+bench: setup
+	$(SNAKEGP) bench
+
+clean:
+	rm -rf build $(VENV) .pytest_cache

@@ -1,0 +1,93 @@
+// The Snakebot simulator: a chain of spheres linked by universal joints in ODE.
+//
+// Plain C++ with no Python in it: the pybind11 binding (bind_sim.cpp) and the
+// C++-only benchmark (bench_core.cpp) both call simulate_trial().
+#pragma once
+
+#include <cstdint>
+#include <stdexcept>
+#include <string>
+#include <vector>
+
+namespace snakebot {
+
+enum class Solver { Step, QuickStep };
+
+// Every physical and numerical setting of a trial. The defaults are the
+// paper's body as measured in shared/design/physics-notes.md; the Python
+// layer (snakebot.physics.PhysicsConfig) owns the documented defaults and
+// always sets every field.
+struct SimParams {
+    // body
+    int segments = 15;
+    double radius = 0.05;          // m
+    double mass = 0.1;             // kg per sphere
+    double angle_limit = 0.7853981633974483;  // rad, both axes of every joint
+    double servo_gain = 10.0;      // 1/s: motor velocity = gain * (desired - current)
+    double max_torque = 1.0;       // N m
+    // contacts
+    double friction_mu = 1.0;      // Coulomb, friction pyramid (dContactApprox1)
+    double rolling_friction = 0.01;  // m (dContactRolling rho), 0 disables
+    double contact_erp = 0.2;
+    double contact_cfm = 1e-4;
+    bool self_collision = true;    // between non-adjacent segments
+    // world
+    double gravity = 9.81;
+    double erp = 0.2;
+    double cfm = 1e-5;
+    Solver solver = Solver::QuickStep;
+    int substeps = 5;              // physics steps per control step
+    int iterations = 20;           // QuickStep only
+    unsigned long seed = 0;        // dRandSetSeed before every trial
+    // trial
+    int control_steps = 180;
+    double control_dt = 0.05;      // s
+    // invalid-trial detection
+    double max_speed = 50.0;       // m/s, linear speed of any segment
+    double max_joint_gap = 0.025;  // m, anchor separation of a joint
+};
+
+struct TrialResult {
+    double fitness = 0.0;          // 100 * displacement / (2 * body length)
+    double displacement = 0.0;     // m, horizontal, of the centre of mass
+    double dx = 0.0;
+    double dy = 0.0;
+    double direction_deg = 0.0;    // angle between displacement and mean body axis, [0, 90]
+    bool valid = true;
+    std::string reason;            // why invalid; empty when valid
+    long physics_steps = 0;
+    int ode_messages = 0;          // ODE warnings (e.g. LCP messages) during the trial
+    // Filled only when recording: (control_steps + 1) x segments x 3 positions
+    // and (control_steps + 1) x segments ground-contact flags.
+    std::vector<double> trajectory;
+    std::vector<std::uint8_t> ground_contacts;
+};
+
+// Thrown for settings that make no physical sense; the binding maps it to ValueError.
+class InvalidArgument : public std::invalid_argument {
+public:
+    using std::invalid_argument::invalid_argument;
+};
+
+// Validates params; throws InvalidArgument naming the field.
+void check_params(const SimParams& params);
+
+// Simulates one trial. pitch and yaw are row-major (control_steps x joints)
+// tables of desired angles (joints = segments - 1); desired angles beyond the
+// limit are clamped. damaged holds joint indices whose actuators are limp.
+// Never throws for a physical failure: the result is marked invalid instead.
+// Thread-safe: trials are serialised on a process-wide lock, because ODE's
+// random seed is process-global.
+TrialResult simulate_trial(const double* pitch, const double* yaw,
+                           const std::vector<int>& damaged,
+                           const SimParams& params, bool record);
+
+// Runs the ODE error handler path once (dError), for tests: returns the
+// message that the installed handler turned into an exception.
+std::string ode_error_self_test();
+
+// "0.16.2"-style version of the linked ODE, and whether it is double precision.
+std::string ode_version();
+bool ode_double_precision();
+
+}  // namespace snakebot

@@ -1,0 +1,267 @@
+"""Typed, validated experiment configs, loaded from and written to YAML.
+
+A config is a tree of frozen dataclasses. :func:`from_mapping` checks every key
+and type once, at the door, and raises :class:`~snakebot.errors.ConfigError`
+naming the offending key (``physics.substeps``); after that the code trusts it.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+import types
+import typing
+from collections.abc import Mapping
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any, Literal, TypeVar, get_args, get_origin
+
+import yaml
+
+from snakebot.errors import ConfigError
+
+T = TypeVar("T")
+
+
+@dataclass(frozen=True)
+class PhysicsConfig:
+    """The body, the contacts and the numerics of a trial (docs/physics.md).
+
+    Defaults: the paper's Snakebot as measured in shared/design/physics-notes.md,
+    and the solver setting chosen by the solver study in docs/physics.md.
+    """
+
+    segments: int = 15
+    radius: float = 0.05
+    mass: float = 0.1
+    angle_limit: float = math.pi / 4
+    servo_gain: float = 10.0
+    max_torque: float = 1.0
+    friction_mu: float = 1.0
+    rolling_friction: float = 0.01
+    contact_erp: float = 0.2
+    contact_cfm: float = 1e-4
+    self_collision: bool = True
+    gravity: float = 9.81
+    erp: float = 0.2
+    cfm: float = 1e-5
+    solver: Literal["step", "quickstep"] = "quickstep"
+    substeps: int = 5
+    iterations: int = 20
+    ode_seed: int = 0
+    control_steps: int = 180
+    control_dt: float = 0.05
+    max_speed: float = 50.0
+    max_joint_gap: float = 0.025
+
+    @property
+    def joints(self) -> int:
+        return self.segments - 1
+
+    @property
+    def body_length(self) -> float:
+        return 2.0 * self.radius * self.segments
+
+    def validate(self, where: str = "physics") -> None:
+        positive = ["radius", "mass", "angle_limit", "control_dt", "max_speed", "max_joint_gap"]
+        for name in positive:
+            _require(getattr(self, name) > 0, f"{where}.{name}", "must be > 0")
+        non_negative = ["servo_gain", "max_torque", "friction_mu", "rolling_friction",
+                        "contact_cfm", "cfm", "ode_seed"]
+        for name in non_negative:
+            _require(getattr(self, name) >= 0, f"{where}.{name}", "must be >= 0")
+        for name in ["erp", "contact_erp"]:
+            _require(0 <= getattr(self, name) <= 1, f"{where}.{name}", "must be in [0, 1]")
+        _require(2 <= self.segments <= 200, f"{where}.segments", "must be in 2..200")
+        _require(self.angle_limit < 1.5, f"{where}.angle_limit", "must be < 1.5 rad")
+        _require(1 <= self.substeps <= 1000, f"{where}.substeps", "must be in 1..1000")
+        _require(1 <= self.iterations <= 10000, f"{where}.iterations", "must be in 1..10000")
+        _require(1 <= self.control_steps <= 100000, f"{where}.control_steps",
+                 "must be in 1..100000")
+
+
+@dataclass(frozen=True)
+class TreeConfig:
+    """Size and depth limits of each expression tree (docs/gp.md)."""
+
+    max_depth: int = 8
+    max_size: int = 60
+    init_min_depth: int = 2
+    init_max_depth: int = 6
+
+    def validate(self, where: str = "gp") -> None:
+        for name in ["max_depth", "max_size", "init_min_depth", "init_max_depth"]:
+            _require(getattr(self, name) >= 1, f"{where}.{name}", "must be >= 1")
+        _require(self.init_min_depth <= self.init_max_depth, f"{where}.init_min_depth",
+                 "must be <= init_max_depth")
+        _require(self.init_max_depth <= self.max_depth, f"{where}.init_max_depth",
+                 "must be <= max_depth")
+
+
+@dataclass(frozen=True)
+class EvolutionConfig:
+    """The generation loop (paper Table 1; readings in docs/fidelity.md)."""
+
+    population: int = 200
+    tournament_size: int = 2
+    elitism: int = 4
+    reproduction_ratio: float = 0.1
+    mutation_probability: float = 0.01
+    target_fitness: float = 100.0
+    max_generations: int = 30
+    stagnation_generations: int = 16
+
+    def validate(self, where: str = "evolution") -> None:
+        _require(self.population >= 2, f"{where}.population", "must be >= 2")
+        _require(self.tournament_size >= 1, f"{where}.tournament_size", "must be >= 1")
+        _require(0 <= self.elitism < self.population, f"{where}.elitism",
+                 "must be in 0..population-1")
+        _require(0 <= self.reproduction_ratio <= 1, f"{where}.reproduction_ratio",
+                 "must be in [0, 1]")
+        _require(0 <= self.mutation_probability <= 1, f"{where}.mutation_probability",
+                 "must be in [0, 1]")
+        _require(self.max_generations >= 0, f"{where}.max_generations", "must be >= 0")
+        _require(self.stagnation_generations >= 1, f"{where}.stagnation_generations",
+                 "must be >= 1")
+
+
+@dataclass(frozen=True)
+class ExperimentConfig:
+    """One experiment: how many runs, seeded how, evaluated where, and with what."""
+
+    name: str = "experiment"
+    seed: int = 0
+    runs: int = 10
+    workers: int = 0  # 0: one worker process per core
+    batch_size: int = 8  # trials per task sent to a worker
+    physics: PhysicsConfig = field(default_factory=PhysicsConfig)
+    gp: TreeConfig = field(default_factory=TreeConfig)
+    evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
+
+    def validate(self) -> None:
+        _require(self.runs >= 1, "runs", "must be >= 1")
+        _require(self.seed >= 0, "seed", "must be >= 0")
+        _require(self.workers >= 0, "workers", "must be >= 0 (0 = one per core)")
+        _require(self.batch_size >= 1, "batch_size", "must be >= 1")
+        self.physics.validate()
+        self.gp.validate()
+        self.evolution.validate()
+
+
+def _require(ok: bool, key: str, message: str) -> None:
+    if not ok:
+        raise ConfigError(f"config key '{key}' {message}")
+
+
+def _convert(value: Any, annotation: Any, key: str) -> Any:
+    """Check one YAML value against a field's annotation; ints are accepted as floats."""
+    origin = get_origin(annotation)
+    if dataclasses.is_dataclass(annotation):
+        if not isinstance(value, Mapping):
+            raise ConfigError(f"config key '{key}' must be a mapping, got {value!r}")
+        return from_mapping(annotation, value, prefix=f"{key}.")  # type: ignore[arg-type]
+    if origin is Literal:
+        choices = get_args(annotation)
+        if value not in choices:
+            raise ConfigError(f"config key '{key}' must be one of {list(choices)}, got {value!r}")
+        return value
+    if origin in (typing.Union, types.UnionType):
+        options = get_args(annotation)
+        if value is None and type(None) in options:
+            return None
+        inner = [o for o in options if o is not type(None)]
+        return _convert(value, inner[0], key)
+    if origin is tuple:
+        if not isinstance(value, list | tuple):
+            raise ConfigError(f"config key '{key}' must be a list, got {value!r}")
+        (item_type, _ellipsis) = get_args(annotation)
+        return tuple(_convert(v, item_type, f"{key}[{i}]") for i, v in enumerate(value))
+    if annotation is bool:
+        if not isinstance(value, bool):
+            raise ConfigError(f"config key '{key}' must be true or false, got {value!r}")
+        return value
+    if annotation is int:
+        if isinstance(value, bool) or not isinstance(value, int):
+            raise ConfigError(f"config key '{key}' must be an integer, got {value!r}")
+        return value
+    if annotation is float:
+        if isinstance(value, bool) or not isinstance(value, int | float):
+            raise ConfigError(f"config key '{key}' must be a number, got {value!r}")
+        if not math.isfinite(value):
+            raise ConfigError(f"config key '{key}' must be finite, got {value!r}")
+        return float(value)
+    if annotation is str:
+        if not isinstance(value, str):
+            raise ConfigError(f"config key '{key}' must be a string, got {value!r}")
+        return value
+    raise TypeError(f"unsupported annotation {annotation!r} for {key}")  # a bug, not user error
+
+
+def from_mapping(cls: type[T], data: Mapping[str, Any], prefix: str = "") -> T:
+    """Build dataclass ``cls`` from a mapping, rejecting unknown keys and wrong types."""
+    hints = typing.get_type_hints(cls)
+    fields = {f.name: f for f in dataclasses.fields(cls)}  # type: ignore[arg-type]
+    unknown = sorted(set(data) - set(fields))
+    if unknown:
+        raise ConfigError(
+            f"unknown config key '{prefix}{unknown[0]}' (known keys: {', '.join(fields)})"
+        )
+    values = {name: _convert(value, hints[name], f"{prefix}{name}") for name, value in data.items()}
+    return cls(**values)
+
+
+def to_mapping(config: Any) -> dict[str, Any]:
+    """The plain-data form of a config (what is written as YAML)."""
+    out: dict[str, Any] = {}
+    for f in dataclasses.fields(config):
+        value = getattr(config, f.name)
+        if dataclasses.is_dataclass(value):
+            out[f.name] = to_mapping(value)
+        elif isinstance(value, tuple):
+            out[f.name] = list(value)
+        else:
+            out[f.name] = value
+    return out
+
+
+def load_yaml(path: str | Path) -> dict[str, Any]:
+    """Read a YAML mapping, turning every failure into a ConfigError naming the file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        raise ConfigError(f"config file {path} is not valid YAML{where}") from None
+    if data is None:
+        return {}
+    if not isinstance(data, Mapping):
+        raise ConfigError(f"config file {path} must hold a mapping of keys, not {type(data).__name__}")
+    return dict(data)
+
+
+def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
+    """Deep-merge ``overrides`` (e.g. CLI options) into ``base``."""
+    out = dict(base)
+    for key, value in overrides.items():
+        if isinstance(value, Mapping) and isinstance(out.get(key), Mapping):
+            out[key] = merge(out[key], value)
+        else:
+            out[key] = value
+    return out
+
+
+def load_config(cls: type[T], path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> T:
+    """Load, merge CLI overrides into, and validate a config of type ``cls``."""
+    data = load_yaml(path) if path is not None else {}
+    config = from_mapping(cls, merge(data, overrides or {}))
+    config.validate()  # type: ignore[attr-defined]
+    return config
+
+
+def dump_yaml(config: Any) -> str:
+    return yaml.safe_dump(to_mapping(config), sort_keys=False)
