@@ -22,7 +22,8 @@ const double* checked_table(const py::array& table, const char* name,
         expected += (i ? ", " : "") + std::to_string(shape[i]);
     }
     expected += ")";
-    if (!table.dtype().is(py::dtype::of<double>())) {
+    // Equivalence, not identity: an unpickled array carries its own dtype object.
+    if (!py::isinstance<py::array_t<double>>(table)) {
         throw py::value_error(std::string(name) + ": expected a float64 array of shape " +
                               expected + ", got dtype " +
                               py::str(table.dtype()).cast<std::string>());
@@ -58,6 +59,14 @@ py::array_t<double> trajectory_array(const TrialResult& r, int segments) {
     const auto samples = static_cast<py::ssize_t>(r.trajectory.size() / (3 * segments));
     py::array_t<double> out({samples, static_cast<py::ssize_t>(segments), py::ssize_t{3}});
     std::copy(r.trajectory.begin(), r.trajectory.end(), out.mutable_data());
+    return out;
+}
+
+py::array_t<double> angles_array(const TrialResult& r, int segments) {
+    const py::ssize_t joints = segments - 1;
+    const auto samples = static_cast<py::ssize_t>(r.joint_angles.size() / (2 * joints));
+    py::array_t<double> out({samples, joints, py::ssize_t{2}});
+    std::copy(r.joint_angles.begin(), r.joint_angles.end(), out.mutable_data());
     return out;
 }
 
@@ -122,7 +131,10 @@ void bind_sim(py::module_& m) {
         .def("trajectory", &trajectory_array, py::arg("segments"),
              "Positions (control_steps + 1, segments, 3); empty unless recorded.")
         .def("ground_contacts", &contacts_array, py::arg("segments"),
-             "Ground-contact flags (control_steps + 1, segments); empty unless recorded.");
+             "Ground-contact flags (control_steps + 1, segments); empty unless recorded.")
+        .def("joint_angles", &angles_array, py::arg("segments"),
+             "Actual joint angles (control_steps + 1, segments - 1, 2) as (pitch, yaw);\n"
+             "empty unless recorded.");
 
     m.def(
         "simulate",

@@ -196,6 +196,13 @@ public:
         ay = head[1] - tail[1];
     }
 
+    void angles(double* out) const {
+        for (std::size_t j = 0; j < joints_.size(); ++j) {
+            out[2 * j] = dJointGetUniversalAngle2(joints_[j]);      // pitch
+            out[2 * j + 1] = dJointGetUniversalAngle1(joints_[j]);  // yaw
+        }
+    }
+
     void positions(double* out) const {
         for (std::size_t i = 0; i < bodies_.size(); ++i) {
             const dReal* pos = dBodyGetPosition(bodies_[i]);
@@ -314,6 +321,7 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
     if (record) {
         result.trajectory.assign(static_cast<std::size_t>(samples * n * 3), 0.0);
         result.ground_contacts.assign(static_cast<std::size_t>(samples * n), 0);
+        result.joint_angles.assign(static_cast<std::size_t>(samples * joints * 2), 0.0);
     }
     std::vector<std::uint8_t> touching(n, 0);
     double start[3], end[3];
@@ -335,7 +343,10 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
         }
         world.centre_of_mass(start);
         accumulate_axis(world);
-        if (record) world.positions(result.trajectory.data());
+        if (record) {
+            world.positions(result.trajectory.data());
+            world.angles(result.joint_angles.data());
+        }
         const double dt = p.control_dt / p.substeps;
         for (int t = 0; t < p.control_steps && result.valid; ++t) {
             std::fill(touching.begin(), touching.end(), 0);
@@ -359,6 +370,7 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
             accumulate_axis(world);
             if (record) {
                 world.positions(result.trajectory.data() + (t + 1) * n * 3);
+                world.angles(result.joint_angles.data() + (t + 1) * joints * 2);
                 std::copy(touching.begin(), touching.end(),
                           result.ground_contacts.begin() + (t + 1) * n);
             }

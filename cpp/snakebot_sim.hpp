@@ -57,10 +57,13 @@ struct TrialResult {
     std::string reason;            // why invalid; empty when valid
     long physics_steps = 0;
     int ode_messages = 0;          // ODE warnings (e.g. LCP messages) during the trial
-    // Filled only when recording: (control_steps + 1) x segments x 3 positions
-    // and (control_steps + 1) x segments ground-contact flags.
+    // Filled only when recording, one sample per control step plus the start:
+    // (control_steps + 1) x segments x 3 positions, (control_steps + 1) x
+    // segments ground-contact flags (any contact during that control step) and
+    // (control_steps + 1) x joints x 2 actual angles (pitch, yaw).
     std::vector<double> trajectory;
     std::vector<std::uint8_t> ground_contacts;
+    std::vector<double> joint_angles;
 };
 
 // Thrown for settings that make no physical sense; the binding maps it to ValueError.

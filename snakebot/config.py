@@ -45,9 +45,10 @@ class PhysicsConfig:
     gravity: float = 9.81
     erp: float = 0.2
     cfm: float = 1e-5
-    solver: Literal["step", "quickstep"] = "quickstep"
-    substeps: int = 5
-    iterations: int = 20
+    # Chosen by the solver study (docs/physics.md): dWorldStep, 10 substeps of 5 ms.
+    solver: Literal["step", "quickstep"] = "step"
+    substeps: int = 10
+    iterations: int = 20  # QuickStep only
     ode_seed: int = 0
     control_steps: int = 180
     control_dt: float = 0.05

@@ -53,6 +53,7 @@ class Recording:
     result: TrialResult
     trajectory: np.ndarray  # (control_steps + 1, segments, 3), metres
     ground_contacts: np.ndarray  # (control_steps + 1, segments), bool
+    joint_angles: np.ndarray  # (control_steps + 1, joints, 2): actual (pitch, yaw), rad
 
 
 def gait_class(direction_deg: float, displacement_m: float) -> str:
@@ -132,6 +133,7 @@ def record(
         result=_result(core),
         trajectory=core.trajectory(physics.segments),
         ground_contacts=core.ground_contacts(physics.segments),
+        joint_angles=core.joint_angles(physics.segments),
     )
 
 

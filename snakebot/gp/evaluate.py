@@ -1,0 +1,214 @@
+"""Vectorised evaluation of genotypes on the (control step x joint) grid.
+
+``time`` is the control step index 0..steps-1 along axis 0, ``segment_id`` the
+joint index 0..joints-1 along axis 1. Values are numpy arrays that broadcast
+(constants are (1, 1), ``time`` (steps, 1), ``segment_id`` (1, joints)); the
+final tables have the full shape.
+
+Protected operators (docs/gp.md): ``x / y`` is 1 where |y| < 1e-6; ``sqrt x`` is
+sqrt(|x|); the result of every ``+ - * / sqr`` is clipped to [-1e6, 1e6], so
+every intermediate value is finite (no inf, no NaN can arise). ``ADF`` in the
+vertical expression is the horizontal expression's protected, unclamped value
+at the same (time, segment_id). The tables are finally clamped to
+[-limit, limit].
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable
+from functools import lru_cache
+
+import numpy as np
+
+from snakebot.errors import ConfigError, GenotypeError
+from snakebot.grammar.cfg import RuleSet, default_rules
+from snakebot.gp.formats import INT_SCALE, codec
+from snakebot.gp.genotype import Genotype
+from snakebot.gp.tree import Node
+
+#: Bound of every intermediate value.
+BOUND = 1e6
+#: Divisors smaller than this in magnitude make a division return 1.
+DIVISION_EPS = 1e-6
+
+Array = np.ndarray
+
+
+def _clipped(x: Array) -> Array:
+    return np.clip(x, -BOUND, BOUND, out=x)
+
+
+def _add(x: Array, y: Array) -> Array:
+    return _clipped(np.add(x, y))
+
+
+def _sub(x: Array, y: Array) -> Array:
+    return _clipped(np.subtract(x, y))
+
+
+def _mul(x: Array, y: Array) -> Array:
+    return _clipped(np.multiply(x, y))
+
+
+def _div(x: Array, y: Array) -> Array:
+    out = np.ones(np.broadcast_shapes(x.shape, y.shape))
+    np.divide(x, y, out=out, where=np.abs(y) >= DIVISION_EPS)
+    return _clipped(out)
+
+
+def _sqr(x: Array) -> Array:
+    return _clipped(np.multiply(x, x))
+
+
+def _sqrt(x: Array) -> Array:
+    return np.sqrt(np.abs(x))
+
+
+def _nop(x: Array) -> Array:
+    return x
+
+
+UNARY: dict[str, Callable[[Array], Array]] = {
+    "sin": np.sin,
+    "cos": np.cos,
+    "nop": _nop,
+    "-": np.negative,
+    "sqr": _sqr,
+    "sqrt": _sqrt,
+}
+BINARY: dict[str, Callable[[Array, Array], Array]] = {
+    "+": _add,
+    "-": _sub,
+    "*": _mul,
+    "/": _div,
+}
+VARIABLES = ("time", "segment_id", "ADF")
+
+
+class _Semantics:
+    """Per rule id of the statement level: what the statement computes."""
+
+    def __init__(self, rules: RuleSet) -> None:
+        c = codec(rules)
+        self.unary: dict[str, Callable[[Array], Array]] = {}
+        self.binary: dict[str, Callable[[Array, Array], Array]] = {}
+        self.constants: dict[str, Array] = {}
+        self.variables: dict[str, str] = {}
+        for (symbol, arity), (_stm, _x, op_alt) in c.functions.items():
+            table = UNARY if arity == 1 else BINARY
+            if arity not in (1, 2) or symbol not in table:
+                raise ConfigError(f"{rules.source}: no meaning for function {symbol}/{arity}")
+            if arity == 1:
+                self.unary[op_alt.rule_id] = UNARY[symbol]
+            else:
+                self.binary[op_alt.rule_id] = BINARY[symbol]
+        for symbol, (_stm, x_alt) in c.leaves.items():
+            if symbol not in VARIABLES:
+                raise ConfigError(f"{rules.source}: no meaning for terminal {symbol}")
+            self.variables[x_alt.rule_id] = symbol
+        for number, (_stm, x_alt) in c.numbers.items():
+            self.constants[x_alt.rule_id] = _constant(float(number))
+        self.int_rule = c.int_leaf[1].rule_id if c.int_leaf is not None else None
+
+
+@lru_cache(maxsize=64)
+def _constant(value: float) -> Array:
+    array = np.full((1, 1), value, dtype=np.float64)
+    array.flags.writeable = False
+    return array
+
+
+@lru_cache(maxsize=8)
+def _semantics(rules: RuleSet) -> _Semantics:
+    return _Semantics(rules)
+
+
+@lru_cache(maxsize=16)
+def _grid(steps: int, joints: int) -> tuple[Array, Array]:
+    time = np.arange(steps, dtype=np.float64).reshape(steps, 1)
+    segment = np.arange(joints, dtype=np.float64).reshape(1, joints)
+    time.flags.writeable = False
+    segment.flags.writeable = False
+    return time, segment
+
+
+def _value(node: Node, env: dict[str, Array], sem: _Semantics) -> Array:
+    while len(node.children) == 1 and len(node.alt.rhs) == 1:
+        node = node.children[0]
+    kids = node.children
+    if kids:
+        rule = kids[0].alt.rule_id
+        if len(kids) == 2:
+            return sem.unary[rule](_value(kids[1], env, sem))
+        return sem.binary[rule](_value(kids[1], env, sem), _value(kids[2], env, sem))
+    rule = node.alt.rule_id
+    if node.k is not None:
+        return _constant(node.k / INT_SCALE)
+    constant = sem.constants.get(rule)
+    if constant is not None:
+        return constant
+    name = sem.variables[rule]
+    try:
+        return env[name]
+    except KeyError:
+        raise GenotypeError("ADF is only defined in the vertical expression") from None
+
+
+def _check_grid(steps: int, joints: int) -> None:
+    for name, value in (("steps", steps), ("joints", joints)):
+        if isinstance(value, bool) or not isinstance(value, int | np.integer) or value < 1:
+            raise ConfigError(f"evaluation grid: {name} must be an integer >= 1, got {value!r}")
+
+
+def evaluate_raw(
+    genotype: Genotype, steps: int = 180, joints: int = 14, rules: RuleSet | None = None
+) -> tuple[Array, Array]:
+    """Both expressions' protected, unclamped values, broadcastable to (steps, joints)."""
+    _check_grid(steps, joints)
+    sem = _semantics(rules if rules is not None else default_rules())
+    time, segment = _grid(int(steps), int(joints))
+    with np.errstate(all="ignore"):
+        h = _value(genotype.horizontal, {"time": time, "segment_id": segment}, sem)
+        v = _value(genotype.vertical, {"time": time, "segment_id": segment, "ADF": h}, sem)
+    return h, v
+
+
+def evaluate(
+    genotype: Genotype,
+    steps: int = 180,
+    joints: int = 14,
+    limit: float = math.pi / 4,
+    rules: RuleSet | None = None,
+) -> tuple[Array, Array]:
+    """The (pitch, yaw) angle tables: float64, C-contiguous, shape (steps, joints).
+
+    pitch comes from the horizontal actuator's expression, yaw from the vertical
+    one; both are clamped to [-limit, limit]. Bit-for-bit deterministic.
+    """
+    if not (isinstance(limit, int | float) and math.isfinite(limit) and limit > 0):
+        raise ConfigError(f"evaluation: the joint limit must be a number > 0, got {limit!r}")
+    h, v = evaluate_raw(genotype, steps, joints, rules)
+    shape = (int(steps), int(joints))
+    pitch = np.clip(np.broadcast_to(h, shape), -limit, limit)
+    yaw = np.clip(np.broadcast_to(v, shape), -limit, limit)
+    return np.ascontiguousarray(pitch), np.ascontiguousarray(yaw)
+
+
+def evaluate_tree(
+    tree: Node,
+    steps: int = 180,
+    joints: int = 14,
+    adf: Array | None = None,
+    rules: RuleSet | None = None,
+) -> Array:
+    """One tree's protected, unclamped value as a full (steps, joints) array."""
+    _check_grid(steps, joints)
+    sem = _semantics(rules if rules is not None else default_rules())
+    time, segment = _grid(int(steps), int(joints))
+    env = {"time": time, "segment_id": segment}
+    if adf is not None:
+        env["ADF"] = np.asarray(adf, dtype=np.float64)
+    with np.errstate(all="ignore"):
+        value = _value(tree, env, sem)
+    return np.ascontiguousarray(np.broadcast_to(value, (int(steps), int(joints))))

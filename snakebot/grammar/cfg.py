@@ -1,0 +1,354 @@
+"""The rules of the grammar (read from a BNF file) and the context-free grammar G.
+
+A :class:`RuleSet` is the production rules P of Fig. 4 with the paper's ids; it
+is shared by the context-free grammar G (:class:`ContextFreeGrammar`, uniform
+choice) and by the learned grammar G* (:mod:`snakebot.grammar.learned`). GP code
+asks a :class:`Grammar` only ``choose(lhs, context, expression, rng, allowed)``;
+the rule set answers structural questions (which symbols are nonterminals, the
+smallest tree an alternative can still yield, ...).
+"""
+
+from __future__ import annotations
+
+import re
+from collections.abc import Sequence
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from pathlib import Path
+from typing import Protocol, runtime_checkable
+
+import numpy as np
+
+from snakebot.errors import ConfigError
+
+HORIZONTAL = "horizontal"
+VERTICAL = "vertical"
+EXPRESSIONS: tuple[str, str] = (HORIZONTAL, VERTICAL)
+
+#: The nonterminal whose nesting is the depth of an expression tree (docs/gp.md).
+STATEMENT = "STM"
+
+_RANGE = re.compile(r"^(\d+)\.\.(\d+)$")
+_LINE = re.compile(r"^\((?P<ids>[0-9.\-]+)\)\s+(?P<lhs>\S+)\s+::=\s+(?P<rhs>.+)$")
+
+
+@dataclass(frozen=True)
+class Alternative:
+    """One right-hand side of a production rule, e.g. ``2.4: STM -> CONST_x10``."""
+
+    rule_id: str  # the paper's id: "2.4", "7.3", "8"
+    lhs: str  # "STM"
+    rhs: tuple[str, ...]  # ("OP1", "STM") or a terminal ("sin",)
+
+    def __str__(self) -> str:
+        return f"{self.rule_id}: {self.lhs} -> {' '.join(self.rhs)}"
+
+
+def rule_sort_key(rule_id: str) -> tuple[int, ...]:
+    """Order rule ids numerically: "2.10" after "2.9", "10" after "9.2"."""
+    return tuple(int(part) for part in rule_id.split("."))
+
+
+class RuleSet:
+    """The production rules of a grammar and what can be derived from them.
+
+    ``expression`` arguments are ``"horizontal"`` or ``"vertical"``; an
+    alternative marked ``[vertical]`` in the BNF file (7.3, VAR -> ADF) exists in
+    the vertical grammar only.
+    """
+
+    def __init__(
+        self,
+        rules: Sequence[tuple[Alternative, frozenset[str]]],
+        statement: str = STATEMENT,
+        source: str = "<rules>",
+    ) -> None:
+        if not rules:
+            raise ConfigError(f"{source}: the grammar has no rules")
+        self.source = source
+        self.start: str = rules[0][0].lhs
+        self.statement = statement
+        self.all_rules: tuple[Alternative, ...] = tuple(alt for alt, _ in rules)
+        self._expressions: dict[str, frozenset[str]] = {}
+        self._by_id: dict[str, Alternative] = {}
+        lhs_order: list[str] = []
+        for alt, expressions in rules:
+            if alt.rule_id in self._by_id:
+                raise ConfigError(f"{source}: rule id {alt.rule_id} is used twice")
+            self._by_id[alt.rule_id] = alt
+            self._expressions[alt.rule_id] = expressions
+            if alt.lhs not in lhs_order:
+                lhs_order.append(alt.lhs)
+        self.nonterminals: tuple[str, ...] = tuple(lhs_order)
+        self._nonterminals = frozenset(lhs_order)
+        if statement not in self._nonterminals:
+            raise ConfigError(f"{source}: the grammar has no {statement} rule")
+        self._alts: dict[tuple[str, str], tuple[Alternative, ...]] = {}
+        for expression in EXPRESSIONS:
+            for lhs in self.nonterminals:
+                alts = tuple(
+                    a
+                    for a in self.all_rules
+                    if a.lhs == lhs and expression in self._expressions[a.rule_id]
+                )
+                self._alts[(expression, lhs)] = alts
+        self._ranges: dict[str, tuple[int, int]] = {}
+        for alt in self.all_rules:
+            for sym in alt.rhs:
+                match = _RANGE.match(sym)
+                if match and sym not in self._nonterminals:
+                    if len(alt.rhs) != 1:
+                        raise ConfigError(f"{source}: rule {alt.rule_id}: a range must stand alone")
+                    lo, hi = int(match.group(1)), int(match.group(2))
+                    if lo > hi:
+                        raise ConfigError(f"{source}: rule {alt.rule_id}: empty range {sym}")
+                    self._ranges[alt.rule_id] = (lo, hi)
+        self._analyse()
+
+    # -- structure -----------------------------------------------------------------
+
+    def _analyse(self) -> None:
+        """Smallest size and depth each nonterminal and alternative can still yield."""
+        inf = 10**9
+        self._min_size: dict[tuple[str, str], int] = {}
+        self._min_depth: dict[tuple[str, str], int] = {}
+        self._alt_size: dict[tuple[str, str], int] = {}
+        self._alt_depth: dict[tuple[str, str], int] = {}
+        self._recursive: dict[tuple[str, str], bool] = {}
+        for expression in EXPRESSIONS:
+            size = dict.fromkeys(self.nonterminals, inf)
+            depth = dict.fromkeys(self.nonterminals, inf)
+            changed = True
+            while changed:
+                changed = False
+                for lhs in self.nonterminals:
+                    for alt in self._alts[(expression, lhs)]:
+                        s = sum(size[x] if x in self._nonterminals else 1 for x in alt.rhs)
+                        d = max((depth[x] for x in alt.rhs if x in self._nonterminals), default=0)
+                        d += 1 if lhs == self.statement else 0
+                        if s < size[lhs]:
+                            size[lhs], changed = s, True
+                        if d < depth[lhs]:
+                            depth[lhs], changed = d, True
+            for lhs in self.nonterminals:
+                if size[lhs] >= inf:
+                    raise ConfigError(
+                        f"{self.source}: {lhs} cannot derive a string of terminals "
+                        f"in the {expression} grammar"
+                    )
+                self._min_size[(expression, lhs)] = size[lhs]
+                self._min_depth[(expression, lhs)] = depth[lhs]
+            reach: dict[str, set[str]] = {
+                lhs: {
+                    x
+                    for a in self._alts[(expression, lhs)]
+                    for x in a.rhs
+                    if x in self._nonterminals
+                }
+                for lhs in self.nonterminals
+            }
+            changed = True
+            while changed:
+                changed = False
+                for lhs in self.nonterminals:
+                    more = set().union(*(reach[x] for x in reach[lhs])) - reach[lhs]
+                    if more:
+                        reach[lhs] |= more
+                        changed = True
+            for lhs in self.nonterminals:
+                for alt in self._alts[(expression, lhs)]:
+                    key = (expression, alt.rule_id)
+                    kids = [x for x in alt.rhs if x in self._nonterminals]
+                    self._alt_size[key] = sum(
+                        size[x] if x in self._nonterminals else 1 for x in alt.rhs
+                    )
+                    self._alt_depth[key] = max((depth[x] for x in kids), default=0)
+                    self._recursive[key] = any(
+                        x == self.statement or self.statement in reach[x] for x in kids
+                    )
+
+    def is_nonterminal(self, symbol: str) -> bool:
+        return symbol in self._nonterminals
+
+    def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
+        """The alternatives of ``lhs`` in the grammar of ``expression``, in id order."""
+        try:
+            return self._alts[(expression, lhs)]
+        except KeyError:
+            if expression not in EXPRESSIONS:
+                raise ValueError(f"expression must be one of {EXPRESSIONS}, got {expression!r}")
+            raise KeyError(f"{lhs!r} is not a nonterminal of the grammar") from None
+
+    def choice_lhs(self, expression: str) -> tuple[str, ...]:
+        """Nonterminals with more than one alternative (the rules G* learns)."""
+        return tuple(
+            lhs for lhs in self.nonterminals if len(self.alternatives(lhs, expression)) > 1
+        )
+
+    def rule(self, rule_id: str) -> Alternative:
+        """The alternative with this id (``KeyError`` if there is none)."""
+        return self._by_id[rule_id]
+
+    def get(self, rule_id: str) -> Alternative | None:
+        return self._by_id.get(rule_id)
+
+    def in_expression(self, alt: Alternative, expression: str) -> bool:
+        return expression in self._expressions.get(alt.rule_id, frozenset())
+
+    def int_range(self, alt: Alternative) -> tuple[int, int] | None:
+        """``(lo, hi)`` for an integer-range alternative such as rule 8, else ``None``."""
+        return self._ranges.get(alt.rule_id)
+
+    def nonterminal_children(self, alt: Alternative) -> tuple[str, ...]:
+        return tuple(x for x in alt.rhs if x in self._nonterminals)
+
+    def min_size(self, lhs: str, expression: str) -> int:
+        """Fewest terminal symbols a tree rooted at ``lhs`` can have."""
+        return self._min_size[(expression, lhs)]
+
+    def min_depth(self, lhs: str, expression: str) -> int:
+        """Fewest statement levels a tree rooted at ``lhs`` can have (``STM`` counts 1)."""
+        return self._min_depth[(expression, lhs)]
+
+    def alt_min_size(self, alt: Alternative, expression: str) -> int:
+        return self._alt_size[(expression, alt.rule_id)]
+
+    def alt_min_depth(self, alt: Alternative, expression: str) -> int:
+        """Fewest statement levels below a node built with ``alt`` (its own STM excluded)."""
+        return self._alt_depth[(expression, alt.rule_id)]
+
+    def is_recursive(self, alt: Alternative, expression: str) -> bool:
+        """Whether ``alt`` leads to another statement (it can make the tree deeper)."""
+        return self._recursive[(expression, alt.rule_id)]
+
+    def describe(self, lhs: str, expression: str) -> str:
+        """Ids of the alternatives of ``lhs``, e.g. ``"2.1-2.5"``, for messages."""
+        ids = [a.rule_id for a in self.alternatives(lhs, expression)]
+        return ids[0] if len(ids) == 1 else f"{ids[0]}-{ids[-1]}"
+
+
+def parse_bnf(text: str, source: str = "<bnf>") -> RuleSet:
+    """Read a grammar in the format of ``snakebot.bnf`` (see the comments there)."""
+    rules: list[tuple[Alternative, frozenset[str]]] = []
+    for number, raw in enumerate(text.splitlines(), start=1):
+        line = raw.split("#", 1)[0].strip()
+        if not line:
+            continue
+        where = f"{source}:{number}"
+        match = _LINE.match(line)
+        if not match:
+            raise ConfigError(f"{where}: expected '(ids) LHS ::= alternative | ...', got {line!r}")
+        lhs = match.group("lhs")
+        options = [o.strip() for o in match.group("rhs").split("|")]
+        ids = _expand_ids(match.group("ids"), len(options), where)
+        for rule_id, option in zip(ids, options, strict=True):
+            symbols = option.split()
+            expressions = frozenset(EXPRESSIONS)
+            if symbols and symbols[-1].startswith("[") and symbols[-1].endswith("]"):
+                wanted = frozenset(s.strip() for s in symbols[-1][1:-1].split(","))
+                unknown = wanted - frozenset(EXPRESSIONS)
+                if unknown:
+                    raise ConfigError(
+                        f"{where}: unknown expression {sorted(unknown)}; use {list(EXPRESSIONS)}"
+                    )
+                expressions = wanted
+                symbols = symbols[:-1]
+            if not symbols:
+                raise ConfigError(f"{where}: empty alternative {rule_id}")
+            rules.append((Alternative(rule_id, lhs, tuple(symbols)), expressions))
+    return RuleSet(rules, source=source)
+
+
+def _expand_ids(spec: str, count: int, where: str) -> list[str]:
+    if "-" not in spec:
+        if count != 1:
+            raise ConfigError(f"{where}: rule ({spec}) has {count} alternatives but one id")
+        return [spec]
+    first, last = spec.split("-", 1)
+    head, _, lo = first.rpartition(".")
+    head2, _, hi = last.rpartition(".")
+    if not head or head != head2 or not lo.isdigit() or not hi.isdigit():
+        raise ConfigError(f"{where}: bad rule ids ({spec}); write e.g. (2.1-2.5)")
+    ids = [f"{head}.{i}" for i in range(int(lo), int(hi) + 1)]
+    if len(ids) != count:
+        raise ConfigError(f"{where}: ids ({spec}) number {len(ids)} but the rule has {count}")
+    return ids
+
+
+def load_rules(path: str | Path) -> RuleSet:
+    """Read a BNF grammar file."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read the grammar file ({exc.strerror})") from None
+    return parse_bnf(text, source=str(path))
+
+
+@lru_cache(maxsize=1)
+def default_rules() -> RuleSet:
+    """The grammar G of the paper, read from the packaged ``snakebot.bnf``."""
+    text = resources.files("snakebot.grammar").joinpath("snakebot.bnf").read_text("utf-8")
+    return parse_bnf(text, source="snakebot.bnf")
+
+
+@runtime_checkable
+class Grammar(Protocol):
+    """What GP generation and mutation need from a grammar (G or G*)."""
+
+    name: str
+    rules: RuleSet
+    fallbacks: dict[str, int]
+
+    def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]: ...
+
+    def choose(
+        self,
+        lhs: str,
+        context: tuple[str, ...],
+        expression: str,
+        rng: np.random.Generator,
+        allowed: tuple[Alternative, ...] | None = None,
+    ) -> Alternative:
+        """One alternative of ``lhs``; ``allowed`` (a non-empty subset of the
+        alternatives) restricts the choice, e.g. to those that still fit the
+        size and depth budget; a probabilistic grammar renormalises over it."""
+        ...
+
+
+class ContextFreeGrammar:
+    """The grammar G: every alternative of a rule is equally likely, in any context."""
+
+    name = "G"
+
+    def __init__(self, rules: RuleSet | None = None) -> None:
+        self.rules = rules if rules is not None else default_rules()
+        self.fallbacks: dict[str, int] = {}
+
+    def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
+        return self.rules.alternatives(lhs, expression)
+
+    def choose(
+        self,
+        lhs: str,
+        context: tuple[str, ...],
+        expression: str,
+        rng: np.random.Generator,
+        allowed: tuple[Alternative, ...] | None = None,
+    ) -> Alternative:
+        alts = allowed if allowed is not None else self.rules.alternatives(lhs, expression)
+        if not alts:
+            raise ValueError(f"no alternative of {lhs} to choose from")
+        if len(alts) == 1:
+            return alts[0]
+        return alts[int(rng.integers(len(alts)))]
+
+    def __repr__(self) -> str:
+        return f"ContextFreeGrammar({self.rules.source})"
+
+
+@lru_cache(maxsize=1)
+def context_free_grammar() -> ContextFreeGrammar:
+    """The grammar G of the paper (a shared instance; it has no state)."""
+    return ContextFreeGrammar()

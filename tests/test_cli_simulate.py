@@ -1,0 +1,63 @@
+"""`snakegp simulate` through click's CliRunner."""
+
+from __future__ import annotations
+
+import json
+
+from click.testing import CliRunner
+
+from cli.main import main
+
+REFERENCE = "0.5,0.25,0.31416,0.7,1.5708"
+
+
+def run(*args):
+    return CliRunner().invoke(main, list(args))
+
+
+def test_serpenoid_json():
+    result = run("simulate", "--serpenoid", REFERENCE, "--json")
+    assert result.exit_code == 0, result.output
+    out = json.loads(result.output)
+    assert out["fitness"] >= 60
+    assert out["gait"] == "sidewinding"
+    assert out["valid"] is True and out["reason"] == ""
+    assert 60 <= out["direction_deg"] <= 90
+    assert out["physics"]["ode_version"].startswith("0.16")
+    assert out["physics"]["solver"] in ("step", "quickstep")
+
+
+def test_serpenoid_text_and_damage():
+    healthy = json.loads(run("simulate", "--serpenoid", REFERENCE, "--json").output)
+    result = run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7")
+    assert result.exit_code == 0
+    assert "fitness" in result.output and "damaged        3, 7" in result.output
+    damaged = json.loads(run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7",
+                             "--json").output)
+    assert damaged["fitness"] != healthy["fitness"]
+
+
+def test_bad_damage_is_a_one_line_error():
+    for bad in ["14", "-1", "3,x"]:
+        result = run("simulate", "--serpenoid", REFERENCE, "--damaged", bad)
+        assert result.exit_code == 2
+        assert "Traceback" not in result.output
+        assert "damaged" in result.output or "integer" in result.output
+
+
+def test_bad_serpenoid_and_missing_source():
+    assert run("simulate", "--serpenoid", "1,2,3").exit_code == 2
+    assert run("simulate", "--serpenoid", "a,b,c,d,e").exit_code == 2
+    assert run("simulate").exit_code == 2
+
+
+def test_bad_config(tmp_path):
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("physics:\n  substeps: 0\n")
+    result = run("simulate", "--serpenoid", REFERENCE, "--config", str(bad))
+    assert result.exit_code == 2 and "physics.substeps" in result.output
+    bad.write_text("physics:\n  wobble: 1\n")
+    result = run("simulate", "--serpenoid", REFERENCE, "--config", str(bad))
+    assert result.exit_code == 2 and "physics.wobble" in result.output
+    result = run("simulate", "--serpenoid", REFERENCE, "--config", str(tmp_path / "none.yaml"))
+    assert result.exit_code == 2 and "none.yaml" in result.output
