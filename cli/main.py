@@ -32,9 +32,12 @@ def main() -> None:
 
 
 def _register() -> None:
-    from cli.commands import simulate
+    from cli.commands import adapt, evolve, report, simulate
 
     main.add_command(simulate.simulate)
+    main.add_command(evolve.evolve)
+    main.add_command(adapt.adapt)
+    main.add_command(report.report)
 
 
 _register()

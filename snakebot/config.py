@@ -19,6 +19,7 @@ from typing import Any, Literal, TypeVar, get_args, get_origin
 import yaml
 
 from snakebot.errors import ConfigError
+from snakebot.gp.limits import TreeLimits
 
 T = TypeVar("T")
 
@@ -82,24 +83,6 @@ class PhysicsConfig:
 
 
 @dataclass(frozen=True)
-class TreeConfig:
-    """Size and depth limits of each expression tree (docs/gp.md)."""
-
-    max_depth: int = 8
-    max_size: int = 60
-    init_min_depth: int = 2
-    init_max_depth: int = 6
-
-    def validate(self, where: str = "gp") -> None:
-        for name in ["max_depth", "max_size", "init_min_depth", "init_max_depth"]:
-            _require(getattr(self, name) >= 1, f"{where}.{name}", "must be >= 1")
-        _require(self.init_min_depth <= self.init_max_depth, f"{where}.init_min_depth",
-                 "must be <= init_max_depth")
-        _require(self.init_max_depth <= self.max_depth, f"{where}.init_max_depth",
-                 "must be <= max_depth")
-
-
-@dataclass(frozen=True)
 class EvolutionConfig:
     """The generation loop (paper Table 1; readings in docs/fidelity.md)."""
 
@@ -127,6 +110,26 @@ class EvolutionConfig:
 
 
 @dataclass(frozen=True)
+class AdaptationConfig:
+    """Adaptation to damage (paper §3.3); everything else as in ``evolution``."""
+
+    damage_levels: tuple[int, ...] = (1, 2, 4, 8)
+    runs: int = 20  # per (damage level, grammar)
+    mutation_probability: float = 0.1
+    max_generations: int = 30
+    stop_early: bool = False  # run the full max_generations, so the curves are comparable
+
+    def validate(self, where: str = "adaptation") -> None:
+        _require(len(self.damage_levels) > 0, f"{where}.damage_levels", "must not be empty")
+        for level in self.damage_levels:
+            _require(level >= 1, f"{where}.damage_levels", "must hold counts >= 1")
+        _require(self.runs >= 1, f"{where}.runs", "must be >= 1")
+        _require(0 <= self.mutation_probability <= 1, f"{where}.mutation_probability",
+                 "must be in [0, 1]")
+        _require(self.max_generations >= 0, f"{where}.max_generations", "must be >= 0")
+
+
+@dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
@@ -136,8 +139,9 @@ class ExperimentConfig:
     workers: int = 0  # 0: one worker process per core
     batch_size: int = 8  # trials per task sent to a worker
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
-    gp: TreeConfig = field(default_factory=TreeConfig)
+    gp: TreeLimits = field(default_factory=TreeLimits)
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
+    adaptation: AdaptationConfig = field(default_factory=AdaptationConfig)
 
     def validate(self) -> None:
         _require(self.runs >= 1, "runs", "must be >= 1")
@@ -145,8 +149,8 @@ class ExperimentConfig:
         _require(self.workers >= 0, "workers", "must be >= 0 (0 = one per core)")
         _require(self.batch_size >= 1, "batch_size", "must be >= 1")
         self.physics.validate()
-        self.gp.validate()
         self.evolution.validate()
+        self.adaptation.validate()
 
 
 def _require(ok: bool, key: str, message: str) -> None:

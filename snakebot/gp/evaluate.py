@@ -22,10 +22,10 @@ from functools import lru_cache
 import numpy as np
 
 from snakebot.errors import ConfigError, GenotypeError
-from snakebot.grammar.cfg import RuleSet, default_rules
 from snakebot.gp.formats import INT_SCALE, codec
 from snakebot.gp.genotype import Genotype
 from snakebot.gp.tree import Node
+from snakebot.grammar.cfg import RuleSet, default_rules
 
 #: Bound of every intermediate value.
 BOUND = 1e6
@@ -35,49 +35,70 @@ DIVISION_EPS = 1e-6
 Array = np.ndarray
 
 
-def _clipped(x: Array) -> Array:
-    return np.clip(x, -BOUND, BOUND, out=x)
+# Every operator returns (value, bound) where bound >= max |value| is known from
+# the tree alone; the clip to [-BOUND, BOUND] is skipped when the bound shows it
+# would change nothing, so the values are those of clipping every + - * / sqr.
+Valued = tuple[Array, float]
 
 
-def _add(x: Array, y: Array) -> Array:
-    return _clipped(np.add(x, y))
+def _clip(x: Array, bound: float) -> Valued:
+    if bound <= BOUND:
+        return x, bound
+    return np.clip(x, -BOUND, BOUND, out=x), BOUND
 
 
-def _sub(x: Array, y: Array) -> Array:
-    return _clipped(np.subtract(x, y))
+def _add(x: Valued, y: Valued) -> Valued:
+    return _clip(np.add(x[0], y[0]), x[1] + y[1])
 
 
-def _mul(x: Array, y: Array) -> Array:
-    return _clipped(np.multiply(x, y))
+def _sub(x: Valued, y: Valued) -> Valued:
+    return _clip(np.subtract(x[0], y[0]), x[1] + y[1])
 
 
-def _div(x: Array, y: Array) -> Array:
-    out = np.ones(np.broadcast_shapes(x.shape, y.shape))
-    np.divide(x, y, out=out, where=np.abs(y) >= DIVISION_EPS)
-    return _clipped(out)
+def _mul(x: Valued, y: Valued) -> Valued:
+    return _clip(np.multiply(x[0], y[0]), x[1] * y[1])
 
 
-def _sqr(x: Array) -> Array:
-    return _clipped(np.multiply(x, x))
+def _div(x: Valued, y: Valued) -> Valued:
+    a, b = x[0], y[0]
+    out = np.ones(np.broadcast_shapes(a.shape, b.shape))
+    np.divide(a, b, out=out, where=np.abs(b) >= DIVISION_EPS)
+    return _clip(out, max(1.0, x[1] / DIVISION_EPS))
 
 
-def _sqrt(x: Array) -> Array:
-    return np.sqrt(np.abs(x))
+def _sin(x: Valued) -> Valued:
+    return np.sin(x[0]), 1.0
 
 
-def _nop(x: Array) -> Array:
+def _cos(x: Valued) -> Valued:
+    return np.cos(x[0]), 1.0
+
+
+def _nop(x: Valued) -> Valued:
     return x
 
 
-UNARY: dict[str, Callable[[Array], Array]] = {
-    "sin": np.sin,
-    "cos": np.cos,
+def _neg(x: Valued) -> Valued:
+    return np.negative(x[0]), x[1]
+
+
+def _sqr(x: Valued) -> Valued:
+    return _clip(np.multiply(x[0], x[0]), x[1] * x[1])
+
+
+def _sqrt(x: Valued) -> Valued:
+    return np.sqrt(np.abs(x[0])), math.sqrt(x[1])
+
+
+UNARY: dict[str, Callable[[Valued], Valued]] = {
+    "sin": _sin,
+    "cos": _cos,
     "nop": _nop,
-    "-": np.negative,
+    "-": _neg,
     "sqr": _sqr,
     "sqrt": _sqrt,
 }
-BINARY: dict[str, Callable[[Array, Array], Array]] = {
+BINARY: dict[str, Callable[[Valued, Valued], Valued]] = {
     "+": _add,
     "-": _sub,
     "*": _mul,
@@ -91,9 +112,9 @@ class _Semantics:
 
     def __init__(self, rules: RuleSet) -> None:
         c = codec(rules)
-        self.unary: dict[str, Callable[[Array], Array]] = {}
-        self.binary: dict[str, Callable[[Array, Array], Array]] = {}
-        self.constants: dict[str, Array] = {}
+        self.unary: dict[str, Callable[[Valued], Valued]] = {}
+        self.binary: dict[str, Callable[[Valued, Valued], Valued]] = {}
+        self.constants: dict[str, Valued] = {}
         self.variables: dict[str, str] = {}
         for (symbol, arity), (_stm, _x, op_alt) in c.functions.items():
             table = UNARY if arity == 1 else BINARY
@@ -113,10 +134,10 @@ class _Semantics:
 
 
 @lru_cache(maxsize=64)
-def _constant(value: float) -> Array:
+def _constant(value: float) -> Valued:
     array = np.full((1, 1), value, dtype=np.float64)
     array.flags.writeable = False
-    return array
+    return array, abs(value)
 
 
 @lru_cache(maxsize=8)
@@ -125,32 +146,31 @@ def _semantics(rules: RuleSet) -> _Semantics:
 
 
 @lru_cache(maxsize=16)
-def _grid(steps: int, joints: int) -> tuple[Array, Array]:
+def _grid(steps: int, joints: int) -> dict[str, Valued]:
     time = np.arange(steps, dtype=np.float64).reshape(steps, 1)
     segment = np.arange(joints, dtype=np.float64).reshape(1, joints)
     time.flags.writeable = False
     segment.flags.writeable = False
-    return time, segment
+    return {"time": (time, float(steps - 1)), "segment_id": (segment, float(joints - 1))}
 
 
-def _value(node: Node, env: dict[str, Array], sem: _Semantics) -> Array:
+def _value(node: Node, env: dict[str, Valued], sem: _Semantics) -> Valued:
     while len(node.children) == 1 and len(node.alt.rhs) == 1:
-        node = node.children[0]
+        node = node.children[0]  # GP -> STM, STM -> X
     kids = node.children
     if kids:
         rule = kids[0].alt.rule_id
         if len(kids) == 2:
             return sem.unary[rule](_value(kids[1], env, sem))
         return sem.binary[rule](_value(kids[1], env, sem), _value(kids[2], env, sem))
-    rule = node.alt.rule_id
     if node.k is not None:
         return _constant(node.k / INT_SCALE)
+    rule = node.alt.rule_id
     constant = sem.constants.get(rule)
     if constant is not None:
         return constant
-    name = sem.variables[rule]
     try:
-        return env[name]
+        return env[sem.variables[rule]]
     except KeyError:
         raise GenotypeError("ADF is only defined in the vertical expression") from None
 
@@ -167,11 +187,11 @@ def evaluate_raw(
     """Both expressions' protected, unclamped values, broadcastable to (steps, joints)."""
     _check_grid(steps, joints)
     sem = _semantics(rules if rules is not None else default_rules())
-    time, segment = _grid(int(steps), int(joints))
+    grid = _grid(int(steps), int(joints))
     with np.errstate(all="ignore"):
-        h = _value(genotype.horizontal, {"time": time, "segment_id": segment}, sem)
-        v = _value(genotype.vertical, {"time": time, "segment_id": segment, "ADF": h}, sem)
-    return h, v
+        h = _value(genotype.horizontal, grid, sem)
+        v = _value(genotype.vertical, {**grid, "ADF": h}, sem)
+    return h[0], v[0]
 
 
 def evaluate(
@@ -190,9 +210,13 @@ def evaluate(
         raise ConfigError(f"evaluation: the joint limit must be a number > 0, got {limit!r}")
     h, v = evaluate_raw(genotype, steps, joints, rules)
     shape = (int(steps), int(joints))
-    pitch = np.clip(np.broadcast_to(h, shape), -limit, limit)
-    yaw = np.clip(np.broadcast_to(v, shape), -limit, limit)
-    return np.ascontiguousarray(pitch), np.ascontiguousarray(yaw)
+    return _clamped(h, shape, limit), _clamped(v, shape, limit)
+
+
+def _clamped(value: Array, shape: tuple[int, int], limit: float) -> Array:
+    out = np.empty(shape, dtype=np.float64)
+    np.maximum(value, -limit, out=out)
+    return np.minimum(out, limit, out=out)
 
 
 def evaluate_tree(
@@ -205,10 +229,10 @@ def evaluate_tree(
     """One tree's protected, unclamped value as a full (steps, joints) array."""
     _check_grid(steps, joints)
     sem = _semantics(rules if rules is not None else default_rules())
-    time, segment = _grid(int(steps), int(joints))
-    env = {"time": time, "segment_id": segment}
+    env = dict(_grid(int(steps), int(joints)))
     if adf is not None:
-        env["ADF"] = np.asarray(adf, dtype=np.float64)
+        adf = np.asarray(adf, dtype=np.float64)
+        env["ADF"] = (adf, float(np.max(np.abs(adf))) if adf.size else 0.0)
     with np.errstate(all="ignore"):
-        value = _value(tree, env, sem)
+        value, _bound = _value(tree, env, sem)
     return np.ascontiguousarray(np.broadcast_to(value, (int(steps), int(joints))))

@@ -21,8 +21,8 @@ from functools import lru_cache
 from xml.sax.saxutils import escape
 
 from snakebot.errors import ConfigError, GenotypeError
-from snakebot.grammar.cfg import HORIZONTAL, VERTICAL, Alternative, RuleSet, default_rules
 from snakebot.gp.tree import Node
+from snakebot.grammar.cfg import HORIZONTAL, VERTICAL, Alternative, RuleSet, default_rules
 
 #: The value of rule 8's integer k is k / INT_SCALE (the "x10" of CONST_x10).
 INT_SCALE = 10
@@ -91,7 +91,7 @@ class Codec:
 
     def function_names(self) -> list[str]:
         names: list[str] = []
-        for (name, _arity) in self.functions:
+        for name, _arity in self.functions:
             if name not in names:
                 names.append(name)
         return names + [alias for (alias, _arity) in ALIASES]

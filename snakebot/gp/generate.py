@@ -20,10 +20,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from snakebot.grammar.cfg import EXPRESSIONS, Alternative, Grammar
 from snakebot.gp.genotype import Genotype
 from snakebot.gp.limits import TreeLimits
 from snakebot.gp.tree import Node
+from snakebot.grammar.cfg import EXPRESSIONS, Alternative, Grammar
 
 GROW = "grow"
 FULL = "full"

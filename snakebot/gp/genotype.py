@@ -162,7 +162,7 @@ class Genotype:
                 )
             if name in found:
                 raise GenotypeError(f"{label}: line {number}: a second '{name}:' line")
-            found[name] = expr
+            found[name] = expr.strip()
         missing = [e for e in EXPRESSIONS if e not in found]
         if missing:
             raise GenotypeError(f"{label}: no '{missing[0]}:' line")

@@ -10,10 +10,10 @@ from __future__ import annotations
 
 import numpy as np
 
-from snakebot.grammar.cfg import EXPRESSIONS, Grammar
 from snakebot.gp.generate import GROW, derive
 from snakebot.gp.genotype import Genotype
 from snakebot.gp.limits import TreeLimits
+from snakebot.grammar.cfg import EXPRESSIONS, Grammar
 
 
 def crossover(

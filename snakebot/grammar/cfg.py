@@ -177,7 +177,9 @@ class RuleSet:
             return self._alts[(expression, lhs)]
         except KeyError:
             if expression not in EXPRESSIONS:
-                raise ValueError(f"expression must be one of {EXPRESSIONS}, got {expression!r}")
+                raise ValueError(
+                    f"expression must be one of {EXPRESSIONS}, got {expression!r}"
+                ) from None
             raise KeyError(f"{lhs!r} is not a nonterminal of the grammar") from None
 
     def choice_lhs(self, expression: str) -> tuple[str, ...]:

@@ -1,0 +1,82 @@
+"""`snakegp evolve`: the healthy-Snakebot experiment (paper §2.3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from cli.progress import Progress
+from cli.tables import print_evolve_summary
+from snakebot.config import ExperimentConfig, load_config
+from snakebot.evolution.evolve import run_evolve
+from snakebot.execution import make_executor
+from snakebot.experiment import default_out
+
+
+def overrides(runs, population, generations, seed, workers) -> dict:
+    out: dict = {}
+    if runs is not None:
+        out["runs"] = runs
+    if seed is not None:
+        out["seed"] = seed
+    if workers is not None:
+        out["workers"] = workers
+    evolution = {}
+    if population is not None:
+        evolution["population"] = population
+    if generations is not None:
+        evolution["max_generations"] = generations
+    if evolution:
+        out["evolution"] = evolution
+    return out
+
+
+def experiment_options(fn):
+    for option in reversed([
+        click.option("--config", "config_path", type=click.Path(dir_okay=False),
+                     metavar="YAML", help="Experiment config (default: the built-in paper settings)."),
+        click.option("--out", type=click.Path(file_okay=False, path_type=Path),
+                     help="Experiment directory (default: runs/<command>-<timestamp>)."),
+        click.option("--runs", type=int, help="Independent runs (config key runs)."),
+        click.option("--population", type=int, help="Population size (evolution.population)."),
+        click.option("--generations", type=int,
+                     help="Maximum generations (evolution.max_generations)."),
+        click.option("--seed", type=int, help="Experiment seed (seed)."),
+        click.option("--workers", type=int,
+                     help="Worker processes, 0 = one per core (workers)."),
+        click.option("--resume", is_flag=True, help="Continue the experiment in --out."),
+        click.option("--force", is_flag=True, help="Replace the experiment in --out."),
+        click.option("--quiet", is_flag=True, help="No progress display."),
+    ]):
+        fn = option(fn)
+    return fn
+
+
+def resolve_config(config_path, out, resume, extra):
+    """The config: from --config, or on --resume from the experiment directory itself."""
+    if resume and config_path is None and out is not None and (out / "config.yaml").is_file():
+        config_path = out / "config.yaml"
+    return load_config(ExperimentConfig, config_path, extra)
+
+
+@click.command()
+@experiment_options
+def evolve(config_path, out, runs, population, generations, seed, workers, resume, force,
+           quiet) -> None:
+    """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
+    if resume and force:
+        raise click.UsageError("--resume and --force exclude each other")
+    if resume and out is None:
+        raise click.UsageError("--resume needs --out DIR")
+    config = resolve_config(config_path, out, resume,
+                            overrides(runs, population, generations, seed, workers))
+    out = out or default_out("evolve")
+    progress = Progress(config.runs, config.runs * (config.evolution.max_generations + 1), quiet)
+    try:
+        with make_executor(config.workers) as executor:
+            summary = run_evolve(config, out, executor, resume=resume, force=force,
+                                 on_generation=progress.on_generation)
+    finally:
+        progress.close()
+    print_evolve_summary(summary, out)

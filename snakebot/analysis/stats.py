@@ -1,0 +1,182 @@
+"""Statistics of runs: confidence intervals, recovery time, rank tests.
+
+Everything here takes plain numbers (sequences or numpy arrays) and returns plain
+numbers; nothing knows where they came from.
+
+Missing values: :func:`mean_ci`, :func:`bootstrap_ci` and :func:`curve_band` treat
+NaN as "no value" and drop it (a generation a run never reached, say), but reject
+infinities. :func:`mann_whitney` wants finite values only.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Sequence
+from typing import Literal
+
+import numpy as np
+from numpy.typing import ArrayLike
+from scipy import stats as _scipy_stats
+
+NAN = float("nan")
+
+
+def _finite_or_missing(values: ArrayLike, what: str) -> np.ndarray:
+    """``values`` as a flat float array with NaNs dropped; infinities are an error."""
+    arr = np.asarray(values, dtype=np.float64).ravel()
+    if np.isinf(arr).any():
+        raise ValueError(f"{what}: values must be finite or NaN (missing), got an infinity")
+    return arr[~np.isnan(arr)]
+
+
+def _check_level(level: float) -> None:
+    if not 0.0 < level < 1.0:
+        raise ValueError(f"confidence level must be in (0, 1), got {level!r}")
+
+
+def mean_ci(values: ArrayLike, level: float = 0.95) -> tuple[float, float, float]:
+    """The mean and its two-sided Student-t confidence interval: ``(mean, low, high)``.
+
+    ``low, high = mean -/+ t_{(1+level)/2, n-1} * s / sqrt(n)`` with ``s`` the sample
+    standard deviation (ddof=1). NaNs are dropped first.
+
+    Degenerate cases, by design:
+
+    - n = 0: ``(nan, nan, nan)``;
+    - n = 1: ``(v, nan, nan)``, because one value says nothing about the spread;
+    - all values equal (n >= 2): ``(v, v, v)``, a zero-width interval.
+    """
+    _check_level(level)
+    arr = _finite_or_missing(values, "mean_ci")
+    n = arr.size
+    if n == 0:
+        return (NAN, NAN, NAN)
+    mean = float(arr.mean())
+    if n == 1:
+        return (mean, NAN, NAN)
+    sem = float(arr.std(ddof=1)) / math.sqrt(n)
+    half = float(_scipy_stats.t.ppf(0.5 + level / 2.0, n - 1)) * sem
+    return (mean, mean - half, mean + half)
+
+
+def bootstrap_ci(
+    values: ArrayLike,
+    rng: np.random.Generator,
+    level: float = 0.95,
+    resamples: int = 2000,
+) -> tuple[float, float, float]:
+    """The mean and a percentile-bootstrap confidence interval: ``(mean, low, high)``.
+
+    The interval is drawn with ``rng`` (pass a seeded ``numpy.random.default_rng(k)``
+    for a reproducible figure). NaNs are dropped first; n = 0 and n = 1 give the same
+    degenerate results as :func:`mean_ci`.
+    """
+    _check_level(level)
+    if resamples < 1:
+        raise ValueError(f"resamples must be >= 1, got {resamples}")
+    arr = _finite_or_missing(values, "bootstrap_ci")
+    n = arr.size
+    if n == 0:
+        return (NAN, NAN, NAN)
+    mean = float(arr.mean())
+    if n == 1:
+        return (mean, NAN, NAN)
+    means = arr[rng.integers(0, n, size=(resamples, n))].mean(axis=1)
+    low, high = np.quantile(means, [0.5 - level / 2.0, 0.5 + level / 2.0])
+    return (mean, float(low), float(high))
+
+
+def curve_band(
+    runs: ArrayLike,
+    level: float = 0.95,
+    method: Literal["t", "bootstrap"] = "t",
+    rng: np.random.Generator | None = None,
+) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+    """Per-generation mean and confidence band of a ``(runs, generations)`` array.
+
+    Returns three arrays of length ``generations``: mean, low, high (see
+    :func:`mean_ci`; ``method="bootstrap"`` uses :func:`bootstrap_ci` with ``rng``,
+    which defaults to ``numpy.random.default_rng(0)`` so the band is reproducible).
+    """
+    arr = np.asarray(runs, dtype=np.float64)
+    if arr.ndim != 2:
+        raise ValueError(f"runs must be a 2-d array (runs x generations), got shape {arr.shape}")
+    if method == "t":
+        cols = [mean_ci(arr[:, g], level) for g in range(arr.shape[1])]
+    elif method == "bootstrap":
+        gen = rng if rng is not None else np.random.default_rng(0)
+        cols = [bootstrap_ci(arr[:, g], gen, level) for g in range(arr.shape[1])]
+    else:
+        raise ValueError(f"method must be 't' or 'bootstrap', got {method!r}")
+    out = np.array(cols, dtype=np.float64).reshape(-1, 3)
+    return out[:, 0], out[:, 1], out[:, 2]
+
+
+def carry_forward(curves: Sequence[Sequence[float]], length: int | None = None) -> np.ndarray:
+    """Stack runs of unequal length into a ``(runs, length)`` array.
+
+    A run that stopped early (target reached, or stagnation) keeps its best fitness,
+    so its last value is repeated up to ``length`` (default: the longest run). A run
+    longer than ``length`` is cut. Every run needs at least one value.
+    """
+    rows = [np.asarray(c, dtype=np.float64).ravel() for c in curves]
+    if not rows:
+        raise ValueError("carry_forward needs at least one run")
+    for i, row in enumerate(rows):
+        if row.size == 0:
+            raise ValueError(f"run {i} has no values")
+    width = max(r.size for r in rows) if length is None else int(length)
+    if width < 1:
+        raise ValueError(f"length must be >= 1, got {length}")
+    out = np.empty((len(rows), width), dtype=np.float64)
+    for i, row in enumerate(rows):
+        k = min(row.size, width)
+        out[i, :k] = row[:k]
+        out[i, k:] = row[k - 1]
+    return out
+
+
+def generations_to_recovery(
+    curve_mean: Sequence[float] | np.ndarray,
+    threshold: float = 1.0,
+    generations: Sequence[int] | np.ndarray | None = None,
+) -> int | None:
+    """The first generation whose mean Fd/Fh is ``>= threshold``; ``None`` if none is.
+
+    Without ``generations`` the answer is the index into ``curve_mean`` (the
+    generation number when the curve starts at generation 0, the initial
+    population); with it, the matching entry of ``generations``. The comparison is
+    exact: 0.9999 does not count as 1.0. NaN never counts.
+    """
+    curve = np.asarray(curve_mean, dtype=np.float64).ravel()
+    if generations is not None and len(generations) != curve.size:
+        raise ValueError(
+            f"generations has {len(generations)} entries but the curve has {curve.size}"
+        )
+    hits = np.flatnonzero(curve >= threshold)
+    if hits.size == 0:
+        return None
+    index = int(hits[0])
+    return index if generations is None else int(generations[index])
+
+
+def mann_whitney(a: ArrayLike, b: ArrayLike) -> float:
+    """Two-sided p-value of the Mann-Whitney U test of samples ``a`` and ``b``.
+
+    Uses :func:`scipy.stats.mannwhitneyu` (``method="auto"``: exact for small samples
+    without ties, otherwise the normal approximation with tie correction). When all
+    values of both samples are equal there is no evidence of any difference and the
+    p-value is 1.0 (scipy may give NaN there). Both samples must be non-empty and
+    finite.
+    """
+    x = np.asarray(a, dtype=np.float64).ravel()
+    y = np.asarray(b, dtype=np.float64).ravel()
+    if x.size == 0 or y.size == 0:
+        raise ValueError("mann_whitney needs two non-empty samples")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("mann_whitney needs finite values")
+    both = np.concatenate([x, y])
+    if np.all(both == both[0]):
+        return 1.0
+    p = float(_scipy_stats.mannwhitneyu(x, y, alternative="two-sided").pvalue)
+    return 1.0 if math.isnan(p) else min(p, 1.0)

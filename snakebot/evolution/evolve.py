@@ -1,0 +1,68 @@
+"""The healthy-Snakebot experiment (paper §2.3): independent GP runs from the grammar G."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+from typing import Any
+
+from snakebot.config import ExperimentConfig, dump_yaml
+from snakebot.evolution.evaluation import Evaluator
+from snakebot.evolution.loop import OnGeneration, RunOutcome, RunSpec, run_evolution
+from snakebot.execution import Executor
+from snakebot.experiment import ExperimentDir
+from snakebot.gp import Genotype
+from snakebot.grammar.cfg import context_free_grammar
+from snakebot.physics import gait_class
+
+#: spawn_key branch of the experiment seed used by healthy runs: run k uses (0, k).
+EVOLVE_BRANCH = 0
+
+
+def run_key(k: int) -> str:
+    return f"run-{k:02d}"
+
+
+def evolve_specs(config: ExperimentConfig) -> list[RunSpec]:
+    return [RunSpec(key=run_key(k), ordinal=k, seed=config.seed, spawn_key=(EVOLVE_BRANCH, k))
+            for k in range(config.runs)]
+
+
+def run_evolve(config: ExperimentConfig, out: Path, executor: Executor, resume: bool = False,
+               force: bool = False, on_generation: OnGeneration | None = None,
+               on_run: Callable[[RunSpec, RunOutcome], None] | None = None) -> dict[str, Any]:
+    """Run (or resume) the experiment into ``out``; returns the summary."""
+    exp, _resumed = ExperimentDir.create(out, "evolve", dump_yaml(config), resume, force)
+    specs = evolve_specs(config)
+    exp.write_manifest(config, {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)}
+                                for s in specs})
+    grammar = context_free_grammar()
+    evaluator = Evaluator(executor, config.physics, (), config.batch_size)
+    finished = {r["run_key"] for r in exp.store.runs() if r["status"] == "finished"}
+    for spec in specs:
+        if spec.key in finished:
+            continue
+        evaluator.cache.clear()  # per-run cache: a resumed run rebuilds exactly this one
+        outcome = run_evolution(spec, exp.store, evaluator, grammar, config.evolution,
+                                config.gp, config.evolution.mutation_probability, on_generation)
+        finish_run(exp, spec, outcome, config)
+        if on_run:
+            on_run(spec, outcome)
+    exp.finish_manifest()
+    from snakebot.report import build_report
+
+    return build_report(exp)
+
+
+def finish_run(exp: ExperimentDir, spec: RunSpec, outcome: RunOutcome,
+               config: ExperimentConfig) -> None:
+    """Best-of-run files and the run's row; the run is 'finished' only after both."""
+    exp.write_best(spec.key, Genotype.from_xml(outcome.best_xml), config.physics, spec.damaged)
+    paths = exp.best_paths(spec.key)
+    exp.store.finish_run(
+        spec.key, outcome.termination, outcome.best_fitness, outcome.best_generation,
+        outcome.best_index, outcome.generations,
+        {"best_xml": exp.relative(paths["xml"]), "best_sexp": exp.relative(paths["sexp"]),
+         "direction_deg": outcome.direction_deg, "displacement_m": outcome.displacement_m,
+         "gait": gait_class(outcome.direction_deg, outcome.displacement_m)},
+    )  # fmt: skip
