@@ -136,6 +136,7 @@ class ExperimentConfig:
     name: str = "experiment"
     seed: int = 0
     runs: int = 10
+    first_run: int = 0  # runs are first_run .. first_run + runs - 1: run k alone = run k of a sweep
     workers: int = 0  # 0: one worker process per core
     batch_size: int = 8  # trials per task sent to a worker
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
@@ -146,6 +147,7 @@ class ExperimentConfig:
     def validate(self) -> None:
         _require(self.runs >= 1, "runs", "must be >= 1")
         _require(self.seed >= 0, "seed", "must be >= 0")
+        _require(self.first_run >= 0, "first_run", "must be >= 0")
         _require(self.workers >= 0, "workers", "must be >= 0 (0 = one per core)")
         _require(self.batch_size >= 1, "batch_size", "must be >= 1")
         self.physics.validate()

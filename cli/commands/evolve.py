@@ -14,8 +14,10 @@ from snakebot.execution import make_executor
 from snakebot.experiment import default_out
 
 
-def overrides(runs, population, generations, seed, workers) -> dict:
+def overrides(runs, population, generations, seed, workers, first_run=None) -> dict:
     out: dict = {}
+    if first_run is not None:
+        out["first_run"] = first_run
     if runs is not None:
         out["runs"] = runs
     if seed is not None:
@@ -39,6 +41,9 @@ def experiment_options(fn):
         click.option("--out", type=click.Path(file_okay=False, path_type=Path),
                      help="Experiment directory (default: runs/<command>-<timestamp>)."),
         click.option("--runs", type=int, help="Independent runs (config key runs)."),
+        click.option("--first-run", type=int,
+                     help="Number of the first run (first_run): --first-run 3 --runs 1 "
+                          "repeats run 3 of a sweep alone."),
         click.option("--population", type=int, help="Population size (evolution.population)."),
         click.option("--generations", type=int,
                      help="Maximum generations (evolution.max_generations)."),
@@ -62,15 +67,15 @@ def resolve_config(config_path, out, resume, extra):
 
 @click.command()
 @experiment_options
-def evolve(config_path, out, runs, population, generations, seed, workers, resume, force,
-           quiet) -> None:
+def evolve(config_path, out, runs, first_run, population, generations, seed, workers, resume,
+           force, quiet) -> None:
     """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
     if resume and force:
         raise click.UsageError("--resume and --force exclude each other")
     if resume and out is None:
         raise click.UsageError("--resume needs --out DIR")
     config = resolve_config(config_path, out, resume,
-                            overrides(runs, population, generations, seed, workers))
+                            overrides(runs, population, generations, seed, workers, first_run))
     out = out or default_out("evolve")
     progress = Progress(config.runs, config.runs * (config.evolution.max_generations + 1), quiet)
     try:

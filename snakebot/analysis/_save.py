@@ -6,6 +6,7 @@ import contextlib
 import os
 import tempfile
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -24,7 +25,7 @@ _METADATA = {
     "png": {"Software": None},
     "svg": {"Date": None, "Creator": None},
 }
-_RC = {"svg.hashsalt": "snakegp", "svg.fonttype": "path"}
+_RC: dict[str, Any] = {"svg.hashsalt": "snakegp", "svg.fonttype": "path"}
 
 
 def new_figure(width: float, height: float) -> Figure:
@@ -57,7 +58,7 @@ def save_figure(fig: Figure, path_stem: Path | str) -> list[Path]:
     """
     paths = output_paths(path_stem)
     paths[0].parent.mkdir(parents=True, exist_ok=True)
-    with matplotlib.rc_context(_RC):
+    with matplotlib.rc_context(_RC):  # type: ignore[arg-type]  # keys typed as Literal
         for path, fmt in zip(paths, FORMATS, strict=True):
             fd, tmp_name = tempfile.mkstemp(
                 dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"

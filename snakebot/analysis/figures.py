@@ -157,7 +157,7 @@ def gait_top_view(
 
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, alpha=0.25, zorder=0)
@@ -228,7 +228,7 @@ def contact_traces_figure(
         ax.text(0.02, 0.02, "no tracks", transform=ax.transAxes, fontsize="small")
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
-    ax.set_aspect("equal", adjustable="datalim")
+    ax.set_aspect("equal", adjustable="box")
     ax.set_xlabel("x (m)")
     ax.set_ylabel("y (m)")
     ax.grid(True, alpha=0.25)
@@ -304,11 +304,13 @@ def adaptation_figure(
     for k, (ax, panel) in enumerate(zip(axes, panels, strict=True)):
         handles: list[tuple[Patch, Line2D]] = []
         labels: list[str] = []
-        for i, (arm, runs) in enumerate(panel.arms.items()):
+        for i, (arm, arm_runs) in enumerate(panel.arms.items()):
+            runs = np.asarray(arm_runs, dtype=np.float64)
             color = _arm_color(arm, i)
             mean, low, high = curve_band(runs, level, method, gen)
-            ax.fill_between(panel.generations, low, high, color=color, alpha=0.2, lw=0)
-            (line,) = ax.plot(panel.generations, mean, color=color, lw=1.6)
+            gens = np.asarray(panel.generations)
+            ax.fill_between(gens, low, high, color=color, alpha=0.2, lw=0)
+            (line,) = ax.plot(gens, mean, color=color, lw=1.6)
             handles.append((Patch(color=color, alpha=0.2), line))
             labels.append(f"{arm} (n={runs.shape[0]})")
         if reference is not None:
@@ -320,18 +322,18 @@ def adaptation_figure(
         ax.grid(True, alpha=0.3)
         if k == 0:
             ax.set_ylabel("$F_d / F_h$")
-            ax.legend(handles, labels, fontsize="small", loc="lower right",
+            ax.legend(handles, labels, fontsize="small", loc="best",
                       title=f"mean, {level:.0%} CI", title_fontsize="x-small")
     return save_figure(fig, path_stem)
 
 
-def panel_from_runs(label: str, arms: Mapping[str, Sequence[Sequence[float]]]) -> Panel:
+def panel_from_runs(label: str, arms: Mapping[str, Sequence[ArrayLike]]) -> Panel:
     """A :class:`Panel` from each arm's per-run curves (lists of unequal length allowed).
 
     Runs are stacked with :func:`snakebot.analysis.stats.carry_forward` to the
     longest run of the panel; generations are numbered from 0.
     """
-    longest = max((len(c) for curves in arms.values() for c in curves), default=0)
+    longest = max((np.size(c) for curves in arms.values() for c in curves), default=0)
     if longest == 0:
         raise ValueError(f"panel {label!r}: no values")
     stacked = {a: carry_forward(c, longest) for a, c in arms.items()}

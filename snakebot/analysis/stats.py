@@ -11,7 +11,7 @@ infinities. :func:`mann_whitney` wants finite values only.
 from __future__ import annotations
 
 import math
-from collections.abc import Sequence
+from collections.abc import Iterable, Sequence
 from typing import Literal
 
 import numpy as np
@@ -112,7 +112,7 @@ def curve_band(
     return out[:, 0], out[:, 1], out[:, 2]
 
 
-def carry_forward(curves: Sequence[Sequence[float]], length: int | None = None) -> np.ndarray:
+def carry_forward(curves: Iterable[ArrayLike], length: int | None = None) -> np.ndarray:
     """Stack runs of unequal length into a ``(runs, length)`` array.
 
     A run that stopped early (target reached, or stagnation) keeps its best fitness,

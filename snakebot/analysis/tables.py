@@ -60,8 +60,8 @@ class RecoveryRow:
         cls,
         damage: int,
         segments: Sequence[int],
-        runs_g: Sequence[Sequence[float]] | ArrayLike,
-        runs_gstar: Sequence[Sequence[float]] | ArrayLike,
+        runs_g: Iterable[ArrayLike],
+        runs_gstar: Iterable[ArrayLike],
     ) -> RecoveryRow:
         """A row from each grammar's per-run Fd/Fh curves (one sequence per run).
 
@@ -69,8 +69,8 @@ class RecoveryRow:
         (:func:`~snakebot.analysis.stats.carry_forward`); the final value of a run is
         its last one, and the curve is the mean over runs per generation.
         """
-        g = carry_forward(list(runs_g))  # type: ignore[arg-type]
-        gs = carry_forward(list(runs_gstar))  # type: ignore[arg-type]
+        g = carry_forward(runs_g)
+        gs = carry_forward(runs_gstar)
         return cls(
             damage=int(damage),
             segments=tuple(int(s) for s in segments),

@@ -25,7 +25,7 @@ def run_key(k: int) -> str:
 
 def evolve_specs(config: ExperimentConfig) -> list[RunSpec]:
     return [RunSpec(key=run_key(k), ordinal=k, seed=config.seed, spawn_key=(EVOLVE_BRANCH, k))
-            for k in range(config.runs)]
+            for k in range(config.first_run, config.first_run + config.runs)]
 
 
 def run_evolve(config: ExperimentConfig, out: Path, executor: Executor, resume: bool = False,

@@ -73,8 +73,11 @@ def test_full_reaches_the_depth_everywhere_and_grow_stays_within(seed, depth):
     full = random_genotype(G, rng, limits, depth=depth, method=FULL)
     grow = random_genotype(G, rng, limits, depth=depth, method=GROW)
     for tree in (full.horizontal, full.vertical):
-        leaves = [a for n, a in zip(tree.preorder(), tree.statements_above(), strict=True)
-                  if n.tag == "STM" and not G.rules.is_recursive(n.alt, "vertical")]
+        leaves = [
+            a
+            for n, a in zip(tree.preorder(), tree.statements_above(), strict=True)
+            if n.tag == "STM" and not G.rules.is_recursive(n.alt, "vertical")
+        ]
         assert tree.depth == depth and set(leaves) == {depth - 1}
     assert grow.horizontal.depth <= depth and grow.vertical.depth <= depth
 
