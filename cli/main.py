@@ -39,6 +39,11 @@ def _register() -> None:
     main.add_command(adapt.adapt)
     main.add_command(report.report)
 
+    from cli.commands import learn_grammar, show_grammar
+
+    main.add_command(learn_grammar.learn_grammar)
+    main.add_command(show_grammar.show_grammar)
+
 
 _register()
 

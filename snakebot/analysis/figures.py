@@ -209,7 +209,7 @@ def contact_traces_figure(
     com = xy.mean(axis=1)
     points = xy[contacts]
     tracks = contact_tracks(traj, contacts, min_footprints)
-    xlim, ylim, size = _frame_limits(np.concatenate([xy.reshape(-1, 2)]), radius)
+    xlim, ylim, size = _frame_limits(xy.reshape(-1, 2), radius)
     fig = new_figure(*size)
     ax = fig.add_subplot()
     if points.size:

@@ -9,8 +9,10 @@ alternatives that still fit the budget (``None`` when all do):
   (every pending nonterminal reserves the fewest symbols it can still yield);
 * depth: an alternative is allowed only if its shallowest completion stays
   within the depth cap; in ``full`` mode, statements above the cap's level
-  choose only alternatives that lead to another statement (while the size
-  budget lets them).
+  choose only alternatives that lead to another statement, as long as the size
+  budget lets them and the grammar gives them a positive probability there
+  (``Grammar.mass``): under G* full growth never forces a rule the learned
+  table gives probability 0.
 
 Rules with a single alternative are applied without asking the grammar. The
 integer k of rule 8 is drawn uniformly by :func:`derive`.
@@ -50,6 +52,10 @@ class _Deriver:
         self.cap = cap
         self.full = method == FULL
 
+    def _mass(self, lhs: str, context: tuple[str, ...], subset: tuple[Alternative, ...]) -> float:
+        mass = getattr(self.grammar, "mass", None)
+        return 1.0 if mass is None else mass(lhs, context, self.expression, subset)
+
     def expand(self, lhs: str, above: int) -> Node:
         rules = self.rules
         expression = self.expression
@@ -68,14 +74,15 @@ class _Deriver:
             ]
             if not allowed:  # cannot happen for a consistent budget; stay safe
                 allowed = [min(alts, key=lambda a: rules.alt_min_size(a, expression))]
+            context = tuple(self.trace)
             if self.full and is_statement and here < self.cap:
-                deeper = [a for a in allowed if rules.is_recursive(a, expression)]
-                if deeper:
-                    allowed = deeper
+                deeper = tuple(a for a in allowed if rules.is_recursive(a, expression))
+                if deeper and self._mass(lhs, context, deeper) > 0:
+                    allowed = list(deeper)
             subset: tuple[Alternative, ...] | None = (
                 None if len(allowed) == len(alts) else tuple(allowed)
             )
-            alt = self.grammar.choose(lhs, tuple(self.trace), expression, self.rng, subset)
+            alt = self.grammar.choose(lhs, context, expression, self.rng, subset)
             self.slack -= rules.alt_min_size(alt, expression) - base
         self.trace.append(alt.rule_id)
         k: int | None = None

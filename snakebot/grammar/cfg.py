@@ -318,6 +318,17 @@ class Grammar(Protocol):
         size and depth budget; a probabilistic grammar renormalises over it."""
         ...
 
+    def mass(
+        self,
+        lhs: str,
+        context: tuple[str, ...],
+        expression: str,
+        subset: tuple[Alternative, ...],
+    ) -> float:
+        """Probability the grammar gives ``subset`` in this context (a preference
+        such as ``full`` growth is honoured only where it is positive)."""
+        ...
+
 
 class ContextFreeGrammar:
     """The grammar G: every alternative of a rule is equally likely, in any context."""
@@ -345,6 +356,15 @@ class ContextFreeGrammar:
         if len(alts) == 1:
             return alts[0]
         return alts[int(rng.integers(len(alts)))]
+
+    def mass(
+        self,
+        lhs: str,
+        context: tuple[str, ...],
+        expression: str,
+        subset: tuple[Alternative, ...],
+    ) -> float:
+        return len(subset) / len(self.rules.alternatives(lhs, expression))
 
     def __repr__(self) -> str:
         return f"ContextFreeGrammar({self.rules.source})"

@@ -1,0 +1,98 @@
+"""Rich tables of learned grammars (Fig. 7 layout), for the CLI."""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+
+from rich.console import Console
+from rich.table import Table
+
+from snakebot.grammar.learned import Comparison, Key, LearnedGrammar
+
+
+def console() -> Console:
+    """A console on stdout; 120 columns when stdout is not a terminal."""
+    c = Console()
+    return c if c.is_terminal else Console(width=120)
+
+
+def context_text(context: Sequence[str]) -> str:
+    return " ".join(context) if context else "(none)"
+
+
+def _arv_text(value: float) -> str:
+    return str(int(value)) if float(value).is_integer() else f"{value:.3f}"
+
+
+def describe(grammar: LearnedGrammar) -> str:
+    source = f" from {grammar.source}" if grammar.source else ""
+    return (
+        f"G*{source}: context depth {grammar.context_depth}, reward {grammar.reward}, "
+        f"smoothing {grammar.smoothing:g}, {len(grammar.programs)} programs, "
+        f"{len(grammar.keys())} contexts"
+    )
+
+
+def grammar_table(
+    grammar: LearnedGrammar,
+    keys: Sequence[Key] | None = None,
+    distances: dict[Key, float] | None = None,
+    title: str | None = None,
+) -> Table:
+    """The probability distribution table: expression, context, LHS, RHS, ARV, PD."""
+    table = Table(title=title, show_lines=False)
+    for name, justify in [
+        ("Expression", "left"), ("Context", "left"), ("LHS", "left"), ("Rule", "left"),
+        ("RHS", "left"), ("ARV", "right"), ("PD", "right"),
+    ]:  # fmt: skip
+        table.add_column(name, justify=justify)  # type: ignore[arg-type]
+    if distances is not None:
+        table.add_column("TV", justify="right")
+    wanted = list(keys) if keys is not None else grammar.keys()
+    by_key: dict[Key, list] = {}
+    for entry in grammar.entries():
+        by_key.setdefault((entry.expression, entry.context, entry.lhs), []).append(entry)
+    for key in wanted:
+        rows = by_key.get(key, [])
+        for i, e in enumerate(rows):
+            cells = [
+                e.expression if i == 0 else "",
+                context_text(e.context) if i == 0 else "",
+                e.lhs if i == 0 else "",
+                e.rule_id,
+                " ".join(e.rhs),
+                _arv_text(e.arv),
+                f"{e.pd:.2f}",
+            ]
+            if distances is not None:
+                cells.append(f"{distances[key]:.2f}" if i == 0 else "")
+            table.add_row(*cells, end_section=i == len(rows) - 1)
+    return table
+
+
+def comparison_table(
+    first: LearnedGrammar, rows: Sequence[Comparison], names: tuple[str, str], title: str
+) -> Table:
+    table = Table(title=title)
+    for name in ("Expression", "Context", "LHS", "Rule", "RHS", names[0], names[1], "Δ", "TV"):
+        table.add_column(name, justify="right" if name in (*names, "Δ", "TV") else "left")
+    marks = {"context": "", "context_free": " (cf)", "uniform": " (u)"}
+    for row in rows:
+        expression, context, lhs = row.key
+        alts = first.rules.alternatives(lhs, expression)
+        for i, alt in enumerate(alts):
+            p = row.first.get(alt.rule_id, 0.0)
+            q = row.second.get(alt.rule_id, 0.0)
+            table.add_row(
+                expression if i == 0 else "",
+                context_text(context) if i == 0 else "",
+                lhs if i == 0 else "",
+                alt.rule_id,
+                " ".join(alt.rhs),
+                f"{p:.2f}{marks[row.first_level] if i == 0 else ''}",
+                f"{q:.2f}{marks[row.second_level] if i == 0 else ''}",
+                f"{q - p:+.2f}",
+                f"{row.distance:.2f}" if i == 0 else "",
+                end_section=i == len(alts) - 1,
+            )
+    return table

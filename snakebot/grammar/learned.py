@@ -1,0 +1,632 @@
+"""The learned probabilistic context-sensitive grammar G* (paper Section 3.2, Fig. 7).
+
+Each best-of-run program is read as its leftmost derivation. Every application
+of a rule with alternatives (2 STM, 4 OP1, 6 OP2, 7 VAR, 9 CONST_PI) adds a
+reward to the entry (expression, context, LHS, RHS) of the probability
+distribution table, where the context is the K rule ids applied just before it
+(padded with ``^`` at the start of a derivation). The reward is 1 (``count``) or
+the program's fitness (``fitness``). A context's probability distribution is
+
+    PD(rhs) = (ARV(rhs) + A) / sum over the LHS's alternatives of (ARV + A)
+
+with the pseudo-count A (``smoothing``, 0 in the paper). ``choose`` (the
+paper's GetProduction) draws in proportion to PD. A context that no program
+reached falls back to the context-free learned distribution (all contexts of
+that LHS added up), then to uniform; every fallback is counted in
+:attr:`LearnedGrammar.fallbacks`. Rule 8's constant stays uniform.
+"""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+import math
+from collections.abc import Iterable, Mapping, Sequence
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from snakebot.errors import ConfigError, SnakegpError, StoreError
+from snakebot.gp.genotype import Genotype, genotype_from_sexprs, load_genotype
+from snakebot.grammar.cfg import EXPRESSIONS, Alternative, RuleSet, default_rules, rule_sort_key
+
+FORMAT = "snakegp-learned-grammar"
+VERSION = 1
+START = "^"  #: pads the context at the start of a derivation
+REWARDS = ("count", "fitness")
+MAX_CONTEXT_DEPTH = 8
+FALLBACKS = ("unseen_context", "zero_mass", "uniform")
+
+Key = tuple[str, tuple[str, ...], str]  # (expression, context, lhs)
+
+
+@dataclass(frozen=True)
+class SourceProgram:
+    """A best-of-run program the grammar is learned from."""
+
+    genotype: Genotype
+    fitness: float
+    run: int | None = None
+    file: str | None = None
+
+
+@dataclass(frozen=True)
+class Entry:
+    """One row of the probability distribution table (Fig. 7)."""
+
+    expression: str
+    context: tuple[str, ...]
+    lhs: str
+    rule_id: str
+    rhs: tuple[str, ...]
+    arv: float
+    pd: float
+
+
+def context_key(context: Sequence[str], depth: int) -> tuple[str, ...]:
+    """The last ``depth`` rule ids of ``context``, padded with ``^`` at the front."""
+    if depth == 0:
+        return ()
+    tail = tuple(context[-depth:])
+    if len(tail) < depth:
+        tail = (START,) * (depth - len(tail)) + tail
+    return tail
+
+
+def _context_sort(context: tuple[str, ...]) -> tuple[tuple[int, ...], ...]:
+    return tuple((0,) if c == START else (1, *rule_sort_key(c)) for c in context)
+
+
+def check_options(context_depth: Any, reward: Any, smoothing: Any) -> None:
+    """Raise :class:`ConfigError` for a bad context depth, reward or smoothing."""
+    if (
+        isinstance(context_depth, bool)
+        or not isinstance(context_depth, int)
+        or not 0 <= context_depth <= MAX_CONTEXT_DEPTH
+    ):
+        raise ConfigError(
+            f"context depth must be an integer in 0..{MAX_CONTEXT_DEPTH}, got {context_depth!r}"
+        )
+    if reward not in REWARDS:
+        raise ConfigError(f"reward must be one of {', '.join(REWARDS)}, got {reward!r}")
+    if (
+        isinstance(smoothing, bool)
+        or not isinstance(smoothing, int | float)
+        or not math.isfinite(smoothing)
+        or smoothing < 0
+    ):
+        raise ConfigError(f"smoothing must be a number >= 0, got {smoothing!r}")
+
+
+class LearnedGrammar:
+    """G*: choice in proportion to the probabilities learned for each context."""
+
+    name = "G*"
+
+    def __init__(
+        self,
+        arv: Mapping[Key, Mapping[str, float]],
+        *,
+        context_depth: int = 1,
+        reward: str = "count",
+        smoothing: float = 0.0,
+        rules: RuleSet | None = None,
+        source: str | None = None,
+        programs: Sequence[SourceProgram] = (),
+    ) -> None:
+        check_options(context_depth, reward, smoothing)
+        self.rules = rules if rules is not None else default_rules()
+        self.context_depth = context_depth
+        self.reward = reward
+        self.smoothing = float(smoothing)
+        self.source = source
+        self.programs = tuple(programs)
+        self._arv: dict[Key, dict[str, float]] = {}
+        totals: dict[tuple[str, str], dict[str, float]] = {}
+        for (expression, context, lhs), values in arv.items():
+            if expression not in EXPRESSIONS:
+                raise ConfigError(f"unknown expression {expression!r} in the grammar table")
+            if not self.rules.is_nonterminal(lhs):
+                raise ConfigError(f"unknown nonterminal {lhs!r} in the grammar table")
+            if len(context) != context_depth:
+                raise ConfigError(
+                    f"context {list(context)} has {len(context)} rule ids, expected {context_depth}"
+                )
+            alts = self.rules.alternatives(lhs, expression)
+            known = {a.rule_id for a in alts}
+            for rule_id, value in values.items():
+                if rule_id not in known:
+                    raise ConfigError(
+                        f"rule {rule_id!r} is not an alternative of {lhs} in the {expression} "
+                        "grammar"
+                    )
+                if not (math.isfinite(value) and value >= 0):
+                    raise ConfigError(f"reward values must be finite and >= 0, got {value!r}")
+            row = {a.rule_id: float(values.get(a.rule_id, 0.0)) for a in alts}
+            self._arv[(expression, tuple(context), lhs)] = row
+            total = totals.setdefault((expression, lhs), {a.rule_id: 0.0 for a in alts})
+            for rule_id, value in row.items():
+                total[rule_id] += value
+        self._weights = {key: self._smoothed(row) for key, row in self._arv.items()}
+        self._context_free = {key: self._smoothed(row) for key, row in totals.items()}
+        self.fallbacks: dict[str, int] = dict.fromkeys(FALLBACKS, 0)
+        self.choices = 0
+
+    def _smoothed(self, row: Mapping[str, float]) -> dict[str, float]:
+        return {rule_id: value + self.smoothing for rule_id, value in row.items()}
+
+    # -- learning ------------------------------------------------------------------
+
+    @classmethod
+    def learn(
+        cls,
+        programs: Iterable[SourceProgram | tuple[Genotype, float]],
+        *,
+        context_depth: int = 1,
+        reward: str = "count",
+        smoothing: float = 0.0,
+        rules: RuleSet | None = None,
+        source: str | None = None,
+    ) -> LearnedGrammar:
+        """Learn the table from best-of-run programs, ``(genotype, fitness)`` pairs."""
+        check_options(context_depth, reward, smoothing)
+        rules = rules if rules is not None else default_rules()
+        sources = [
+            p if isinstance(p, SourceProgram) else SourceProgram(p[0], float(p[1]))
+            for p in programs
+        ]
+        if not sources:
+            raise ConfigError("no programs to learn the grammar from")
+        arv: dict[Key, dict[str, float]] = {}
+        for index, program in enumerate(sources):
+            fitness = program.fitness
+            if reward == "fitness" and not (math.isfinite(fitness) and fitness >= 0):
+                raise ConfigError(
+                    f"program {index} has fitness {fitness!r}; the fitness reward needs "
+                    "finite fitness values >= 0"
+                )
+            value = 1.0 if reward == "count" else float(fitness)
+            for expression in EXPRESSIONS:
+                choice = set(rules.choice_lhs(expression))
+                derivation = program.genotype.derivation(expression)
+                for i, rule_id in enumerate(derivation):
+                    lhs = rules.rule(rule_id).lhs
+                    if lhs not in choice:
+                        continue
+                    key = (expression, context_key(derivation[:i], context_depth), lhs)
+                    row = arv.setdefault(key, {})
+                    row[rule_id] = row.get(rule_id, 0.0) + value
+        return cls(
+            arv,
+            context_depth=context_depth,
+            reward=reward,
+            smoothing=smoothing,
+            rules=rules,
+            source=source,
+            programs=sources,
+        )
+
+    @classmethod
+    def learn_from_experiment(
+        cls,
+        directory: str | Path,
+        *,
+        context_depth: int = 1,
+        reward: str = "count",
+        smoothing: float = 0.0,
+        rules: RuleSet | None = None,
+    ) -> LearnedGrammar:
+        """Learn from the best-of-run programs listed in ``DIR/summary.json``."""
+        check_options(context_depth, reward, smoothing)
+        programs = read_experiment_programs(directory, rules)
+        return cls.learn(
+            programs,
+            context_depth=context_depth,
+            reward=reward,
+            smoothing=smoothing,
+            rules=rules,
+            source=str(directory),
+        )
+
+    # -- the table -----------------------------------------------------------------
+
+    def keys(self) -> list[Key]:
+        """The learned contexts, in table order (expression, context, LHS)."""
+        return sorted(self._arv, key=_table_order(self.rules))
+
+    def arv(self, expression: str, context: tuple[str, ...], lhs: str) -> dict[str, float] | None:
+        """Aggregated reward values of a learned context (``None`` if not learned)."""
+        row = self._arv.get((expression, tuple(context), lhs))
+        return dict(row) if row is not None else None
+
+    def distribution(
+        self, expression: str, context: tuple[str, ...], lhs: str
+    ) -> dict[str, float] | None:
+        """PD of a learned context keyed by rule id (``None`` if not learned, or all zero)."""
+        return _normalised(self._weights.get((expression, tuple(context), lhs)))
+
+    def context_free_distribution(self, expression: str, lhs: str) -> dict[str, float] | None:
+        """PD of ``lhs`` with all contexts added up (the first fallback)."""
+        return _normalised(self._context_free.get((expression, lhs)))
+
+    def effective_distribution(
+        self, expression: str, context: Sequence[str], lhs: str
+    ) -> tuple[dict[str, float], str]:
+        """The distribution :meth:`choose` uses for a derivation prefix (no restriction),
+        and which level it comes from: ``"context"``, ``"context_free"`` or ``"uniform"``."""
+        found = self.distribution(expression, context_key(context, self.context_depth), lhs)
+        if found is not None:
+            return found, "context"
+        found = self.context_free_distribution(expression, lhs)
+        if found is not None:
+            return found, "context_free"
+        alts = self.rules.alternatives(lhs, expression)
+        return {a.rule_id: 1.0 / len(alts) for a in alts}, "uniform"
+
+    def entries(self) -> list[Entry]:
+        """Every alternative of every learned context, zeros included, in table order."""
+        out: list[Entry] = []
+        for key in self.keys():
+            expression, context, lhs = key
+            row = self._arv[key]
+            pd = _normalised(self._weights[key]) or dict.fromkeys(row, 0.0)
+            for alt in self.rules.alternatives(lhs, expression):
+                out.append(
+                    Entry(
+                        expression, context, lhs, alt.rule_id, alt.rhs, row[alt.rule_id],
+                        pd[alt.rule_id],
+                    )
+                )  # fmt: skip
+        return out
+
+    # -- choosing ------------------------------------------------------------------
+
+    def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
+        return self.rules.alternatives(lhs, expression)
+
+    def choose(
+        self,
+        lhs: str,
+        context: tuple[str, ...],
+        expression: str,
+        rng: np.random.Generator,
+        allowed: tuple[Alternative, ...] | None = None,
+    ) -> Alternative:
+        """GetProduction: an alternative of ``lhs`` drawn in proportion to its PD in
+        the context (the last K rule ids of ``context``), renormalised over ``allowed``.
+
+        Fallbacks, each counted in :attr:`fallbacks`: a context never learned
+        (``unseen_context``) or whose allowed alternatives all have probability 0
+        (``zero_mass``) uses the context-free learned distribution; if that too
+        gives the allowed alternatives no mass, the choice is uniform over them
+        (``uniform``).
+        """
+        alts = allowed if allowed is not None else self.rules.alternatives(lhs, expression)
+        if not alts:
+            raise ValueError(f"no alternative of {lhs} to choose from")
+        if len(alts) == 1:
+            return alts[0]
+        self.choices += 1
+        weights = self._weights.get((expression, context_key(context, self.context_depth), lhs))
+        if weights is None:
+            self.fallbacks["unseen_context"] += 1
+        else:
+            picked = _pick(weights, alts, rng)
+            if picked is not None:
+                return picked
+            self.fallbacks["zero_mass"] += 1
+        if self.context_depth > 0 or weights is None:
+            picked = _pick(self._context_free.get((expression, lhs)), alts, rng)
+            if picked is not None:
+                return picked
+        self.fallbacks["uniform"] += 1
+        return alts[int(rng.integers(len(alts)))]
+
+    def mass(
+        self,
+        lhs: str,
+        context: tuple[str, ...],
+        expression: str,
+        subset: tuple[Alternative, ...],
+    ) -> float:
+        """Probability of ``subset`` in the distribution :meth:`choose` would use first
+        (the context's, else the context-free one, else uniform)."""
+        distribution, _level = self.effective_distribution(expression, context, lhs)
+        return math.fsum(distribution.get(a.rule_id, 0.0) for a in subset)
+
+    def get_production(
+        self, context: tuple[str, ...], lhs: str, expression: str, rng: np.random.Generator
+    ) -> tuple[str, ...]:
+        """The paper's GetProduction(C, LHS) -> RHS."""
+        return self.choose(lhs, context, expression, rng).rhs
+
+    def most_biased(self, n: int | None = None) -> list[tuple[Key, float]]:
+        """Learned contexts by decreasing total variation distance of their PD from
+        uniform (ties in table order); the first ``n`` of them."""
+        ranked = []
+        for key in self.keys():
+            pd = self.distribution(*key)
+            ranked.append((key, distance_from_uniform(pd) if pd is not None else 0.0))
+        ranked.sort(key=lambda item: -item[1])  # stable: ties keep table order
+        return ranked if n is None else ranked[:n]
+
+    def reset_counters(self) -> None:
+        self.fallbacks = dict.fromkeys(FALLBACKS, 0)
+        self.choices = 0
+
+    # -- files ---------------------------------------------------------------------
+
+    def to_dict(self) -> dict[str, Any]:
+        return {
+            "format": FORMAT,
+            "version": VERSION,
+            "context_depth": self.context_depth,
+            "reward": self.reward,
+            "smoothing": self.smoothing,
+            "start_marker": START,
+            "source": self.source,
+            "programs": [
+                {
+                    "run": p.run,
+                    "file": p.file,
+                    "fitness": p.fitness,
+                    "horizontal": p.genotype.horizontal_sexpr(),
+                    "vertical": p.genotype.vertical_sexpr(),
+                }
+                for p in self.programs
+            ],
+            "entries": [
+                {
+                    "expression": e.expression,
+                    "context": list(e.context),
+                    "lhs": e.lhs,
+                    "rule": e.rule_id,
+                    "rhs": " ".join(e.rhs),
+                    "arv": _number(e.arv),
+                    "pd": round(e.pd, 6),
+                }
+                for e in self.entries()
+            ],
+        }
+
+    def to_json(self) -> str:
+        return json.dumps(self.to_dict(), indent=1, sort_keys=True) + "\n"
+
+    def to_csv(self) -> str:
+        buffer = io.StringIO()
+        writer = csv.writer(buffer, lineterminator="\n")
+        writer.writerow(["expression", "context", "lhs", "rule", "rhs", "arv", "pd"])
+        for e in self.entries():
+            writer.writerow(
+                [e.expression, " ".join(e.context), e.lhs, e.rule_id, " ".join(e.rhs),
+                 _number(e.arv), f"{e.pd:.6f}"]
+            )  # fmt: skip
+        return buffer.getvalue()
+
+    def save(self, json_path: str | Path, csv_path: str | Path | None = None) -> None:
+        """Write grammar.json (loadable) and, unless ``csv_path`` is None, the CSV table."""
+        outputs = [(Path(json_path), self.to_json())]
+        if csv_path is not None:
+            outputs.append((Path(csv_path), self.to_csv()))
+        for path, text in outputs:
+            try:
+                path.parent.mkdir(parents=True, exist_ok=True)
+                path.write_text(text, encoding="utf-8")
+            except OSError as exc:
+                raise ConfigError(f"{path}: cannot write ({exc.strerror})") from None
+
+    @classmethod
+    def from_dict(
+        cls, data: Any, rules: RuleSet | None = None, label: str = "grammar"
+    ) -> LearnedGrammar:
+        if not isinstance(data, dict) or data.get("format") != FORMAT:
+            raise ConfigError(f'{label}: not a learned grammar (no "format": "{FORMAT}")')
+        if data.get("version") != VERSION:
+            raise ConfigError(
+                f"{label}: learned grammar version {data.get('version')!r} is not supported "
+                f"(expected {VERSION})"
+            )
+        try:
+            depth, reward, smoothing = data["context_depth"], data["reward"], data["smoothing"]
+            entries = data["entries"]
+            raw_programs = data.get("programs", [])
+        except KeyError as exc:
+            raise ConfigError(f"{label}: missing key {exc.args[0]!r}") from None
+        try:
+            check_options(depth, reward, smoothing)
+        except ConfigError as exc:
+            raise ConfigError(f"{label}: {exc}") from None
+        rules = rules if rules is not None else default_rules()
+        arv: dict[Key, dict[str, float]] = {}
+        try:
+            for e in entries:
+                key = (e["expression"], tuple(e["context"]), e["lhs"])
+                value = e["arv"]
+                if isinstance(value, bool) or not isinstance(value, int | float):
+                    raise ConfigError(f"arv must be a number, got {value!r}")
+                arv.setdefault(key, {})[e["rule"]] = float(value)
+            programs = [
+                SourceProgram(
+                    genotype_from_sexprs(p["horizontal"], p["vertical"], rules),
+                    float(p["fitness"]),
+                    p.get("run"),
+                    p.get("file"),
+                )
+                for p in raw_programs
+            ]
+            return cls(
+                arv,
+                context_depth=depth,
+                reward=reward,
+                smoothing=smoothing,
+                rules=rules,
+                source=data.get("source"),
+                programs=programs,
+            )
+        except (KeyError, TypeError) as exc:
+            raise ConfigError(f"{label}: malformed entry ({exc})") from None
+        except SnakegpError as exc:
+            raise ConfigError(f"{label}: {exc}") from None
+
+    @classmethod
+    def load(cls, path: str | Path, rules: RuleSet | None = None) -> LearnedGrammar:
+        """Read a grammar.json written by :meth:`save`."""
+        path = Path(path)
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise ConfigError(f"{path}: no such learned grammar file") from None
+        except (OSError, UnicodeDecodeError) as exc:
+            raise ConfigError(f"{path}: cannot read ({exc})") from None
+        try:
+            data = json.loads(text)
+        except json.JSONDecodeError as exc:
+            raise ConfigError(
+                f"{path}: not JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+            ) from None
+        return cls.from_dict(data, rules, label=str(path))
+
+    def __repr__(self) -> str:
+        return (
+            f"LearnedGrammar(context_depth={self.context_depth}, reward={self.reward!r}, "
+            f"smoothing={self.smoothing}, contexts={len(self._arv)})"
+        )
+
+
+def _normalised(weights: Mapping[str, float] | None) -> dict[str, float] | None:
+    if weights is None:
+        return None
+    total = sum(weights.values())
+    if total <= 0:
+        return None
+    return {rule_id: w / total for rule_id, w in weights.items()}
+
+
+def _pick(
+    weights: Mapping[str, float] | None, alts: Sequence[Alternative], rng: np.random.Generator
+) -> Alternative | None:
+    """Draw from ``alts`` in proportion to ``weights`` (``None`` if they have no mass)."""
+    if weights is None:
+        return None
+    w = [weights.get(a.rule_id, 0.0) for a in alts]
+    total = math.fsum(w)
+    if total <= 0:
+        return None
+    u = rng.random() * total
+    last = None
+    cumulative = 0.0
+    for alt, weight in zip(alts, w, strict=True):
+        if weight <= 0:
+            continue
+        cumulative += weight
+        last = alt
+        if u < cumulative:
+            return alt
+    return last
+
+
+def _number(value: float) -> int | float:
+    return int(value) if float(value).is_integer() and abs(value) < 2**53 else value
+
+
+def read_experiment_programs(
+    directory: str | Path, rules: RuleSet | None = None
+) -> list[SourceProgram]:
+    """The best-of-run programs of an evolve experiment directory (its summary.json)."""
+    directory = Path(directory)
+    if not directory.exists():
+        raise StoreError(f"{directory}: no such experiment directory")
+    if not directory.is_dir():
+        raise StoreError(f"{directory}: not a directory")
+    summary_path = directory / "summary.json"
+    if not summary_path.is_file():
+        raise StoreError(f"{directory}: no summary.json (is it an evolve experiment directory?)")
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
+        raise StoreError(f"{summary_path}: cannot read it as JSON ({exc})") from None
+    runs = summary.get("runs") if isinstance(summary, dict) else None
+    if not isinstance(runs, list) or not runs:
+        raise StoreError(f'{summary_path}: no "runs" list of best-of-run programs')
+    programs: list[SourceProgram] = []
+    for index, run in enumerate(runs):
+        if not isinstance(run, dict):
+            raise StoreError(f"{summary_path}: runs[{index}] is not an object")
+        fitness = run.get("best_fitness")
+        if isinstance(fitness, bool) or not isinstance(fitness, int | float):
+            raise StoreError(f"{summary_path}: runs[{index}] has no numeric best_fitness")
+        relative = run.get("best_xml") or run.get("best_sexp")
+        if not isinstance(relative, str):
+            raise StoreError(f"{summary_path}: runs[{index}] names no best_xml or best_sexp file")
+        genotype = load_genotype(directory / relative, rules)
+        run_id = run.get("run", index)
+        programs.append(
+            SourceProgram(
+                genotype, float(fitness), run_id if isinstance(run_id, int) else index, relative
+            )
+        )
+    return programs
+
+
+def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, Path]:
+    """Where learn-grammar writes: DIR/grammar.{json,csv}, or FILE.json and FILE.csv."""
+    if out is None:
+        base = Path(directory) / "grammar"
+    else:
+        base = Path(out)
+        if base.suffix.lower() in (".json", ".csv"):
+            base = base.with_suffix("")
+    return base.with_name(base.name + ".json"), base.with_name(base.name + ".csv")
+
+
+def total_variation(p: Mapping[str, float], q: Mapping[str, float]) -> float:
+    """Total variation distance 1/2 sum |p - q| over the union of the keys."""
+    keys = set(p) | set(q)
+    return 0.5 * math.fsum(abs(p.get(k, 0.0) - q.get(k, 0.0)) for k in keys)
+
+
+def distance_from_uniform(distribution: Mapping[str, float]) -> float:
+    n = len(distribution)
+    return total_variation(distribution, dict.fromkeys(distribution, 1.0 / n)) if n else 0.0
+
+
+@dataclass(frozen=True)
+class Comparison:
+    """One context of two grammars: both distributions and their distance."""
+
+    key: Key
+    first: dict[str, float]
+    second: dict[str, float]
+    first_level: str  # "context", "context_free" or "uniform" (where the PD comes from)
+    second_level: str
+    distance: float  # total variation distance between the two
+
+
+def compare(first: LearnedGrammar, second: LearnedGrammar) -> list[Comparison]:
+    """Every context learned by either grammar, by decreasing distance between them.
+
+    A context one grammar did not learn is compared through that grammar's
+    fallback (its context-free learned distribution, else uniform).
+    """
+    if first.context_depth != second.context_depth:
+        raise ConfigError(
+            f"cannot compare grammars of context depth {first.context_depth} and "
+            f"{second.context_depth}"
+        )
+    keys = sorted(set(first.keys()) | set(second.keys()), key=_table_order(first.rules))
+    rows = []
+    for key in keys:
+        expression, context, lhs = key
+        p, level_p = first.effective_distribution(expression, context, lhs)
+        q, level_q = second.effective_distribution(expression, context, lhs)
+        rows.append(Comparison(key, p, q, level_p, level_q, total_variation(p, q)))
+    rows.sort(key=lambda c: -c.distance)
+    return rows
+
+
+def _table_order(rules: RuleSet) -> Any:
+    order = {lhs: i for i, lhs in enumerate(rules.nonterminals)}
+    return lambda k: (EXPRESSIONS.index(k[0]), _context_sort(k[1]), order[k[2]])

@@ -1,0 +1,134 @@
+"""`snakegp adapt` end to end on experiments/smoke.yaml, from a smoke evolve experiment."""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+
+import numpy as np
+import pytest
+from conftest import SMOKE, invoke
+
+from snakebot.adaptation import evenly_damaged
+from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
+from snakebot.gp import Genotype, evaluate, load_genotype
+from snakebot.physics import record
+
+
+@pytest.fixture(scope="session")
+def smoke_adapt(smoke_evolve, tmp_path_factory):
+    learned = invoke("learn-grammar", "--from", smoke_evolve)
+    assert learned.exit_code == 0, learned.output
+    out = tmp_path_factory.mktemp("adapt") / "smoke"
+    result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out,
+                    "--workers", "2", "--quiet")
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_even_damage_rule():
+    physics = PhysicsConfig()
+    assert evenly_damaged(1, physics) == (7,)
+    assert evenly_damaged(2, physics) == (3, 10)
+    assert evenly_damaged(4, physics) == (1, 5, 8, 12)
+    assert evenly_damaged(8, physics) == (0, 2, 4, 6, 7, 9, 11, 13)
+    for n in range(1, 15):
+        chosen = evenly_damaged(n, physics)
+        assert len(set(chosen)) == n and all(0 <= s <= 13 for s in chosen)
+
+
+def test_outputs(smoke_adapt):
+    out = smoke_adapt
+    for name in ["summary.json", "recovery.csv", "recovery.md", "figures/adaptation.png",
+                 "figures/adaptation.svg", "grammar.json", "manifest.json", "config.yaml"]:
+        assert (out / name).is_file(), name
+    summary = json.loads((out / "summary.json").read_text())
+    (level,) = summary["levels"]
+    assert level["damage"] == 2 and level["segments"] == [3, 10]
+    assert set(level["arms"]) == {"G", "G*"}
+    assert 0 <= level["p_value"] <= 1
+    assert summary["fh"] > 0
+    for arm in level["arms"].values():
+        assert arm["runs"] == 2
+        low, high = arm["final_fd_fh_ci95"]
+        assert low <= arm["final_fd_fh_mean"] <= high
+    markdown = (out / "recovery.md").read_text()
+    assert "94%" in markdown or "0.94" in markdown
+
+
+def rows(directory, query, *args):
+    db = sqlite3.connect(directory / "store.sqlite")
+    try:
+        return db.execute(query, args).fetchall()
+    finally:
+        db.close()
+
+
+def test_initial_population_holds_healthy_bests_unchanged(smoke_evolve, smoke_adapt):
+    healthy = json.loads((smoke_evolve / "summary.json").read_text())
+    bests = [load_genotype(smoke_evolve / r["best_xml"]) for r in healthy["runs"]]
+    for key in ["d2-G-run-00", "d2-Gstar-run-01"]:
+        gen0 = rows(smoke_adapt, "SELECT idx, origin, genotype_xml FROM individuals WHERE "
+                                 "run_key = ? AND generation = 0 ORDER BY idx", key)
+        seeded = [Genotype.from_xml(xml) for idx, origin, xml in gen0 if origin == "seed"]
+        assert seeded == bests
+        assert [origin for _, origin, _ in gen0[: len(bests)]] == ["seed"] * len(bests)
+
+
+def test_both_arms_see_the_same_seeds(smoke_adapt):
+    specs = dict(rows(smoke_adapt, "SELECT run_key, spec FROM runs"))
+    for k in range(2):
+        g = json.loads(specs[f"d2-G-run-{k:02d}"])
+        gstar = json.loads(specs[f"d2-Gstar-run-{k:02d}"])
+        assert g["spawn_key"] == gstar["spawn_key"] and g["seed"] == gstar["seed"]
+        assert g["grammar"] == "G" and gstar["grammar"] == "G*"
+        states = [rows(smoke_adapt, "SELECT rng_state FROM generations WHERE run_key = ? "
+                                    "ORDER BY generation", key)
+                  for key in (f"d2-G-run-{k:02d}", f"d2-Gstar-run-{k:02d}")]
+        assert states[0] == states[1]
+    assert json.loads(specs["d2-G-run-00"])["spawn_key"] != json.loads(
+        specs["d2-G-run-01"])["spawn_key"]
+
+
+def test_damaged_joints_never_move_under_their_own_actuators(smoke_adapt):
+    config = load_config(ExperimentConfig, smoke_adapt / "config.yaml")
+    physics = config.physics
+    genotype = load_genotype(smoke_adapt / "best" / "d2-Gstar-run-00.xml")
+    pitch, yaw = evaluate(genotype, physics.control_steps, physics.joints, physics.angle_limit)
+    # Keep only the commands to the damaged joints: the body must not move at all.
+    keep = np.zeros(physics.joints, bool)
+    keep[[3, 10]] = True
+    pitch = np.ascontiguousarray(np.where(keep, pitch, 0.0))
+    yaw = np.ascontiguousarray(np.where(keep, yaw, 0.0))
+    rec = record(pitch, yaw, physics, damaged=(3, 10))
+    assert np.max(np.abs(rec.joint_angles[:, [3, 10], :])) < 0.02
+    assert rec.result.displacement_m < 0.01
+    recording = np.load(smoke_adapt / "best" / "d2-Gstar-run-00.npz")
+    assert list(recording["damaged"]) == [3, 10]
+
+
+def test_report_on_adapt_directory(smoke_adapt):
+    before = json.loads((smoke_adapt / "summary.json").read_text())
+    result = invoke("report", smoke_adapt)
+    assert result.exit_code == 0, result.output
+    assert json.loads((smoke_adapt / "summary.json").read_text()) == before
+    assert "Recovery" in result.output
+
+
+def test_bad_input(smoke_evolve, tmp_path):
+    cases = [
+        (["--damaged", "15"], "cannot damage 15"),
+        (["--damaged", "2,x"], "integer"),
+        (["--damaged", "1,2", "--segments", "3,7"], "--segments"),
+        (["--segments", "3,14"], "out of range"),
+    ]
+    for extra, message in cases:
+        result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--out",
+                        tmp_path / "x", "--quiet", *extra)
+        assert result.exit_code == 2, extra
+        assert message in result.output, (extra, result.output)
+        assert not (tmp_path / "x").exists()
+    result = invoke("adapt", "--from", tmp_path / "nothing", "--config", SMOKE, "--out",
+                    tmp_path / "y", "--quiet")
+    assert result.exit_code == 2 and "learn-grammar" in result.output
+    assert not (tmp_path / "y").exists()
