@@ -38,8 +38,15 @@ def python_loop(physics: PhysicsConfig, trials: int) -> list[dict]:
             result = simulate(pitch, yaw, physics)
             steps += result.physics_steps
         seconds = time.perf_counter() - start
-        rows.append({"gait": name, "trials": trials, "trials_per_s": trials / seconds,
-                     "us_per_physics_step": 1e6 * seconds / steps, "fitness": result.fitness})
+        rows.append(
+            {
+                "gait": name,
+                "trials": trials,
+                "trials_per_s": trials / seconds,
+                "us_per_physics_step": 1e6 * seconds / steps,
+                "fitness": result.fitness,
+            }
+        )
     return rows
 
 
@@ -48,10 +55,17 @@ def cpp_loop(physics: PhysicsConfig, trials: int) -> list[dict]:
     if not binary.exists():
         return []
     out = subprocess.run(
-        [str(binary), f"solver={physics.solver}", f"substeps={physics.substeps}",
-         f"iterations={physics.iterations}", f"trials={trials}",
-         f"rolling_friction={physics.rolling_friction}"],
-        check=True, capture_output=True, text=True,
+        [
+            str(binary),
+            f"solver={physics.solver}",
+            f"substeps={physics.substeps}",
+            f"iterations={physics.iterations}",
+            f"trials={trials}",
+            f"rolling_friction={physics.rolling_friction}",
+        ],
+        check=True,
+        capture_output=True,
+        text=True,
     ).stdout
     return [json.loads(line) for line in out.splitlines() if line.strip()]
 
@@ -62,9 +76,15 @@ def main() -> None:
     parser.add_argument("--json", action="store_true")
     args = parser.parse_args()
     physics = PhysicsConfig()
-    report = {"physics": {"solver": physics.solver, "substeps": physics.substeps,
-                          "iterations": physics.iterations},
-              "python": python_loop(physics, args.trials), "cpp": cpp_loop(physics, args.trials)}
+    report = {
+        "physics": {
+            "solver": physics.solver,
+            "substeps": physics.substeps,
+            "iterations": physics.iterations,
+        },
+        "python": python_loop(physics, args.trials),
+        "cpp": cpp_loop(physics, args.trials),
+    }
     if args.json:
         print(json.dumps(report, indent=2))
         return
@@ -72,8 +92,10 @@ def main() -> None:
     print(f"{'gait':22} {'loop':7} {'trials/s':>9} {'us/step':>9} {'fitness':>9}")
     for loop in ("python", "cpp"):
         for row in report[loop]:
-            print(f"{row['gait']:22} {loop:7} {row['trials_per_s']:9.2f} "
-                  f"{row['us_per_physics_step']:9.1f} {row['fitness']:9.3f}")
+            print(
+                f"{row['gait']:22} {loop:7} {row['trials_per_s']:9.2f} "
+                f"{row['us_per_physics_step']:9.1f} {row['fitness']:9.3f}"
+            )
 
 
 if __name__ == "__main__":

@@ -25,14 +25,13 @@ from snakebot.config import PhysicsConfig
 from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables, simulate
 
 REFERENCE = {"solver": "step", "substeps": 20, "iterations": 20}
-CANDIDATES = (
-    [{"solver": "step", "substeps": s, "iterations": 20} for s in (1, 2, 4, 5, 6, 8, 10)]
-    + [
-        {"solver": "quickstep", "substeps": s, "iterations": it}
-        for s in (2, 5, 10)
-        for it in (10, 20, 50, 100)
-    ]
-)
+CANDIDATES = [
+    {"solver": "step", "substeps": s, "iterations": 20} for s in (1, 2, 4, 5, 6, 8, 10)
+] + [
+    {"solver": "quickstep", "substeps": s, "iterations": it}
+    for s in (2, 5, 10)
+    for it in (10, 20, 50, 100)
+]
 TOLERANCE = 0.05
 
 
@@ -41,24 +40,32 @@ def benchmark_gaits(n_random: int, n_programs: int, seed: int) -> list[dict]:
     physics = PhysicsConfig()
     gaits = [
         {"name": "reference serpenoid", "tables": serpenoid_tables(*REFERENCE_SERPENOID, physics)},
-        {"name": "flat lateral wave",
-         "tables": serpenoid_tables(0.5, 0.0, 0.31416, 0.7, 0.0, physics)},
+        {
+            "name": "flat lateral wave",
+            "tables": serpenoid_tables(0.5, 0.0, 0.31416, 0.7, 0.0, physics),
+        },
     ]
     rng = np.random.default_rng(seed)
     for k in range(n_random):
-        params = (rng.uniform(0.1, 0.8), rng.uniform(0.0, 0.5), rng.uniform(0.1, 0.8),
-                  rng.uniform(0.2, 1.5), rng.uniform(0.0, 2 * np.pi))
-        gaits.append({"name": f"random serpenoid {k}",
-                      "tables": serpenoid_tables(*params, physics)})
+        params = (
+            rng.uniform(0.1, 0.8),
+            rng.uniform(0.0, 0.5),
+            rng.uniform(0.1, 0.8),
+            rng.uniform(0.2, 1.5),
+            rng.uniform(0.0, 2 * np.pi),
+        )
+        gaits.append(
+            {"name": f"random serpenoid {k}", "tables": serpenoid_tables(*params, physics)}
+        )
     if n_programs:
         from snakebot.gp import TreeLimits, evaluate, ramped_population
         from snakebot.grammar import context_free_grammar
 
-        programs = ramped_population(context_free_grammar(), np.random.default_rng(seed),
-                                     n_programs, TreeLimits())
+        programs = ramped_population(
+            context_free_grammar(), np.random.default_rng(seed), n_programs, TreeLimits()
+        )
         for k, genotype in enumerate(programs):
-            tables = evaluate(genotype, physics.control_steps, physics.joints,
-                              physics.angle_limit)
+            tables = evaluate(genotype, physics.control_steps, physics.joints, physics.angle_limit)
             gaits.append({"name": f"random program {k}", "tables": tables})
     return gaits
 
@@ -89,10 +96,16 @@ def main() -> None:
     n = len(gaits)
     table = []
     for i, setting in enumerate(settings):
-        rows = outcomes[i * n:(i + 1) * n]
-        table.append({**setting, "dt_ms": 50.0 / setting["substeps"],
-                      "fitness": [r[0] for r in rows], "seconds": [r[1] for r in rows],
-                      "valid": [r[2] for r in rows]})
+        rows = outcomes[i * n : (i + 1) * n]
+        table.append(
+            {
+                **setting,
+                "dt_ms": 50.0 / setting["substeps"],
+                "fitness": [r[0] for r in rows],
+                "seconds": [r[1] for r in rows],
+                "valid": [r[2] for r in rows],
+            }
+        )
     reference = np.array(table[0]["fitness"])
     scale = float(np.mean(np.abs(reference)))
     for row in table:
@@ -104,24 +117,34 @@ def main() -> None:
         row["mean_fitness"] = float(np.mean(fitness))
     admissible = [r for r in table[1:] if r["relative_error"] <= TOLERANCE]
     chosen = min(admissible, key=lambda r: r["mean_cost_s"]) if admissible else None
-    report = {"gaits": [g["name"] for g in gaits], "reference": REFERENCE,
-              "mean_reference_fitness": scale, "tolerance": TOLERANCE, "table": table,
-              "chosen": None if chosen is None else
-              {k: chosen[k] for k in ("solver", "substeps", "iterations")}}
+    report = {
+        "gaits": [g["name"] for g in gaits],
+        "reference": REFERENCE,
+        "mean_reference_fitness": scale,
+        "tolerance": TOLERANCE,
+        "table": table,
+        "chosen": None
+        if chosen is None
+        else {k: chosen[k] for k in ("solver", "substeps", "iterations")},
+    }
     args.out.parent.mkdir(parents=True, exist_ok=True)
     args.out.write_text(json.dumps(report, indent=1))
 
     print(f"{n} gaits; mean reference fitness {scale:.2f}")
-    print("| solver | dt (ms) | iterations | mean fitness | mean abs error | error / ref "
-          "| mean cost (ms) | max cost (ms) | invalid |")
+    print(
+        "| solver | dt (ms) | iterations | mean fitness | mean abs error | error / ref "
+        "| mean cost (ms) | max cost (ms) | invalid |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for row in table:
         iterations = row["iterations"] if row["solver"] == "quickstep" else "-"
         mark = " **(chosen)**" if chosen is row else (" (reference)" if row is table[0] else "")
-        print(f"| {row['solver']}{mark} | {row['dt_ms']:g} | {iterations} | "
-              f"{row['mean_fitness']:.1f} | {row['mean_abs_error']:.2f} | "
-              f"{100 * row['relative_error']:.1f}% | {1000 * row['mean_cost_s']:.0f} | "
-              f"{1000 * row['max_cost_s']:.0f} | {row['valid'].count(False)} |")
+        print(
+            f"| {row['solver']}{mark} | {row['dt_ms']:g} | {iterations} | "
+            f"{row['mean_fitness']:.1f} | {row['mean_abs_error']:.2f} | "
+            f"{100 * row['relative_error']:.1f}% | {1000 * row['mean_cost_s']:.0f} | "
+            f"{1000 * row['max_cost_s']:.0f} | {row['valid'].count(False)} |"
+        )
 
 
 if __name__ == "__main__":

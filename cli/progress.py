@@ -23,7 +23,8 @@ class Progress:
         self.started = time.perf_counter()
         self._live = None
         if not quiet and sys.stdout.isatty():
-            from rich.progress import BarColumn, Progress as RichProgress, TextColumn, TimeElapsedColumn
+            from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
+            from rich.progress import Progress as RichProgress
 
             self._live = RichProgress(
                 TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
@@ -41,11 +42,17 @@ class Progress:
         remaining = max(0, self.total_generations - self.done_generations)
         eta = remaining * per_gen
         extra = f" Fd/Fh {record.extra['fd_fh']:.2f}" if "fd_fh" in record.extra else ""
-        status = (f"{spec.key} gen {record.generation}: best {record.best:.1f} "
-                  f"mean {record.mean:.1f}{extra} | {rate:.1f} trials/s | ETA <= {eta / 60:.1f} min")
+        status = (
+            f"{spec.key} gen {record.generation}: best {record.best:.1f} "
+            f"mean {record.mean:.1f}{extra} | {rate:.1f} trials/s | ETA <= {eta / 60:.1f} min"
+        )
         if self._live is not None:
-            self._live.update(self._task, completed=self.done_generations, status=status,
-                              description=f"run {spec.ordinal + 1}/{self.total_runs}")
+            self._live.update(
+                self._task,
+                completed=self.done_generations,
+                status=status,
+                description=f"run {spec.ordinal + 1}/{self.total_runs}",
+            )
         elif not self.quiet:
             click.echo(status)
 

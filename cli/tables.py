@@ -18,20 +18,34 @@ def print_evolve_summary(summary: dict[str, Any], out: Path) -> None:
         if run.get("status") == "unfinished":
             table.add_row(str(run["run"]), "-", str(run["generations"]), "unfinished", "-")
             continue
-        table.add_row(str(run["run"]), f"{run['best_fitness']:.2f}", str(run["generations"]),
-                      run["termination"], run["gait"])
+        table.add_row(
+            str(run["run"]),
+            f"{run['best_fitness']:.2f}",
+            str(run["generations"]),
+            run["termination"],
+            run["gait"],
+        )
     console.print(table)
     console.print(summary["summary"])
-    console.print(f"evaluations: {summary['evaluations_requested']} requested, "
-                  f"{summary['evaluations_simulated']} simulated")
+    console.print(
+        f"evaluations: {summary['evaluations_requested']} requested, "
+        f"{summary['evaluations_simulated']} simulated"
+    )
     console.print(f"results: {out}  (summary.json, store.sqlite, best/, figures/)")
 
 
 def print_adapt_summary(summary: dict[str, Any], out: Path) -> None:
     console = Console()
     table = Table(title=f"Recovery Fd/Fh at the last generation (Fh = {summary['fh']:.2f})")
-    for column in ["damage", "segments", "G mean [95% CI]", "G* mean [95% CI]",
-                   "G full recovery", "G* full recovery", "p (Mann-Whitney)"]:
+    for column in [
+        "damage",
+        "segments",
+        "G mean [95% CI]",
+        "G* mean [95% CI]",
+        "G full recovery",
+        "G* full recovery",
+        "p (Mann-Whitney)",
+    ]:
         table.add_column(column)
     for level in summary["levels"]:
         cells = [str(level["damage"]), ",".join(map(str, level["segments"]))]
@@ -45,6 +59,8 @@ def print_adapt_summary(summary: dict[str, Any], out: Path) -> None:
         cells.append(f"{level['p_value']:.3g}")
         table.add_row(*cells)
     console.print(table)
-    console.print(f"evaluations: {summary['evaluations_requested']} requested, "
-                  f"{summary['evaluations_simulated']} simulated")
+    console.print(
+        f"evaluations: {summary['evaluations_requested']} requested, "
+        f"{summary['evaluations_simulated']} simulated"
+    )
     console.print(f"results: {out}  (summary.json, recovery.csv, recovery.md, figures/)")

@@ -49,28 +49,37 @@ def healthy_bests(healthy: Path) -> list[tuple[str, Genotype]]:
     try:
         summary = json.loads(summary_path.read_text(encoding="utf-8"))
     except FileNotFoundError:
-        raise StoreError(f"{healthy} has no {SUMMARY_NAME}: is it a finished evolve "
-                         "experiment?") from None
+        raise StoreError(
+            f"{healthy} has no {SUMMARY_NAME}: is it a finished evolve experiment?"
+        ) from None
     except (OSError, json.JSONDecodeError) as exc:
         raise StoreError(f"cannot read {summary_path}: {exc}") from None
     if summary.get("kind") != "evolve":
         raise StoreError(f"{healthy} is not an evolve experiment")
-    bests = [(r["key"], load_genotype(healthy / r["best_xml"]))
-             for r in summary.get("runs", []) if "best_xml" in r]
+    bests = [
+        (r["key"], load_genotype(healthy / r["best_xml"]))
+        for r in summary.get("runs", [])
+        if "best_xml" in r
+    ]
     if not bests:
         raise StoreError(f"{healthy} has no finished run with a best-of-run genotype")
     return bests
 
 
 def fitness_on(genotype: Genotype, physics: PhysicsConfig, damaged: Sequence[int] = ()) -> float:
-    pitch, yaw = evaluate(genotype, steps=physics.control_steps, joints=physics.joints,
-                          limit=physics.angle_limit)
+    pitch, yaw = evaluate(
+        genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
+    )
     return simulate(pitch, yaw, physics, damaged).fitness
 
 
-def adapt_specs(config: ExperimentConfig, damage: dict[int, tuple[int, ...]],
-                seeds_xml: tuple[str, ...], fh: float) -> list[RunSpec]:
-    specs = []
+def adapt_specs(
+    config: ExperimentConfig,
+    damage: dict[int, tuple[int, ...]],
+    seeds_xml: tuple[str, ...],
+    fh: float,
+) -> list[RunSpec]:
+    specs: list[RunSpec] = []
     for level, segments in damage.items():
         for arm in ARMS:
             for k in range(config.adaptation.runs):
@@ -83,17 +92,26 @@ def adapt_specs(config: ExperimentConfig, damage: dict[int, tuple[int, ...]],
     return specs
 
 
-def run_adapt(config: ExperimentConfig, healthy: Path, out: Path, executor: Executor,
-              damage: dict[int, tuple[int, ...]], grammar_path: Path | None = None,
-              resume: bool = False, force: bool = False,
-              on_generation: OnGeneration | None = None) -> dict[str, Any]:
+def run_adapt(
+    config: ExperimentConfig,
+    healthy: Path,
+    out: Path,
+    executor: Executor,
+    damage: dict[int, tuple[int, ...]],
+    grammar_path: Path | None = None,
+    resume: bool = False,
+    force: bool = False,
+    on_generation: OnGeneration | None = None,
+) -> dict[str, Any]:
     """Run (or resume) the adaptation sweep into ``out``; returns the summary."""
     for segments in damage.values():
         check_damaged(segments, config.physics)
     grammar_path = grammar_path or healthy / "grammar.json"
     if not Path(grammar_path).is_file():
-        raise StoreError(f"no learned grammar at {grammar_path}: run `snakegp learn-grammar "
-                         f"--from {healthy}` first, or give --grammar FILE")
+        raise StoreError(
+            f"no learned grammar at {grammar_path}: run `snakegp learn-grammar "
+            f"--from {healthy}` first, or give --grammar FILE"
+        )
     learned = load_grammar(str(grammar_path))
     bests = healthy_bests(healthy)
     exp, resumed = ExperimentDir.create(out, "adapt", dump_yaml(config), resume, force)
@@ -122,11 +140,19 @@ def run_adapt(config: ExperimentConfig, healthy: Path, out: Path, executor: Exec
         if spec.key in finished:
             continue
         evaluator = evaluators.setdefault(
-            spec.damaged, Evaluator(executor, config.physics, spec.damaged, config.batch_size))
+            spec.damaged, Evaluator(executor, config.physics, spec.damaged, config.batch_size)
+        )
         evaluator.cache.clear()
-        outcome = run_evolution(spec, exp.store, evaluator, grammars[spec.grammar], evo,
-                                config.gp, config.adaptation.mutation_probability,
-                                on_generation)
+        outcome = run_evolution(
+            spec,
+            exp.store,
+            evaluator,
+            grammars[spec.grammar],
+            evo,
+            config.gp,
+            config.adaptation.mutation_probability,
+            on_generation,
+        )
         finish_run(exp, spec, outcome, config)
     exp.finish_manifest()
     return build_adapt_report(exp)
@@ -158,8 +184,13 @@ def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
         arms = {arm: a[:, :length] for arm, a in arms.items()}
         finals = {arm: a[:, -1] for arm, a in arms.items()}
         p_value = mann_whitney(finals["G"], finals["G*"])
-        entry: dict[str, Any] = {"damage": level, "segments": list(segments), "fh": fh,
-                                 "p_value": p_value, "arms": {}}
+        entry: dict[str, Any] = {
+            "damage": level,
+            "segments": list(segments),
+            "fh": fh,
+            "p_value": p_value,
+            "arms": {},
+        }
         for arm, a in arms.items():
             mean, low, high = mean_ci(finals[arm])
             entry["arms"][arm] = {
@@ -169,24 +200,43 @@ def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
                 "mean_curve": a.mean(axis=0).tolist(),
             }  # fmt: skip
         levels.append(entry)
-        panels.append(Panel(label=f"{level} segment{'s' if level > 1 else ''}",
-                            generations=np.arange(length), arms=arms))
-        rows.append(RecoveryRow(damage=level, segments=tuple(segments), final_g=finals["G"],
-                                final_gstar=finals["G*"], curve_g=arms["G"].mean(axis=0),
-                                curve_gstar=arms["G*"].mean(axis=0)))
+        panels.append(
+            Panel(
+                label=f"{level} segment{'s' if level > 1 else ''}",
+                generations=np.arange(length),
+                arms=arms,
+            )
+        )
+        rows.append(
+            RecoveryRow(
+                damage=level,
+                segments=tuple(segments),
+                final_g=finals["G"].tolist(),
+                final_gstar=finals["G*"].tolist(),
+                curve_g=arms["G"].mean(axis=0),
+                curve_gstar=arms["G*"].mean(axis=0),
+            )
+        )
     figures: list[str] = []
     if panels:
-        figures = [exp.relative(p) for p in adaptation_figure(panels, exp.path / "figures" /
-                                                              "adaptation")]
+        figures = [
+            exp.relative(p) for p in adaptation_figure(panels, exp.path / "figures" / "adaptation")
+        ]
         csv_text, md_text = recovery_table(rows)
         from snakebot.store import write_atomic
 
         write_atomic(exp.path / "recovery.csv", csv_text)
         write_atomic(exp.path / "recovery.md", md_text)
     requested, simulated = exp.store.counts()
-    summary = {"kind": "adapt", "fh": fh, "healthy": exp.store.meta("healthy"),
-               "levels": levels, "figures": figures,
-               "tables": ["recovery.csv", "recovery.md"] if panels else [],
-               "evaluations_requested": requested, "evaluations_simulated": simulated}
+    summary = {
+        "kind": "adapt",
+        "fh": fh,
+        "healthy": exp.store.meta("healthy"),
+        "levels": levels,
+        "figures": figures,
+        "tables": ["recovery.csv", "recovery.md"] if panels else [],
+        "evaluations_requested": requested,
+        "evaluations_simulated": simulated,
+    }
     exp.write_summary(summary)
     return summary

@@ -68,8 +68,15 @@ class PhysicsConfig:
         positive = ["radius", "mass", "angle_limit", "control_dt", "max_speed", "max_joint_gap"]
         for name in positive:
             _require(getattr(self, name) > 0, f"{where}.{name}", "must be > 0")
-        non_negative = ["servo_gain", "max_torque", "friction_mu", "rolling_friction",
-                        "contact_cfm", "cfm", "ode_seed"]
+        non_negative = [
+            "servo_gain",
+            "max_torque",
+            "friction_mu",
+            "rolling_friction",
+            "contact_cfm",
+            "cfm",
+            "ode_seed",
+        ]
         for name in non_negative:
             _require(getattr(self, name) >= 0, f"{where}.{name}", "must be >= 0")
         for name in ["erp", "contact_erp"]:
@@ -78,8 +85,9 @@ class PhysicsConfig:
         _require(self.angle_limit < 1.5, f"{where}.angle_limit", "must be < 1.5 rad")
         _require(1 <= self.substeps <= 1000, f"{where}.substeps", "must be in 1..1000")
         _require(1 <= self.iterations <= 10000, f"{where}.iterations", "must be in 1..10000")
-        _require(1 <= self.control_steps <= 100000, f"{where}.control_steps",
-                 "must be in 1..100000")
+        _require(
+            1 <= self.control_steps <= 100000, f"{where}.control_steps", "must be in 1..100000"
+        )
 
 
 @dataclass(frozen=True)
@@ -98,15 +106,21 @@ class EvolutionConfig:
     def validate(self, where: str = "evolution") -> None:
         _require(self.population >= 2, f"{where}.population", "must be >= 2")
         _require(self.tournament_size >= 1, f"{where}.tournament_size", "must be >= 1")
-        _require(0 <= self.elitism < self.population, f"{where}.elitism",
-                 "must be in 0..population-1")
-        _require(0 <= self.reproduction_ratio <= 1, f"{where}.reproduction_ratio",
-                 "must be in [0, 1]")
-        _require(0 <= self.mutation_probability <= 1, f"{where}.mutation_probability",
-                 "must be in [0, 1]")
+        _require(
+            0 <= self.elitism < self.population, f"{where}.elitism", "must be in 0..population-1"
+        )
+        _require(
+            0 <= self.reproduction_ratio <= 1, f"{where}.reproduction_ratio", "must be in [0, 1]"
+        )
+        _require(
+            0 <= self.mutation_probability <= 1,
+            f"{where}.mutation_probability",
+            "must be in [0, 1]",
+        )
         _require(self.max_generations >= 0, f"{where}.max_generations", "must be >= 0")
-        _require(self.stagnation_generations >= 1, f"{where}.stagnation_generations",
-                 "must be >= 1")
+        _require(
+            self.stagnation_generations >= 1, f"{where}.stagnation_generations", "must be >= 1"
+        )
 
 
 @dataclass(frozen=True)
@@ -124,8 +138,11 @@ class AdaptationConfig:
         for level in self.damage_levels:
             _require(level >= 1, f"{where}.damage_levels", "must hold counts >= 1")
         _require(self.runs >= 1, f"{where}.runs", "must be >= 1")
-        _require(0 <= self.mutation_probability <= 1, f"{where}.mutation_probability",
-                 "must be in [0, 1]")
+        _require(
+            0 <= self.mutation_probability <= 1,
+            f"{where}.mutation_probability",
+            "must be in [0, 1]",
+        )
         _require(self.max_generations >= 0, f"{where}.max_generations", "must be >= 0")
 
 
@@ -247,7 +264,9 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
     if data is None:
         return {}
     if not isinstance(data, Mapping):
-        raise ConfigError(f"config file {path} must hold a mapping of keys, not {type(data).__name__}")
+        raise ConfigError(
+            f"config file {path} must hold a mapping of keys, not {type(data).__name__}"
+        )
     return dict(data)
 
 
@@ -262,7 +281,9 @@ def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, An
     return out
 
 
-def load_config(cls: type[T], path: str | Path | None, overrides: Mapping[str, Any] | None = None) -> T:
+def load_config(
+    cls: type[T], path: str | Path | None, overrides: Mapping[str, Any] | None = None
+) -> T:
     """Load, merge CLI overrides into, and validate a config of type ``cls``."""
     data = load_yaml(path) if path is not None else {}
     config = from_mapping(cls, merge(data, overrides or {}))

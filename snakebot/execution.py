@@ -128,8 +128,8 @@ def simulate_tables(
     size = max(1, min(batch_size, -(-len(tables) // (2 * executor.workers))))
     batches = [
         TrialBatch(
-            np.stack([p for p, _ in tables[i:i + size]]),
-            np.stack([y for _, y in tables[i:i + size]]),
+            np.stack([p for p, _ in tables[i : i + size]]),
+            np.stack([y for _, y in tables[i : i + size]]),
             physics,
             damaged,
         )

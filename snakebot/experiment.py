@@ -1,11 +1,11 @@
 """An experiment directory: config, manifest, store, genotype files, summary, figures.
 
-    DIR/config.yaml        the effective config
-    DIR/manifest.json      versions, git commit, host, seeds, physics, times
-    DIR/store.sqlite       runs, generations, individuals (snakebot.store)
-    DIR/best/RUN.xml|.sexp best-of-run genotypes, RUN.npz their recorded trials
-    DIR/figures/           PNG and SVG
-    DIR/summary.json       for scripts
+DIR/config.yaml        the effective config
+DIR/manifest.json      versions, git commit, host, seeds, physics, times
+DIR/store.sqlite       runs, generations, individuals (snakebot.store)
+DIR/best/RUN.xml|.sexp best-of-run genotypes, RUN.npz their recorded trials
+DIR/figures/           PNG and SVG
+DIR/summary.json       for scripts
 """
 
 from __future__ import annotations
@@ -42,18 +42,26 @@ def git_commit() -> str:
     """The commit of the source tree snakebot was built from, if it is a git checkout."""
     source = Path(snakebot.__file__).resolve().parent.parent
     try:
-        out = subprocess.run(["git", "-C", str(source), "rev-parse", "HEAD"], check=True,
-                             capture_output=True, text=True, timeout=10).stdout.strip()
-        dirty = subprocess.run(["git", "-C", str(source), "status", "--porcelain",
-                                "--untracked-files=no"], capture_output=True, text=True,
-                               timeout=10).stdout.strip()
+        out = subprocess.run(
+            ["git", "-C", str(source), "rev-parse", "HEAD"],
+            check=True,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(source), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
         return out + ("-dirty" if dirty else "")
     except (OSError, subprocess.SubprocessError):
         return "unknown"
 
 
 def now() -> str:
-    return dt.datetime.now(dt.timezone.utc).isoformat(timespec="seconds")
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
 
 
 @dataclass
@@ -65,8 +73,15 @@ class ExperimentDir:
     store: Store
 
     @classmethod
-    def create(cls, path: Path, kind: str, config_yaml: str, resume: bool, force: bool,
-               extra_meta: dict[str, str] | None = None) -> tuple[ExperimentDir, bool]:
+    def create(
+        cls,
+        path: Path,
+        kind: str,
+        config_yaml: str,
+        resume: bool,
+        force: bool,
+        extra_meta: dict[str, str] | None = None,
+    ) -> tuple[ExperimentDir, bool]:
         """(directory, resumed). A new directory gets config and manifest first."""
         db = path / DB_NAME
         if db.exists():
@@ -102,8 +117,7 @@ class ExperimentDir:
             raise StoreError(f"cannot create {path}: {exc.strerror}") from None
         write_atomic(path / CONFIG_NAME, config_yaml)
         store = Store(db)
-        store.set_meta({"kind": kind, "schema_version": str(SCHEMA_VERSION),
-                        **(extra_meta or {})})
+        store.set_meta({"kind": kind, "schema_version": str(SCHEMA_VERSION), **(extra_meta or {})})
         return cls(path, kind, store), False
 
     @classmethod
@@ -116,8 +130,9 @@ class ExperimentDir:
     def config(self) -> ExperimentConfig:
         return from_mapping(ExperimentConfig, load_yaml(self.path / CONFIG_NAME))
 
-    def write_manifest(self, config: ExperimentConfig, seeds: dict[str, Any],
-                       extra: dict[str, Any] | None = None) -> None:
+    def write_manifest(
+        self, config: ExperimentConfig, seeds: dict[str, Any], extra: dict[str, Any] | None = None
+    ) -> None:
         path = self.path / MANIFEST_NAME
         if path.exists():
             return
@@ -148,11 +163,15 @@ class ExperimentDir:
     # -- best-of-run files ----------------------------------------------------------
     def best_paths(self, run_key: str) -> dict[str, Path]:
         best = self.path / "best"
-        return {"xml": best / f"{run_key}.xml", "sexp": best / f"{run_key}.sexp",
-                "recording": best / f"{run_key}.npz"}
+        return {
+            "xml": best / f"{run_key}.xml",
+            "sexp": best / f"{run_key}.sexp",
+            "recording": best / f"{run_key}.npz",
+        }
 
-    def write_best(self, run_key: str, genotype: Genotype, physics: PhysicsConfig,
-                   damaged: tuple[int, ...]) -> Recording:
+    def write_best(
+        self, run_key: str, genotype: Genotype, physics: PhysicsConfig, damaged: tuple[int, ...]
+    ) -> Recording:
         """Write the best-of-run genotype files and its recorded trial."""
         paths = self.best_paths(run_key)
         paths["xml"].parent.mkdir(exist_ok=True)
@@ -162,14 +181,19 @@ class ExperimentDir:
             tmp.replace(paths[kind])
         from snakebot.gp import evaluate
 
-        pitch, yaw = evaluate(genotype, steps=physics.control_steps, joints=physics.joints,
-                              limit=physics.angle_limit)
+        pitch, yaw = evaluate(
+            genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
+        )
         rec = record(pitch, yaw, physics, damaged)
         tmp = paths["recording"].with_name(f".tmp-{run_key}.npz")
         with open(tmp, "wb") as fh:
-            np.savez_compressed(fh, trajectory=rec.trajectory,
-                                ground_contacts=rec.ground_contacts,
-                                joint_angles=rec.joint_angles, damaged=np.array(damaged, int))
+            np.savez_compressed(
+                fh,
+                trajectory=rec.trajectory,
+                ground_contacts=rec.ground_contacts,
+                joint_angles=rec.joint_angles,
+                damaged=np.array(damaged, int),
+            )
         tmp.replace(paths["recording"])
         return rec
 

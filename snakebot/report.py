@@ -28,22 +28,30 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
         key = run["run_key"]
         curves[key] = [g.best for g in exp.store.generations(key)]
         if run["status"] != "finished":
-            summary_runs.append({"run": run["ordinal"], "key": key, "status": "unfinished",
-                                 "generations": len(curves[key]) - 1})
+            summary_runs.append(
+                {
+                    "run": run["ordinal"],
+                    "key": key,
+                    "status": "unfinished",
+                    "generations": len(curves[key]) - 1,
+                }
+            )
             continue
         result = run["result"]
-        summary_runs.append({
-            "run": run["ordinal"],
-            "key": key,
-            "seed": {"entropy": run["spec"]["seed"], "spawn_key": run["spec"]["spawn_key"]},
-            "best_fitness": run["best_fitness"],
-            "generations": run["generations"],
-            "termination": run["termination"],
-            "gait": result["gait"],
-            "direction_deg": result["direction_deg"],
-            "best_xml": result["best_xml"],
-            "best_sexp": result["best_sexp"],
-        })
+        summary_runs.append(
+            {
+                "run": run["ordinal"],
+                "key": key,
+                "seed": {"entropy": run["spec"]["seed"], "spawn_key": run["spec"]["spawn_key"]},
+                "best_fitness": run["best_fitness"],
+                "generations": run["generations"],
+                "termination": run["termination"],
+                "gait": result["gait"],
+                "direction_deg": result["direction_deg"],
+                "best_xml": result["best_xml"],
+                "best_sexp": result["best_sexp"],
+            }
+        )
         recording = exp.load_recording(key)
         if recording is not None:
             paths = gait_top_view(
@@ -54,9 +62,12 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
             )  # fmt: skip
             figures += [exp.relative(p) for p in paths]
     if curves:
-        paths = convergence_figure(curves, exp.path / "figures" / "convergence",
-                                   title=f"Fitness convergence of {len(curves)} runs",
-                                   target=config.evolution.target_fitness)
+        paths = convergence_figure(
+            curves,
+            exp.path / "figures" / "convergence",
+            title=f"Fitness convergence of {len(curves)} runs",
+            target=config.evolution.target_fitness,
+        )
         figures = [exp.relative(p) for p in paths] + figures
     finished = [r for r in summary_runs if "gait" in r]
     sidewinding = sum(r["gait"] == "sidewinding" for r in finished)

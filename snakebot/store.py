@@ -116,7 +116,9 @@ class Store:
         store = cls(path)
         version = store.meta("schema_version")
         if version != str(SCHEMA_VERSION):
-            raise StoreError(f"{path}: store schema {version!r}, this snakegp reads {SCHEMA_VERSION}")
+            raise StoreError(
+                f"{path}: store schema {version!r}, this snakegp reads {SCHEMA_VERSION}"
+            )
         return store
 
     def close(self) -> None:
@@ -141,16 +143,30 @@ class Store:
                 (run_key, ordinal, json.dumps(spec, sort_keys=True)),
             )
 
-    def finish_run(self, run_key: str, termination: str, best_fitness: float,
-                   best_generation: int, best_index: int, generations: int,
-                   result: dict[str, Any]) -> None:
+    def finish_run(
+        self,
+        run_key: str,
+        termination: str,
+        best_fitness: float,
+        best_generation: int,
+        best_index: int,
+        generations: int,
+        result: dict[str, Any],
+    ) -> None:
         with self._transaction():
             self._db.execute(
                 "UPDATE runs SET status = 'finished', termination = ?, best_fitness = ?, "
                 "best_generation = ?, best_index = ?, generations = ?, result = ? "
                 "WHERE run_key = ?",
-                (termination, best_fitness, best_generation, best_index, generations,
-                 json.dumps(result, sort_keys=True), run_key),
+                (
+                    termination,
+                    best_fitness,
+                    best_generation,
+                    best_index,
+                    generations,
+                    json.dumps(result, sort_keys=True),
+                    run_key,
+                ),
             )
 
     def runs(self) -> list[dict[str, Any]]:
@@ -158,8 +174,18 @@ class Store:
             "SELECT run_key, ordinal, spec, status, termination, best_fitness, best_generation, "
             "best_index, generations, result FROM runs ORDER BY ordinal"
         ).fetchall()
-        names = ["run_key", "ordinal", "spec", "status", "termination", "best_fitness",
-                 "best_generation", "best_index", "generations", "result"]
+        names = [
+            "run_key",
+            "ordinal",
+            "spec",
+            "status",
+            "termination",
+            "best_fitness",
+            "best_generation",
+            "best_index",
+            "generations",
+            "result",
+        ]
         out = []
         for row in rows:
             item = dict(zip(names, row, strict=True))
@@ -169,49 +195,86 @@ class Store:
         return out
 
     # -- generations ------------------------------------------------------------------
-    def commit_generation(self, run_key: str, record: GenerationRecord,
-                          individuals: Sequence[IndividualRecord]) -> None:
+    def commit_generation(
+        self, run_key: str, record: GenerationRecord, individuals: Sequence[IndividualRecord]
+    ) -> None:
         """Write one generation and all its individuals atomically."""
         with self._transaction():
             self._db.execute(
                 "INSERT INTO generations (run_key, generation, best, mean, median, worst, "
                 "diversity, requested, simulated, invalid, wall_s, rng_state, extra) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (run_key, record.generation, record.best, record.mean, record.median,
-                 record.worst, record.diversity, record.requested, record.simulated,
-                 record.invalid, record.wall_s, json.dumps(record.rng_state, sort_keys=True),
-                 json.dumps(record.extra, sort_keys=True)),
+                (
+                    run_key,
+                    record.generation,
+                    record.best,
+                    record.mean,
+                    record.median,
+                    record.worst,
+                    record.diversity,
+                    record.requested,
+                    record.simulated,
+                    record.invalid,
+                    record.wall_s,
+                    json.dumps(record.rng_state, sort_keys=True),
+                    json.dumps(record.extra, sort_keys=True),
+                ),
             )
             self._db.executemany(
                 "INSERT INTO individuals (run_key, generation, idx, origin, genotype_xml, "
                 "tables_hash, fitness, valid, reason, direction_deg, displacement_m) "
                 "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                [(run_key, record.generation, i.idx, i.origin, i.genotype_xml, i.tables_hash,
-                  i.fitness, int(i.valid), i.reason, i.direction_deg, i.displacement_m)
-                 for i in individuals],
+                [
+                    (
+                        run_key,
+                        record.generation,
+                        i.idx,
+                        i.origin,
+                        i.genotype_xml,
+                        i.tables_hash,
+                        i.fitness,
+                        int(i.valid),
+                        i.reason,
+                        i.direction_deg,
+                        i.displacement_m,
+                    )
+                    for i in individuals
+                ],
             )
 
     def generations(self, run_key: str) -> list[GenerationRecord]:
         rows = self._db.execute(
             "SELECT generation, best, mean, median, worst, diversity, requested, simulated, "
             "invalid, wall_s, rng_state, extra FROM generations WHERE run_key = ? "
-            "ORDER BY generation", (run_key,),
+            "ORDER BY generation",
+            (run_key,),
         ).fetchall()
-        return [GenerationRecord(*row[:10], json.loads(row[10]), json.loads(row[11]))
-                for row in rows]
+        return [
+            GenerationRecord(
+                generation=r[0], best=r[1], mean=r[2], median=r[3], worst=r[4], diversity=r[5],
+                requested=r[6], simulated=r[7], invalid=r[8], wall_s=r[9],
+                rng_state=json.loads(r[10]), extra=json.loads(r[11]),
+            )  # fmt: skip
+            for r in rows
+        ]
 
-    def individuals(self, run_key: str, generation: int | None = None) -> list[
-            tuple[int, IndividualRecord]]:
+    def individuals(
+        self, run_key: str, generation: int | None = None
+    ) -> list[tuple[int, IndividualRecord]]:
         """(generation, record) pairs of one run, or of one of its generations."""
-        query = ("SELECT generation, idx, origin, genotype_xml, tables_hash, fitness, valid, "
-                 "reason, direction_deg, displacement_m FROM individuals WHERE run_key = ?")
+        query = (
+            "SELECT generation, idx, origin, genotype_xml, tables_hash, fitness, valid, "
+            "reason, direction_deg, displacement_m FROM individuals WHERE run_key = ?"
+        )
         args: tuple[Any, ...] = (run_key,)
         if generation is not None:
             query += " AND generation = ?"
             args += (generation,)
         rows = self._db.execute(query + " ORDER BY generation, idx", args).fetchall()
-        return [(r[0], IndividualRecord(r[1], r[2], r[3], r[4], r[5], bool(r[6]), r[7], r[8], r[9]))
-                for r in rows]
+        return [
+            (r[0], IndividualRecord(r[1], r[2], r[3], r[4], r[5], bool(r[6]), r[7], r[8], r[9]))
+            for r in rows
+        ]
 
     def counts(self) -> tuple[int, int]:
         """Evaluations requested and simulated over the whole experiment."""

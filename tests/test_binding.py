@@ -32,9 +32,10 @@ def test_accepts_read_only_views_without_copy(params, reference_tables):
     pitch, yaw = (t.copy() for t in reference_tables)
     pitch.flags.writeable = False
     yaw.flags.writeable = False
-    assert _core.simulate(pitch, yaw, params).fitness == _core.simulate(
-        *reference_tables, params
-    ).fitness
+    assert (
+        _core.simulate(pitch, yaw, params).fitness
+        == _core.simulate(*reference_tables, params).fitness
+    )
 
 
 @pytest.mark.parametrize("shape", [(180, 13), (179, 14), (180,), (14, 180), (2, 180, 14)])
@@ -76,8 +77,14 @@ def test_not_an_array(params):
 
 @pytest.mark.parametrize(
     "field, value",
-    [("substeps", 0), ("radius", -1.0), ("segments", 1), ("control_dt", float("nan")),
-     ("erp", 2.0), ("iterations", 0)],
+    [
+        ("substeps", 0),
+        ("radius", -1.0),
+        ("segments", 1),
+        ("control_dt", float("nan")),
+        ("erp", 2.0),
+        ("iterations", 0),
+    ],
 )
 def test_bad_settings(physics, field, value):
     params = sim_params(physics)

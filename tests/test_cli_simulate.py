@@ -32,8 +32,9 @@ def test_serpenoid_text_and_damage():
     result = run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7")
     assert result.exit_code == 0
     assert "fitness" in result.output and "damaged        3, 7" in result.output
-    damaged = json.loads(run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7",
-                             "--json").output)
+    damaged = json.loads(
+        run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7", "--json").output
+    )
     assert damaged["fitness"] != healthy["fitness"]
 
 

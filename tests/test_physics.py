@@ -41,7 +41,9 @@ def test_flat_lateral_wave_without_lift_barely_moves(physics):
 
 def test_damage_reduces_motion(physics, reference_tables):
     healthy = simulate(*reference_tables, physics).fitness
-    damaged = [simulate(*reference_tables, physics, d).fitness for d in [(3, 7, 11), (1, 4, 7, 10, 13)]]
+    damaged = [
+        simulate(*reference_tables, physics, d).fitness for d in [(3, 7, 11), (1, 4, 7, 10, 13)]
+    ]
     assert all(d < healthy for d in damaged)
     everything = simulate(*reference_tables, physics, range(14))
     assert everything.fitness < 2
@@ -124,8 +126,14 @@ print(json.dumps(out, sort_keys=True))
 @pytest.mark.parametrize("solver", ["step", "quickstep"])
 def test_two_processes_give_identical_bytes(solver):
     outputs = [
-        json.loads(subprocess.run([sys.executable, "-c", SCRIPT, solver, order],
-                                  check=True, capture_output=True, text=True).stdout)
+        json.loads(
+            subprocess.run(
+                [sys.executable, "-c", SCRIPT, solver, order],
+                check=True,
+                capture_output=True,
+                text=True,
+            ).stdout
+        )
         for order in ("1", "-1")  # the second process runs the trials in reverse order
     ]
     assert outputs[0] == outputs[1]

@@ -44,6 +44,11 @@ def test_solver_values_match():
 
 
 def test_bound_functions_have_docstrings():
-    for name in ["simulate", "simulate_batch", "ode_version", "ode_double_precision",
-                 "ode_error_self_test"]:
+    for name in [
+        "simulate",
+        "simulate_batch",
+        "ode_version",
+        "ode_double_precision",
+        "ode_error_self_test",
+    ]:
         assert getattr(_core, name).__doc__

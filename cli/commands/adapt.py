@@ -17,18 +17,39 @@ from snakebot.experiment import default_out
 
 
 @click.command()
-@click.option("--from", "healthy", required=True, type=click.Path(path_type=Path),
-              help="The healthy evolve experiment directory.")
-@click.option("--damaged", metavar="N,N,...",
-              help="Damage levels: numbers of damaged segments (adaptation.damage_levels).")
-@click.option("--segments", metavar="S,S,...",
-              help="Choose the damaged segments by hand (one damage level).")
-@click.option("--grammar", "grammar_path", type=click.Path(dir_okay=False, path_type=Path),
-              help="Learned grammar G* (default: grammar.json in the --from directory).")
-@click.option("--config", "config_path", type=click.Path(dir_okay=False), metavar="YAML",
-              help="Experiment config (default: the built-in paper settings).")
-@click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-              help="Experiment directory (default: runs/adapt-<timestamp>).")
+@click.option(
+    "--from",
+    "healthy",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="The healthy evolve experiment directory.",
+)
+@click.option(
+    "--damaged",
+    metavar="N,N,...",
+    help="Damage levels: numbers of damaged segments (adaptation.damage_levels).",
+)
+@click.option(
+    "--segments", metavar="S,S,...", help="Choose the damaged segments by hand (one damage level)."
+)
+@click.option(
+    "--grammar",
+    "grammar_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Learned grammar G* (default: grammar.json in the --from directory).",
+)
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False),
+    metavar="YAML",
+    help="Experiment config (default: the built-in paper settings).",
+)
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    help="Experiment directory (default: runs/adapt-<timestamp>).",
+)
 @click.option("--runs", type=int, help="Runs per damage level and grammar (adaptation.runs).")
 @click.option("--population", type=int, help="Population size (evolution.population).")
 @click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
@@ -37,8 +58,22 @@ from snakebot.experiment import default_out
 @click.option("--resume", is_flag=True, help="Continue the experiment in --out.")
 @click.option("--force", is_flag=True, help="Replace the experiment in --out.")
 @click.option("--quiet", is_flag=True, help="No progress display.")
-def adapt(healthy, damaged, segments, grammar_path, config_path, out, runs, population,
-          generations, seed, workers, resume, force, quiet) -> None:
+def adapt(
+    healthy,
+    damaged,
+    segments,
+    grammar_path,
+    config_path,
+    out,
+    runs,
+    population,
+    generations,
+    seed,
+    workers,
+    resume,
+    force,
+    quiet,
+) -> None:
     """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*."""
     if resume and force:
         raise click.UsageError("--resume and --force exclude each other")
@@ -64,10 +99,11 @@ def adapt(healthy, damaged, segments, grammar_path, config_path, out, runs, popu
     config = resolve_config(config_path, out, resume, extra)
     if segments is not None:
         chosen = parse_int_list(segments, "--segments")
-        if len(config.adaptation.damage_levels) != 1 or (
-                levels and levels[0] != len(chosen)):
-            raise DamageError("--segments chooses the segments of one damage level: give "
-                              f"--damaged {len(chosen)} or leave --damaged out")
+        if len(config.adaptation.damage_levels) != 1 or (levels and levels[0] != len(chosen)):
+            raise DamageError(
+                "--segments chooses the segments of one damage level: give "
+                f"--damaged {len(chosen)} or leave --damaged out"
+            )
         damage = {len(chosen): tuple(sorted(set(chosen)))}
     else:
         damage = {n: evenly_damaged(n, config.physics) for n in config.adaptation.damage_levels}
@@ -78,8 +114,17 @@ def adapt(healthy, damaged, segments, grammar_path, config_path, out, runs, popu
     progress = Progress(total_runs, total_runs * (config.adaptation.max_generations + 1), quiet)
     try:
         with make_executor(config.workers) as executor:
-            summary = run_adapt(config, healthy, out, executor, damage, grammar_path,
-                                resume=resume, force=force, on_generation=progress.on_generation)
+            summary = run_adapt(
+                config,
+                healthy,
+                out,
+                executor,
+                damage,
+                grammar_path,
+                resume=resume,
+                force=force,
+                on_generation=progress.on_generation,
+            )
     finally:
         progress.close()
     print_adapt_summary(summary, out)

@@ -35,25 +35,40 @@ def overrides(runs, population, generations, seed, workers, first_run=None) -> d
 
 
 def experiment_options(fn):
-    for option in reversed([
-        click.option("--config", "config_path", type=click.Path(dir_okay=False),
-                     metavar="YAML", help="Experiment config (default: the built-in paper settings)."),
-        click.option("--out", type=click.Path(file_okay=False, path_type=Path),
-                     help="Experiment directory (default: runs/<command>-<timestamp>)."),
-        click.option("--runs", type=int, help="Independent runs (config key runs)."),
-        click.option("--first-run", type=int,
-                     help="Number of the first run (first_run): --first-run 3 --runs 1 "
-                          "repeats run 3 of a sweep alone."),
-        click.option("--population", type=int, help="Population size (evolution.population)."),
-        click.option("--generations", type=int,
-                     help="Maximum generations (evolution.max_generations)."),
-        click.option("--seed", type=int, help="Experiment seed (seed)."),
-        click.option("--workers", type=int,
-                     help="Worker processes, 0 = one per core (workers)."),
-        click.option("--resume", is_flag=True, help="Continue the experiment in --out."),
-        click.option("--force", is_flag=True, help="Replace the experiment in --out."),
-        click.option("--quiet", is_flag=True, help="No progress display."),
-    ]):
+    for option in reversed(
+        [
+            click.option(
+                "--config",
+                "config_path",
+                type=click.Path(dir_okay=False),
+                metavar="YAML",
+                help="Experiment config (default: the built-in paper settings).",
+            ),
+            click.option(
+                "--out",
+                type=click.Path(file_okay=False, path_type=Path),
+                help="Experiment directory (default: runs/<command>-<timestamp>).",
+            ),
+            click.option("--runs", type=int, help="Independent runs (config key runs)."),
+            click.option(
+                "--first-run",
+                type=int,
+                help="Number of the first run (first_run): --first-run 3 --runs 1 "
+                "repeats run 3 of a sweep alone.",
+            ),
+            click.option("--population", type=int, help="Population size (evolution.population)."),
+            click.option(
+                "--generations", type=int, help="Maximum generations (evolution.max_generations)."
+            ),
+            click.option("--seed", type=int, help="Experiment seed (seed)."),
+            click.option(
+                "--workers", type=int, help="Worker processes, 0 = one per core (workers)."
+            ),
+            click.option("--resume", is_flag=True, help="Continue the experiment in --out."),
+            click.option("--force", is_flag=True, help="Replace the experiment in --out."),
+            click.option("--quiet", is_flag=True, help="No progress display."),
+        ]
+    ):
         fn = option(fn)
     return fn
 
@@ -67,21 +82,29 @@ def resolve_config(config_path, out, resume, extra):
 
 @click.command()
 @experiment_options
-def evolve(config_path, out, runs, first_run, population, generations, seed, workers, resume,
-           force, quiet) -> None:
+def evolve(
+    config_path, out, runs, first_run, population, generations, seed, workers, resume, force, quiet
+) -> None:
     """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
     if resume and force:
         raise click.UsageError("--resume and --force exclude each other")
     if resume and out is None:
         raise click.UsageError("--resume needs --out DIR")
-    config = resolve_config(config_path, out, resume,
-                            overrides(runs, population, generations, seed, workers, first_run))
+    config = resolve_config(
+        config_path, out, resume, overrides(runs, population, generations, seed, workers, first_run)
+    )
     out = out or default_out("evolve")
     progress = Progress(config.runs, config.runs * (config.evolution.max_generations + 1), quiet)
     try:
         with make_executor(config.workers) as executor:
-            summary = run_evolve(config, out, executor, resume=resume, force=force,
-                                 on_generation=progress.on_generation)
+            summary = run_evolve(
+                config,
+                out,
+                executor,
+                resume=resume,
+                force=force,
+                on_generation=progress.on_generation,
+            )
     finally:
         progress.close()
     print_evolve_summary(summary, out)

@@ -8,32 +8,51 @@ import click
 
 from cli.options import parse_floats, parse_int_list
 from snakebot.config import ExperimentConfig, load_config
-from snakebot.physics import physics_settings, serpenoid_tables, simulate as run_trial
+from snakebot.physics import physics_settings, serpenoid_tables
+from snakebot.physics import simulate as run_trial
 
 
 @click.command()
-@click.option("--serpenoid", metavar="A,B,OMEGA,PHASE,OFFSET",
-              help="yaw = A sin(OMEGA t + PHASE j), pitch = B sin(OMEGA t + PHASE j + OFFSET).")
+@click.option(
+    "--serpenoid",
+    metavar="A,B,OMEGA,PHASE,OFFSET",
+    help="yaw = A sin(OMEGA t + PHASE j), pitch = B sin(OMEGA t + PHASE j + OFFSET).",
+)
 @click.option("--horizontal", metavar="SEXPR", help="Horizontal actuator (pitch) expression.")
 @click.option("--vertical", metavar="SEXPR", help="Vertical actuator (yaw) expression.")
-@click.option("--program", type=click.Path(dir_okay=False), metavar="FILE",
-              help="A genotype file (.xml or .sexp).")
+@click.option(
+    "--program",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="A genotype file (.xml or .sexp).",
+)
 @click.option("--damaged", metavar="S,S,...", help="Damaged segments (their joints go limp).")
-@click.option("--config", "config_path", type=click.Path(dir_okay=False), metavar="YAML",
-              help="Take the physics settings from this experiment config.")
+@click.option(
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False),
+    metavar="YAML",
+    help="Take the physics settings from this experiment config.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_json) -> None:
     """Simulate one trial and print fitness, displacement, direction and gait class."""
     config = load_config(ExperimentConfig, config_path)
     physics = config.physics
-    chosen = [serpenoid is not None, horizontal is not None or vertical is not None,
-              program is not None]
+    chosen = [
+        serpenoid is not None,
+        horizontal is not None or vertical is not None,
+        program is not None,
+    ]
     if sum(chosen) != 1:
-        raise click.UsageError("give exactly one of --serpenoid, --horizontal/--vertical, --program")
+        raise click.UsageError(
+            "give exactly one of --serpenoid, --horizontal/--vertical, --program"
+        )
     source: dict[str, object]
     if serpenoid is not None:
         params = parse_floats(serpenoid, 5, "--serpenoid")
-        pitch, yaw = serpenoid_tables(*params, physics=physics)
+        a, b, omega, phase, offset = params
+        pitch, yaw = serpenoid_tables(a, b, omega, phase, offset, physics)
         source = {"serpenoid": list(params)}
     else:
         from snakebot.gp import evaluate, genotype_from_sexprs, load_genotype
@@ -44,8 +63,9 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
             if horizontal is None or vertical is None:
                 raise click.UsageError("--horizontal and --vertical go together")
             genotype = genotype_from_sexprs(horizontal, vertical)
-        pitch, yaw = evaluate(genotype, steps=physics.control_steps, joints=physics.joints,
-                              limit=physics.angle_limit)
+        pitch, yaw = evaluate(
+            genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
+        )
         source = {"horizontal": genotype.horizontal_sexpr(), "vertical": genotype.vertical_sexpr()}
     segments = parse_int_list(damaged, "--damaged")
     result = run_trial(pitch, yaw, physics, segments)
@@ -71,6 +91,8 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
     click.echo(f"trial          {status}")
     if segments:
         click.echo(f"damaged        {', '.join(map(str, segments))}")
-    click.echo(f"physics        {physics.solver}, {physics.substeps} substeps of "
-               f"{1000 * physics.control_dt / physics.substeps:g} ms, "
-               f"{physics.iterations} iterations, ODE {physics_settings(physics)['ode_version']}")
+    click.echo(
+        f"physics        {physics.solver}, {physics.substeps} substeps of "
+        f"{1000 * physics.control_dt / physics.substeps:g} ms, "
+        f"{physics.iterations} iterations, ODE {physics_settings(physics)['ode_version']}"
+    )

@@ -48,7 +48,8 @@ class Evaluator:
             hashes.append(key)
             if key not in self.cache and key not in todo:
                 todo[key] = (pitch, yaw)
-        fresh = simulate_tables(self.executor, list(todo.values()), self.physics, self.damaged,
-                                self.batch_size)
+        fresh = simulate_tables(
+            self.executor, list(todo.values()), self.physics, self.damaged, self.batch_size
+        )
         self.cache.update(zip(todo, fresh, strict=True))
         return [self.cache[k] for k in hashes], hashes, len(todo)

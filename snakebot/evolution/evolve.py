@@ -24,18 +24,27 @@ def run_key(k: int) -> str:
 
 
 def evolve_specs(config: ExperimentConfig) -> list[RunSpec]:
-    return [RunSpec(key=run_key(k), ordinal=k, seed=config.seed, spawn_key=(EVOLVE_BRANCH, k))
-            for k in range(config.first_run, config.first_run + config.runs)]
+    return [
+        RunSpec(key=run_key(k), ordinal=k, seed=config.seed, spawn_key=(EVOLVE_BRANCH, k))
+        for k in range(config.first_run, config.first_run + config.runs)
+    ]
 
 
-def run_evolve(config: ExperimentConfig, out: Path, executor: Executor, resume: bool = False,
-               force: bool = False, on_generation: OnGeneration | None = None,
-               on_run: Callable[[RunSpec, RunOutcome], None] | None = None) -> dict[str, Any]:
+def run_evolve(
+    config: ExperimentConfig,
+    out: Path,
+    executor: Executor,
+    resume: bool = False,
+    force: bool = False,
+    on_generation: OnGeneration | None = None,
+    on_run: Callable[[RunSpec, RunOutcome], None] | None = None,
+) -> dict[str, Any]:
     """Run (or resume) the experiment into ``out``; returns the summary."""
     exp, _resumed = ExperimentDir.create(out, "evolve", dump_yaml(config), resume, force)
     specs = evolve_specs(config)
-    exp.write_manifest(config, {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)}
-                                for s in specs})
+    exp.write_manifest(
+        config, {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)} for s in specs}
+    )
     grammar = context_free_grammar()
     evaluator = Evaluator(executor, config.physics, (), config.batch_size)
     finished = {r["run_key"] for r in exp.store.runs() if r["status"] == "finished"}
@@ -43,8 +52,16 @@ def run_evolve(config: ExperimentConfig, out: Path, executor: Executor, resume: 
         if spec.key in finished:
             continue
         evaluator.cache.clear()  # per-run cache: a resumed run rebuilds exactly this one
-        outcome = run_evolution(spec, exp.store, evaluator, grammar, config.evolution,
-                                config.gp, config.evolution.mutation_probability, on_generation)
+        outcome = run_evolution(
+            spec,
+            exp.store,
+            evaluator,
+            grammar,
+            config.evolution,
+            config.gp,
+            config.evolution.mutation_probability,
+            on_generation,
+        )
         finish_run(exp, spec, outcome, config)
         if on_run:
             on_run(spec, outcome)
@@ -54,8 +71,9 @@ def run_evolve(config: ExperimentConfig, out: Path, executor: Executor, resume: 
     return build_report(exp)
 
 
-def finish_run(exp: ExperimentDir, spec: RunSpec, outcome: RunOutcome,
-               config: ExperimentConfig) -> None:
+def finish_run(
+    exp: ExperimentDir, spec: RunSpec, outcome: RunOutcome, config: ExperimentConfig
+) -> None:
     """Best-of-run files and the run's row; the run is 'finished' only after both."""
     exp.write_best(spec.key, Genotype.from_xml(outcome.best_xml), config.physics, spec.damaged)
     paths = exp.best_paths(spec.key)

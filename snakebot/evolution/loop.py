@@ -9,7 +9,8 @@ sweep is the same whether it runs alone or among others.
 from __future__ import annotations
 
 import time
-from collections.abc import Callable, Sequence
+from collections.abc import Callable, Mapping, Sequence
+from typing import Any
 from dataclasses import dataclass
 
 import numpy as np
@@ -38,9 +39,16 @@ class RunSpec:
     fh: float | None = None  # healthy reference fitness (adaptation): records Fd/Fh
 
     def as_dict(self) -> dict[str, object]:
-        return {"key": self.key, "seed": self.seed, "spawn_key": list(self.spawn_key),
-                "damaged": list(self.damaged), "grammar": self.grammar,
-                "seeds": len(self.seeds_xml), "stop_early": self.stop_early, "fh": self.fh}
+        return {
+            "key": self.key,
+            "seed": self.seed,
+            "spawn_key": list(self.spawn_key),
+            "damaged": list(self.damaged),
+            "grammar": self.grammar,
+            "seeds": len(self.seeds_xml),
+            "stop_early": self.stop_early,
+            "fh": self.fh,
+        }
 
     def rng(self, generation: int) -> np.random.Generator:
         seq = np.random.SeedSequence(self.seed, spawn_key=(*self.spawn_key, generation))
@@ -82,9 +90,14 @@ def _stats(results: Sequence[TrialResult], genotypes: Sequence[Genotype]) -> dic
     }
 
 
-def _next_generation(pop: _Population, rng: np.random.Generator, grammar: Grammar,
-                     evo: EvolutionConfig, mutation_probability: float,
-                     limits: TreeLimits) -> tuple[list[Genotype], list[str], list[int]]:
+def _next_generation(
+    pop: _Population,
+    rng: np.random.Generator,
+    grammar: Grammar,
+    evo: EvolutionConfig,
+    mutation_probability: float,
+    limits: TreeLimits,
+) -> tuple[list[Genotype], list[str], list[int]]:
     """Elites (indices kept with their fitness), copies, crossover children, mutation."""
     n = len(pop.genotypes)
     fitness = [r.fitness for r in pop.results]
@@ -110,28 +123,50 @@ def _next_generation(pop: _Population, rng: np.random.Generator, grammar: Gramma
     return offspring, origins, elite_idx
 
 
-def _record(store: Store, spec: RunSpec, generation: int, pop: _Population, requested: int,
-            simulated: int, wall_s: float, rng_state: dict[str, object],
-            extra: dict[str, object]) -> GenerationRecord:
+def _record(
+    store: Store,
+    spec: RunSpec,
+    generation: int,
+    pop: _Population,
+    requested: int,
+    simulated: int,
+    wall_s: float,
+    rng_state: Mapping[str, Any],
+    extra: Mapping[str, Any],
+) -> GenerationRecord:
     stats = _stats(pop.results, pop.genotypes)
     if spec.fh:
         extra = {**extra, "fd_fh": stats["best"] / spec.fh}
     record = GenerationRecord(
         generation=generation, requested=requested, simulated=simulated,
-        invalid=sum(not r.valid for r in pop.results), wall_s=wall_s, rng_state=rng_state,
-        extra=extra, **stats,
+        invalid=sum(not r.valid for r in pop.results), wall_s=wall_s, rng_state=dict(rng_state),
+        extra=dict(extra), **stats,
     )  # fmt: skip
     individuals = [
-        IndividualRecord(i, pop.origins[i], g.to_xml(), pop.hashes[i], r.fitness, r.valid,
-                         r.reason, r.direction_deg, r.displacement_m)
+        IndividualRecord(
+            i,
+            pop.origins[i],
+            g.to_xml(),
+            pop.hashes[i],
+            r.fitness,
+            r.valid,
+            r.reason,
+            r.direction_deg,
+            r.displacement_m,
+        )
         for i, (g, r) in enumerate(zip(pop.genotypes, pop.results, strict=True))
     ]
     store.commit_generation(spec.key, record, individuals)
     return record
 
 
-def _initial(spec: RunSpec, grammar: Grammar, evo: EvolutionConfig, limits: TreeLimits,
-             rng: np.random.Generator) -> tuple[list[Genotype], list[str]]:
+def _initial(
+    spec: RunSpec,
+    grammar: Grammar,
+    evo: EvolutionConfig,
+    limits: TreeLimits,
+    rng: np.random.Generator,
+) -> tuple[list[Genotype], list[str]]:
     seeded = [Genotype.from_xml(x) for x in spec.seeds_xml][: evo.population]
     fresh = ramped_population(grammar, rng, evo.population - len(seeded), limits)
     return seeded + fresh, ["seed"] * len(seeded) + ["init"] * len(fresh)
@@ -141,8 +176,9 @@ def _restore(store: Store, spec: RunSpec, generation: int, evaluator: Evaluator)
     """The population of a committed generation, and the run's cache of trials."""
     pop = _Population([], [], [], [])
     for gen, rec in store.individuals(spec.key):
-        result = TrialResult(rec.fitness, rec.displacement_m, 0.0, 0.0, rec.direction_deg,
-                             rec.valid, rec.reason, 0)
+        result = TrialResult(
+            rec.fitness, rec.displacement_m, 0.0, 0.0, rec.direction_deg, rec.valid, rec.reason, 0
+        )
         evaluator.cache.setdefault(rec.tables_hash, result)
         if gen == generation:
             pop.genotypes.append(Genotype.from_xml(rec.genotype_xml))
@@ -152,8 +188,9 @@ def _restore(store: Store, spec: RunSpec, generation: int, evaluator: Evaluator)
     return pop
 
 
-def _termination(spec: RunSpec, evo: EvolutionConfig, generation: int, best: float,
-                 best_generation: int) -> str | None:
+def _termination(
+    spec: RunSpec, evo: EvolutionConfig, generation: int, best: float, best_generation: int
+) -> str | None:
     if spec.stop_early and best > evo.target_fitness:
         return f"fitness > {evo.target_fitness:g}"
     if generation >= evo.max_generations:
@@ -163,9 +200,16 @@ def _termination(spec: RunSpec, evo: EvolutionConfig, generation: int, best: flo
     return None
 
 
-def run_evolution(spec: RunSpec, store: Store, evaluator: Evaluator, grammar: Grammar,
-                  evo: EvolutionConfig, limits: TreeLimits, mutation_probability: float,
-                  on_generation: OnGeneration | None = None) -> RunOutcome:
+def run_evolution(
+    spec: RunSpec,
+    store: Store,
+    evaluator: Evaluator,
+    grammar: Grammar,
+    evo: EvolutionConfig,
+    limits: TreeLimits,
+    mutation_probability: float,
+    on_generation: OnGeneration | None = None,
+) -> RunOutcome:
     """Run (or resume) one GP run to its termination; every generation is committed."""
     store.ensure_run(spec.key, spec.ordinal, spec.as_dict())
     done = store.generations(spec.key)
@@ -185,8 +229,9 @@ def run_evolution(spec: RunSpec, store: Store, evaluator: Evaluator, grammar: Gr
         genotypes, origins = _initial(spec, grammar, evo, limits, rng)
         results, hashes, simulated = evaluator.evaluate(genotypes)
         pop = _Population(genotypes, origins, results, hashes)
-        record = _record(store, spec, 0, pop, len(genotypes), simulated,
-                         time.perf_counter() - started, state, {})
+        record = _record(
+            store, spec, 0, pop, len(genotypes), simulated, time.perf_counter() - started, state, {}
+        )
         best_so_far, best_generation = record.best, 0
         if on_generation:
             on_generation(spec, record)
@@ -196,8 +241,9 @@ def run_evolution(spec: RunSpec, store: Store, evaluator: Evaluator, grammar: Gr
         started = time.perf_counter()
         rng = spec.rng(generation)
         state = rng.bit_generator.state
-        offspring, origins, elite_idx = _next_generation(pop, rng, grammar, evo,
-                                                         mutation_probability, limits)
+        offspring, origins, elite_idx = _next_generation(
+            pop, rng, grammar, evo, mutation_probability, limits
+        )
         results, hashes, simulated = evaluator.evaluate(offspring)
         pop = _Population(
             [pop.genotypes[i] for i in elite_idx] + offspring,
@@ -205,8 +251,17 @@ def run_evolution(spec: RunSpec, store: Store, evaluator: Evaluator, grammar: Gr
             [pop.results[i] for i in elite_idx] + results,
             [pop.hashes[i] for i in elite_idx] + hashes,
         )
-        record = _record(store, spec, generation, pop, len(offspring), simulated,
-                         time.perf_counter() - started, state, {})
+        record = _record(
+            store,
+            spec,
+            generation,
+            pop,
+            len(offspring),
+            simulated,
+            time.perf_counter() - started,
+            state,
+            {},
+        )
         if record.best > best_so_far:
             best_so_far, best_generation = record.best, generation
         if on_generation:
@@ -215,6 +270,14 @@ def run_evolution(spec: RunSpec, store: Store, evaluator: Evaluator, grammar: Gr
     fitness = [r.fitness for r in pop.results]
     best_index = max(range(len(fitness)), key=lambda i: (fitness[i], -i))
     best = pop.results[best_index]
-    return RunOutcome(spec.key, reason, best.fitness, best_generation, best_index,
-                      pop.genotypes[best_index].to_xml(), generation, best.direction_deg,
-                      best.displacement_m)
+    return RunOutcome(
+        spec.key,
+        reason,
+        best.fitness,
+        best_generation,
+        best_index,
+        pop.genotypes[best_index].to_xml(),
+        generation,
+        best.direction_deg,
+        best.displacement_m,
+    )

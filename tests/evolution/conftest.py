@@ -23,14 +23,19 @@ def store_rows(directory: Path) -> dict[str, list[tuple]]:
     db = sqlite3.connect(directory / "store.sqlite")
     try:
         return {
-            "runs": db.execute("SELECT run_key, status, termination, best_fitness, "
-                               "best_generation, best_index, generations, result FROM runs "
-                               "ORDER BY ordinal").fetchall(),
-            "generations": db.execute("SELECT run_key, generation, best, mean, median, worst, "
-                                      "diversity, requested, simulated, invalid, rng_state "
-                                      "FROM generations ORDER BY run_key, generation").fetchall(),
-            "individuals": db.execute("SELECT * FROM individuals ORDER BY run_key, generation, "
-                                      "idx").fetchall(),
+            "runs": db.execute(
+                "SELECT run_key, status, termination, best_fitness, "
+                "best_generation, best_index, generations, result FROM runs "
+                "ORDER BY ordinal"
+            ).fetchall(),
+            "generations": db.execute(
+                "SELECT run_key, generation, best, mean, median, worst, "
+                "diversity, requested, simulated, invalid, rng_state "
+                "FROM generations ORDER BY run_key, generation"
+            ).fetchall(),
+            "individuals": db.execute(
+                "SELECT * FROM individuals ORDER BY run_key, generation, idx"
+            ).fetchall(),
         }
     finally:
         db.close()

@@ -20,8 +20,18 @@ def smoke_adapt(smoke_evolve, tmp_path_factory):
     learned = invoke("learn-grammar", "--from", smoke_evolve)
     assert learned.exit_code == 0, learned.output
     out = tmp_path_factory.mktemp("adapt") / "smoke"
-    result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out,
-                    "--workers", "2", "--quiet")
+    result = invoke(
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "2",
+        "--quiet",
+    )
     assert result.exit_code == 0, result.output
     return out
 
@@ -39,8 +49,16 @@ def test_even_damage_rule():
 
 def test_outputs(smoke_adapt):
     out = smoke_adapt
-    for name in ["summary.json", "recovery.csv", "recovery.md", "figures/adaptation.png",
-                 "figures/adaptation.svg", "grammar.json", "manifest.json", "config.yaml"]:
+    for name in [
+        "summary.json",
+        "recovery.csv",
+        "recovery.md",
+        "figures/adaptation.png",
+        "figures/adaptation.svg",
+        "grammar.json",
+        "manifest.json",
+        "config.yaml",
+    ]:
         assert (out / name).is_file(), name
     summary = json.loads((out / "summary.json").read_text())
     (level,) = summary["levels"]
@@ -68,8 +86,12 @@ def test_initial_population_holds_healthy_bests_unchanged(smoke_evolve, smoke_ad
     healthy = json.loads((smoke_evolve / "summary.json").read_text())
     bests = [load_genotype(smoke_evolve / r["best_xml"]) for r in healthy["runs"]]
     for key in ["d2-G-run-00", "d2-Gstar-run-01"]:
-        gen0 = rows(smoke_adapt, "SELECT idx, origin, genotype_xml FROM individuals WHERE "
-                                 "run_key = ? AND generation = 0 ORDER BY idx", key)
+        gen0 = rows(
+            smoke_adapt,
+            "SELECT idx, origin, genotype_xml FROM individuals WHERE "
+            "run_key = ? AND generation = 0 ORDER BY idx",
+            key,
+        )
         seeded = [Genotype.from_xml(xml) for idx, origin, xml in gen0 if origin == "seed"]
         assert seeded == bests
         assert [origin for _, origin, _ in gen0[: len(bests)]] == ["seed"] * len(bests)
@@ -82,12 +104,19 @@ def test_both_arms_see_the_same_seeds(smoke_adapt):
         gstar = json.loads(specs[f"d2-Gstar-run-{k:02d}"])
         assert g["spawn_key"] == gstar["spawn_key"] and g["seed"] == gstar["seed"]
         assert g["grammar"] == "G" and gstar["grammar"] == "G*"
-        states = [rows(smoke_adapt, "SELECT rng_state FROM generations WHERE run_key = ? "
-                                    "ORDER BY generation", key)
-                  for key in (f"d2-G-run-{k:02d}", f"d2-Gstar-run-{k:02d}")]
+        states = [
+            rows(
+                smoke_adapt,
+                "SELECT rng_state FROM generations WHERE run_key = ? ORDER BY generation",
+                key,
+            )
+            for key in (f"d2-G-run-{k:02d}", f"d2-Gstar-run-{k:02d}")
+        ]
         assert states[0] == states[1]
-    assert json.loads(specs["d2-G-run-00"])["spawn_key"] != json.loads(
-        specs["d2-G-run-01"])["spawn_key"]
+    assert (
+        json.loads(specs["d2-G-run-00"])["spawn_key"]
+        != json.loads(specs["d2-G-run-01"])["spawn_key"]
+    )
 
 
 def test_damaged_joints_never_move_under_their_own_actuators(smoke_adapt):
@@ -123,12 +152,29 @@ def test_bad_input(smoke_evolve, tmp_path):
         (["--segments", "3,14"], "out of range"),
     ]
     for extra, message in cases:
-        result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--out",
-                        tmp_path / "x", "--quiet", *extra)
+        result = invoke(
+            "adapt",
+            "--from",
+            smoke_evolve,
+            "--config",
+            SMOKE,
+            "--out",
+            tmp_path / "x",
+            "--quiet",
+            *extra,
+        )
         assert result.exit_code == 2, extra
         assert message in result.output, (extra, result.output)
         assert not (tmp_path / "x").exists()
-    result = invoke("adapt", "--from", tmp_path / "nothing", "--config", SMOKE, "--out",
-                    tmp_path / "y", "--quiet")
+    result = invoke(
+        "adapt",
+        "--from",
+        tmp_path / "nothing",
+        "--config",
+        SMOKE,
+        "--out",
+        tmp_path / "y",
+        "--quiet",
+    )
     assert result.exit_code == 2 and "learn-grammar" in result.output
     assert not (tmp_path / "y").exists()

@@ -17,19 +17,40 @@ from snakebot.gp import load_genotype
 
 def test_directory_holds_everything(smoke_evolve):
     out = smoke_evolve
-    for name in ["config.yaml", "manifest.json", "store.sqlite", "summary.json",
-                 "figures/convergence.png", "figures/convergence.svg"]:
+    for name in [
+        "config.yaml",
+        "manifest.json",
+        "store.sqlite",
+        "summary.json",
+        "figures/convergence.png",
+        "figures/convergence.svg",
+    ]:
         assert (out / name).is_file(), name
     manifest = json.loads((out / "manifest.json").read_text())
-    for key in ["snakegp_version", "git_commit", "ode_version", "host", "seeds", "physics",
-                "started_at", "finished_at"]:
+    for key in [
+        "snakegp_version",
+        "git_commit",
+        "ode_version",
+        "host",
+        "seeds",
+        "physics",
+        "started_at",
+        "finished_at",
+    ]:
         assert key in manifest, key
     assert manifest["physics"]["solver"] in ("step", "quickstep")
     summary = json.loads((out / "summary.json").read_text())
     assert len(summary["runs"]) == 2
     for run in summary["runs"]:
-        for key in ["seed", "best_fitness", "generations", "termination", "gait", "best_xml",
-                    "best_sexp"]:
+        for key in [
+            "seed",
+            "best_fitness",
+            "generations",
+            "termination",
+            "gait",
+            "best_xml",
+            "best_sexp",
+        ]:
             assert key in run, key
         assert load_genotype(out / run["best_xml"]) == load_genotype(out / run["best_sexp"])
         assert (out / "figures" / f"gait-{run['key']}.png").is_file()
@@ -42,8 +63,9 @@ def test_best_fitness_is_recomputable_exactly(smoke_evolve):
     summary = json.loads((out / "summary.json").read_text())
     for run in summary["runs"]:
         for kind in ("best_xml", "best_sexp"):
-            result = invoke("simulate", "--program", out / run[kind], "--config",
-                            out / "config.yaml", "--json")
+            result = invoke(
+                "simulate", "--program", out / run[kind], "--config", out / "config.yaml", "--json"
+            )
             assert result.exit_code == 0, result.output
             assert json.loads(result.output)["fitness"] == run["best_fitness"]
 
@@ -55,7 +77,7 @@ def test_store_statistics_are_consistent(smoke_evolve):
     by_gen: dict = {}
     for row in rows["individuals"]:
         by_gen.setdefault((row[0], row[1]), []).append(row[6])
-    for run_key, gen, best, mean, median, worst, *_ in rows["generations"]:
+    for run_key, gen, best, _mean, _median, worst, *_ in rows["generations"]:
         fitness = by_gen[(run_key, gen)]
         assert len(fitness) == population
         assert best == max(fitness) and worst == min(fitness)
@@ -70,19 +92,35 @@ def test_refuses_existing_directory_and_replaces_with_force(smoke_evolve, tmp_pa
     assert result.exit_code == 2
     assert "--resume" in result.output and "--force" in result.output
     copy = tmp_path / "copy"
-    first = invoke("evolve", "--config", SMOKE, "--out", copy, "--quiet", "--runs", "1",
-                   "--workers", "1")
+    first = invoke(
+        "evolve", "--config", SMOKE, "--out", copy, "--quiet", "--runs", "1", "--workers", "1"
+    )
     assert first.exit_code == 0
-    again = invoke("evolve", "--config", SMOKE, "--out", copy, "--quiet", "--runs", "1",
-                   "--force", "--workers", "1")
+    again = invoke(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        copy,
+        "--quiet",
+        "--runs",
+        "1",
+        "--force",
+        "--workers",
+        "1",
+    )
     assert again.exit_code == 0
 
 
 def test_bad_config_writes_nothing(tmp_path):
     bad = tmp_path / "bad.yaml"
-    for text, key in [("evolution:\n  population: 0\n", "evolution.population"),
-                      ("runs: -1\n", "runs"), ("evolution:\n  popsize: 3\n", "popsize"),
-                      ("runs: three\n", "runs"), ("gp: [1, 2]\n", "gp")]:
+    for text, key in [
+        ("evolution:\n  population: 0\n", "evolution.population"),
+        ("runs: -1\n", "runs"),
+        ("evolution:\n  popsize: 3\n", "popsize"),
+        ("runs: three\n", "runs"),
+        ("gp: [1, 2]\n", "gp"),
+    ]:
         bad.write_text(text)
         out = tmp_path / "never"
         result = invoke("evolve", "--config", bad, "--out", out, "--quiet")
@@ -98,15 +136,32 @@ def test_bad_config_writes_nothing(tmp_path):
 
 def test_workers_do_not_change_results(smoke_evolve, tmp_path):
     one = tmp_path / "one"
-    assert invoke("evolve", "--config", SMOKE, "--out", one, "--workers", "1",
-                  "--quiet").exit_code == 0
+    assert (
+        invoke("evolve", "--config", SMOKE, "--out", one, "--workers", "1", "--quiet").exit_code
+        == 0
+    )
     assert store_rows(one) == store_rows(smoke_evolve)
 
 
 def test_run_alone_equals_run_in_sweep(smoke_evolve, tmp_path):
     alone = tmp_path / "alone"
-    assert invoke("evolve", "--config", SMOKE, "--out", alone, "--first-run", "1", "--runs",
-                  "1", "--workers", "1", "--quiet").exit_code == 0
+    assert (
+        invoke(
+            "evolve",
+            "--config",
+            SMOKE,
+            "--out",
+            alone,
+            "--first-run",
+            "1",
+            "--runs",
+            "1",
+            "--workers",
+            "1",
+            "--quiet",
+        ).exit_code
+        == 0
+    )
     sweep = [r for r in store_rows(smoke_evolve)["individuals"] if r[0] == "run-01"]
     assert sweep and store_rows(alone)["individuals"] == sweep
 
@@ -117,14 +172,30 @@ def test_sigkill_mid_generation_then_resume_is_identical(tmp_path):
     path = tmp_path / "long.yaml"
     path.write_text(yaml.safe_dump(config))
     reference, killed = tmp_path / "reference", tmp_path / "killed"
-    assert invoke("evolve", "--config", path, "--out", reference, "--workers", "1",
-                  "--quiet").exit_code == 0
+    assert (
+        invoke(
+            "evolve", "--config", path, "--out", reference, "--workers", "1", "--quiet"
+        ).exit_code
+        == 0
+    )
     total = len(store_rows(reference)["generations"])
 
-    cmd = [sys.executable, "-m", "cli.main", "evolve", "--config", str(path), "--out",
-           str(killed), "--workers", "2", "--quiet"]
-    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)
+    cmd = [
+        sys.executable,
+        "-m",
+        "cli.main",
+        "evolve",
+        "--config",
+        str(path),
+        "--out",
+        str(killed),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL, start_new_session=True
+    )
     deadline = time.monotonic() + 120
     committed = 0
     while time.monotonic() < deadline and proc.poll() is None:
