@@ -62,3 +62,34 @@ def test_bad_config(tmp_path):
     assert result.exit_code == 2 and "physics.wobble" in result.output
     result = run("simulate", "--serpenoid", REFERENCE, "--config", str(tmp_path / "none.yaml"))
     assert result.exit_code == 2 and "none.yaml" in result.output
+
+
+HORIZONTAL = "(* 0.5 (* 0.5 (sin (+ (+ (* (* 3.1416 0.1) time) (* 0.7 segment_id)) 1.5708))))"
+VERTICAL = "(* 0.5 (sin (+ (* (* 3.1416 0.1) time) (* 0.7 segment_id))))"
+
+
+def test_reference_gait_written_in_the_grammar_matches_the_serpenoid(tmp_path):
+    serpenoid = json.loads(run("simulate", "--serpenoid", REFERENCE, "--json").output)
+    result = run("simulate", "--horizontal", HORIZONTAL, "--vertical", VERTICAL, "--json")
+    assert result.exit_code == 0, result.output
+    program = json.loads(result.output)
+    assert abs(program["fitness"] - serpenoid["fitness"]) <= 0.01 * serpenoid["fitness"]
+    sexp = tmp_path / "reference.sexp"
+    sexp.write_text(f"horizontal: {HORIZONTAL}\nvertical: {VERTICAL}\n")
+    from_file = json.loads(run("simulate", "--program", str(sexp), "--json").output)
+    assert from_file["fitness"] == program["fitness"]
+
+
+def test_bad_expressions_are_one_line_errors(tmp_path):
+    cases = [
+        ("--horizontal", "(+ time", "--vertical", VERTICAL),
+        ("--horizontal", "(* 0.37 time)", "--vertical", VERTICAL),
+        ("--horizontal", "ADF", "--vertical", VERTICAL),
+        ("--horizontal", HORIZONTAL),
+        ("--program", str(tmp_path / "missing.sexp")),
+    ]
+    for args in cases:
+        result = run("simulate", *args)
+        assert result.exit_code == 2, args
+        assert "Traceback" not in result.output
+        assert len(result.output.strip().splitlines()) <= 4, result.output

@@ -38,40 +38,78 @@ Array = np.ndarray
 # Every operator returns (value, bound) where bound >= max |value| is known from
 # the tree alone; the clip to [-BOUND, BOUND] is skipped when the bound shows it
 # would change nothing, so the values are those of clipping every + - * / sqr.
-Valued = tuple[Array, float]
+# Constant subtrees are Python floats (IEEE double arithmetic, as numpy's; sin,
+# cos and sqrt from math), everything else 2-d arrays whose axes are 1 or full.
+Value = Array | float
+Valued = tuple[Value, float]
 
 
 def _clip(x: Array, bound: float) -> Valued:
     if bound <= BOUND:
         return x, bound
-    return np.clip(x, -BOUND, BOUND, out=x), BOUND
+    # minimum/maximum without out= are the cheapest clip for small arrays
+    return np.minimum(np.maximum(x, -BOUND), BOUND), BOUND
+
+
+def _fclip(v: float) -> Valued:
+    if v > BOUND:
+        v = BOUND
+    elif v < -BOUND:
+        v = -BOUND
+    return v, abs(v)
 
 
 def _add(x: Valued, y: Valued) -> Valued:
-    return _clip(np.add(x[0], y[0]), x[1] + y[1])
+    a, b = x[0], y[0]
+    if a.__class__ is float and b.__class__ is float:
+        return _fclip(a + b)  # type: ignore[operator]
+    return _clip(np.add(a, b), x[1] + y[1])
 
 
 def _sub(x: Valued, y: Valued) -> Valued:
-    return _clip(np.subtract(x[0], y[0]), x[1] + y[1])
+    a, b = x[0], y[0]
+    if a.__class__ is float and b.__class__ is float:
+        return _fclip(a - b)  # type: ignore[operator]
+    return _clip(np.subtract(a, b), x[1] + y[1])
 
 
 def _mul(x: Valued, y: Valued) -> Valued:
-    return _clip(np.multiply(x[0], y[0]), x[1] * y[1])
+    a, b = x[0], y[0]
+    if a.__class__ is float and b.__class__ is float:
+        return _fclip(a * b)  # type: ignore[operator]
+    return _clip(np.multiply(a, b), x[1] * y[1])
 
 
 def _div(x: Valued, y: Valued) -> Valued:
     a, b = x[0], y[0]
-    out = np.ones(np.broadcast_shapes(a.shape, b.shape))
+    if b.__class__ is float:
+        if abs(b) < DIVISION_EPS:  # type: ignore[arg-type]
+            return 1.0, 1.0
+        if a.__class__ is float:
+            return _fclip(a / b)  # type: ignore[operator]
+        return _clip(np.divide(a, b), x[1] / abs(b))  # type: ignore[arg-type]
+    a = np.asarray(a, dtype=np.float64).reshape((1, 1)) if a.__class__ is float else a
+    assert isinstance(a, np.ndarray) and isinstance(b, np.ndarray)
+    out = np.empty((max(a.shape[0], b.shape[0]), max(a.shape[1], b.shape[1])))
+    out.fill(1.0)
     np.divide(a, b, out=out, where=np.abs(b) >= DIVISION_EPS)
     return _clip(out, max(1.0, x[1] / DIVISION_EPS))
 
 
 def _sin(x: Valued) -> Valued:
-    return np.sin(x[0]), 1.0
+    a = x[0]
+    if a.__class__ is float:
+        v = math.sin(a)  # type: ignore[arg-type]
+        return v, abs(v)
+    return np.sin(a), 1.0
 
 
 def _cos(x: Valued) -> Valued:
-    return np.cos(x[0]), 1.0
+    a = x[0]
+    if a.__class__ is float:
+        v = math.cos(a)  # type: ignore[arg-type]
+        return v, abs(v)
+    return np.cos(a), 1.0
 
 
 def _nop(x: Valued) -> Valued:
@@ -79,15 +117,23 @@ def _nop(x: Valued) -> Valued:
 
 
 def _neg(x: Valued) -> Valued:
-    return np.negative(x[0]), x[1]
+    a = x[0]
+    return (-a if a.__class__ is float else np.negative(a)), x[1]
 
 
 def _sqr(x: Valued) -> Valued:
-    return _clip(np.multiply(x[0], x[0]), x[1] * x[1])
+    a = x[0]
+    if a.__class__ is float:
+        return _fclip(a * a)  # type: ignore[operator]
+    return _clip(np.multiply(a, a), x[1] * x[1])
 
 
 def _sqrt(x: Valued) -> Valued:
-    return np.sqrt(np.abs(x[0])), math.sqrt(x[1])
+    a = x[0]
+    if a.__class__ is float:
+        v = math.sqrt(abs(a))  # type: ignore[arg-type]
+        return v, v
+    return np.sqrt(np.abs(a)), math.sqrt(x[1])
 
 
 UNARY: dict[str, Callable[[Valued], Valued]] = {
@@ -133,11 +179,8 @@ class _Semantics:
         self.int_rule = c.int_leaf[1].rule_id if c.int_leaf is not None else None
 
 
-@lru_cache(maxsize=64)
 def _constant(value: float) -> Valued:
-    array = np.full((1, 1), value, dtype=np.float64)
-    array.flags.writeable = False
-    return array, abs(value)
+    return float(value), abs(float(value))
 
 
 @lru_cache(maxsize=8)
@@ -191,7 +234,13 @@ def evaluate_raw(
     with np.errstate(all="ignore"):
         h = _value(genotype.horizontal, grid, sem)
         v = _value(genotype.vertical, {**grid, "ADF": h}, sem)
-    return h[0], v[0]
+    return _as_array(h[0]), _as_array(v[0])
+
+
+def _as_array(value: Value) -> Array:
+    if isinstance(value, np.ndarray):
+        return value
+    return np.full((1, 1), value, dtype=np.float64)
 
 
 def evaluate(
@@ -213,7 +262,7 @@ def evaluate(
     return _clamped(h, shape, limit), _clamped(v, shape, limit)
 
 
-def _clamped(value: Array, shape: tuple[int, int], limit: float) -> Array:
+def _clamped(value: Value, shape: tuple[int, int], limit: float) -> Array:
     out = np.empty(shape, dtype=np.float64)
     np.maximum(value, -limit, out=out)
     return np.minimum(out, limit, out=out)
