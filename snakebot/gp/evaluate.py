@@ -2,8 +2,8 @@
 
 ``time`` is the control step index 0..steps-1 along axis 0, ``segment_id`` the
 joint index 0..joints-1 along axis 1. Values are numpy arrays that broadcast
-(constants are (1, 1), ``time`` (steps, 1), ``segment_id`` (1, joints)); the
-final tables have the full shape.
+(``time`` is (steps, 1), ``segment_id`` (1, joints)); constant subtrees are
+computed once as Python floats; the final tables have the full shape.
 
 Protected operators (docs/gp.md): ``x / y`` is 1 where |y| < 1e-6; ``sqrt x`` is
 sqrt(|x|); the result of every ``+ - * / sqr`` is clipped to [-1e6, 1e6], so

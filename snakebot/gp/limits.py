@@ -43,7 +43,7 @@ class TreeLimits:
 
     @classmethod
     def from_config(cls, config: Any) -> TreeLimits:
-        """From any object with the four fields (e.g. ``snakebot.config.TreeConfig``)."""
+        """From any object with the four fields (e.g. a parsed config section)."""
         return cls(
             max_depth=config.max_depth,
             max_size=config.max_size,
