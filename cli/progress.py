@@ -4,10 +4,13 @@ from __future__ import annotations
 
 import sys
 import time
+from collections.abc import Callable
+from typing import Any
 
 import click
 
-from snakebot.evolution.loop import RunSpec
+from snakebot.evolution.loop import OnGeneration, RunSpec
+from snakebot.execution import Executor, make_executor
 from snakebot.store import GenerationRecord
 
 
@@ -59,3 +62,27 @@ class Progress:
     def close(self) -> None:
         if self._live is not None:
             self._live.stop()
+
+
+def check_resume_flags(resume: bool, force: bool, out: object) -> None:
+    """The usage rules that --resume and --force share in every experiment command."""
+    if resume and force:
+        raise click.UsageError("--resume and --force exclude each other")
+    if resume and out is None:
+        raise click.UsageError("--resume needs --out DIR")
+
+
+def run_with_progress(
+    workers: int,
+    total_runs: int,
+    generations_per_run: int,
+    quiet: bool,
+    job: Callable[[Executor, OnGeneration], dict[str, Any]],
+) -> dict[str, Any]:
+    """Run ``job(executor, on_generation)`` with a live progress display."""
+    progress = Progress(total_runs, total_runs * (generations_per_run + 1), quiet)
+    try:
+        with make_executor(workers) as executor:
+            return job(executor, progress.on_generation)
+    finally:
+        progress.close()

@@ -23,10 +23,10 @@ from typing import Any
 import numpy as np
 
 import snakebot
-from snakebot.config import ExperimentConfig, PhysicsConfig, dump_yaml, from_mapping, load_yaml
+from snakebot.config import ExperimentConfig, PhysicsConfig, from_mapping, load_yaml
 from snakebot.errors import StoreError
-from snakebot.gp import Genotype, save_genotype
-from snakebot.physics import Recording, gait_class, physics_settings, record
+from snakebot.gp import Genotype, evaluate, save_genotype
+from snakebot.physics import Recording, physics_settings, record
 from snakebot.store import DB_NAME, SCHEMA_VERSION, Store, dump_json, write_atomic
 
 CONFIG_NAME = "config.yaml"
@@ -179,8 +179,6 @@ class ExperimentDir:
             tmp = paths[kind].with_name(f".tmp-{paths[kind].name}")
             save_genotype(genotype, tmp)
             tmp.replace(paths[kind])
-        from snakebot.gp import evaluate
-
         pitch, yaw = evaluate(
             genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
         )
@@ -219,10 +217,3 @@ def _without_workers(config_yaml: str) -> str:
     data = yaml.safe_load(config_yaml) or {}
     data.pop("workers", None)
     return json.dumps(data, sort_keys=True)
-
-
-def gait_of(direction_deg: float, displacement_m: float) -> str:
-    return gait_class(direction_deg, displacement_m)
-
-
-__all__ = ["ExperimentDir", "default_out", "dump_yaml", "git_commit"]

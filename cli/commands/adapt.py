@@ -8,11 +8,10 @@ import click
 
 from cli.commands.evolve import resolve_config
 from cli.options import parse_int_list
-from cli.progress import Progress
+from cli.progress import check_resume_flags, run_with_progress
 from cli.tables import print_adapt_summary
 from snakebot.adaptation import evenly_damaged, run_adapt
 from snakebot.errors import DamageError
-from snakebot.execution import make_executor
 from snakebot.experiment import default_out
 
 
@@ -75,10 +74,7 @@ def adapt(
     quiet,
 ) -> None:
     """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*."""
-    if resume and force:
-        raise click.UsageError("--resume and --force exclude each other")
-    if resume and out is None:
-        raise click.UsageError("--resume needs --out DIR")
+    check_resume_flags(resume, force, out)
     extra: dict = {}
     adaptation: dict = {}
     if runs is not None:
@@ -111,20 +107,11 @@ def adapt(
         click.echo(f"damage {level}: segments {', '.join(map(str, chosen_segments))}")
     out = out or default_out("adapt")
     total_runs = len(damage) * 2 * config.adaptation.runs
-    progress = Progress(total_runs, total_runs * (config.adaptation.max_generations + 1), quiet)
-    try:
-        with make_executor(config.workers) as executor:
-            summary = run_adapt(
-                config,
-                healthy,
-                out,
-                executor,
-                damage,
-                grammar_path,
-                resume=resume,
-                force=force,
-                on_generation=progress.on_generation,
-            )
-    finally:
-        progress.close()
+    summary = run_with_progress(
+        config.workers, total_runs, config.adaptation.max_generations, quiet,
+        lambda executor, on_generation: run_adapt(
+            config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
+            on_generation=on_generation,
+        ),
+    )  # fmt: skip
     print_adapt_summary(summary, out)

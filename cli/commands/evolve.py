@@ -6,11 +6,10 @@ from pathlib import Path
 
 import click
 
-from cli.progress import Progress
+from cli.progress import check_resume_flags, run_with_progress
 from cli.tables import print_evolve_summary
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.evolution.evolve import run_evolve
-from snakebot.execution import make_executor
 from snakebot.experiment import default_out
 
 
@@ -86,25 +85,15 @@ def evolve(
     config_path, out, runs, first_run, population, generations, seed, workers, resume, force, quiet
 ) -> None:
     """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
-    if resume and force:
-        raise click.UsageError("--resume and --force exclude each other")
-    if resume and out is None:
-        raise click.UsageError("--resume needs --out DIR")
+    check_resume_flags(resume, force, out)
     config = resolve_config(
         config_path, out, resume, overrides(runs, population, generations, seed, workers, first_run)
     )
     out = out or default_out("evolve")
-    progress = Progress(config.runs, config.runs * (config.evolution.max_generations + 1), quiet)
-    try:
-        with make_executor(config.workers) as executor:
-            summary = run_evolve(
-                config,
-                out,
-                executor,
-                resume=resume,
-                force=force,
-                on_generation=progress.on_generation,
-            )
-    finally:
-        progress.close()
+    summary = run_with_progress(
+        config.workers, config.runs, config.evolution.max_generations, quiet,
+        lambda executor, on_generation: run_evolve(
+            config, out, executor, resume=resume, force=force, on_generation=on_generation
+        ),
+    )  # fmt: skip
     print_evolve_summary(summary, out)

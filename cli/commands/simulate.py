@@ -69,6 +69,7 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         source = {"horizontal": genotype.horizontal_sexpr(), "vertical": genotype.vertical_sexpr()}
     segments = parse_int_list(damaged, "--damaged")
     result = run_trial(pitch, yaw, physics, segments)
+    settings = physics_settings(physics)
     out = {
         "fitness": result.fitness,
         "displacement_m": result.displacement_m,
@@ -78,7 +79,7 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         "reason": result.reason,
         "damaged": list(segments),
         "source": source,
-        "physics": physics_settings(physics),
+        "physics": settings,
     }
     if as_json:
         click.echo(json.dumps(out, indent=2))
@@ -94,5 +95,5 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
     click.echo(
         f"physics        {physics.solver}, {physics.substeps} substeps of "
         f"{1000 * physics.control_dt / physics.substeps:g} ms, "
-        f"{physics.iterations} iterations, ODE {physics_settings(physics)['ode_version']}"
+        f"{physics.iterations} iterations, ODE {settings['ode_version']}"
     )
