@@ -12,7 +12,8 @@ demo: setup
 	$(SNAKEGP) simulate --serpenoid 0.5,0.25,0.31416,0.7,1.5708
 	$(SNAKEGP) evolve --config experiments/quick.yaml --out runs/quick --force
 
-test: setup
+test:
+	@bash scripts/setup.sh --test
 	$(PY) -m pytest -q
 
 lint: setup

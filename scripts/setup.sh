@@ -3,7 +3,11 @@
 # (libode-dev, pkg-config, a C++ compiler) through apt-get when missing, then
 # a .venv with the build tools and the package built from source.
 # Idempotent: a second run only rebuilds what changed.
+# With --test it also installs what only the test suite needs (Debian's
+# chromium, which renders the HTML report headless).
 set -euo pipefail
+WITH_TEST_TOOLS=0
+[ "${1:-}" = "--test" ] && WITH_TEST_TOOLS=1
 cd "$(dirname "$0")/.."
 
 VENV=${VENV:-.venv}
@@ -27,6 +31,7 @@ missing=()
 command -v pkg-config >/dev/null 2>&1 || missing+=(pkg-config)
 command -v c++ >/dev/null 2>&1 || missing+=(g++)
 if ! pkg-config --exists ode 2>/dev/null; then missing+=(libode-dev); fi
+if [ "$WITH_TEST_TOOLS" = 1 ] && ! command -v chromium >/dev/null 2>&1; then missing+=(chromium); fi
 if [ ${#missing[@]} -gt 0 ]; then apt_install "${missing[@]}"; fi
 pkg-config --exists ode || die "ODE not found: install Debian's libode-dev"
 command -v "$PYTHON" >/dev/null 2>&1 || die "python3 not found: install python3 (3.11 or newer)"
