@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import sys
+import threading
 import time
 from collections.abc import Callable
 from typing import Any
@@ -24,6 +25,7 @@ class Progress:
         self.done_generations = 0
         self.simulated = 0
         self.started = time.perf_counter()
+        self._lock = threading.Lock()  # runs of a sweep report from their own threads
         self._live = None
         if not quiet and sys.stdout.isatty():
             from rich.progress import BarColumn, TextColumn, TimeElapsedColumn
@@ -37,6 +39,10 @@ class Progress:
             self._live.start()
 
     def on_generation(self, spec: RunSpec, record: GenerationRecord) -> None:
+        with self._lock:
+            self._show(spec, record)
+
+    def _show(self, spec: RunSpec, record: GenerationRecord) -> None:
         self.done_generations += 1
         self.simulated += record.simulated
         elapsed = time.perf_counter() - self.started
@@ -54,7 +60,7 @@ class Progress:
                 self._task,
                 completed=self.done_generations,
                 status=status,
-                description=f"run {spec.ordinal + 1}/{self.total_runs}",
+                description=f"{self.total_runs} runs",
             )
         elif not self.quiet:
             click.echo(status)
@@ -72,8 +78,24 @@ def check_resume_flags(resume: bool, force: bool, out: object) -> None:
         raise click.UsageError("--resume needs --out DIR")
 
 
+def execution_options(fn: Callable[..., Any]) -> Callable[..., Any]:
+    """--parallel-runs and --dask: how to compute, never what (results do not change)."""
+    fn = click.option(
+        "--dask",
+        metavar="ADDRESS|local",
+        help="Evaluate on a Dask cluster: a scheduler address (tcp://HOST:8786), or 'local' "
+        "for a LocalCluster with one single-threaded worker per core (or --workers).",
+    )(fn)
+    return click.option(
+        "--parallel-runs",
+        type=int,
+        help="Runs evolved side by side, 0 = one more than the workers (parallel_runs).",
+    )(fn)
+
+
 def run_with_progress(
     workers: int,
+    dask: str | None,
     total_runs: int,
     generations_per_run: int,
     quiet: bool,
@@ -82,7 +104,7 @@ def run_with_progress(
     """Run ``job(executor, on_generation)`` with a live progress display."""
     progress = Progress(total_runs, total_runs * (generations_per_run + 1), quiet)
     try:
-        with make_executor(workers) as executor:
+        with make_executor(workers, dask) as executor:
             return job(executor, progress.on_generation)
     finally:
         progress.close()

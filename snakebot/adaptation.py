@@ -22,11 +22,13 @@ from snakebot.errors import DamageError, StoreError
 from snakebot.evolution.evaluation import Evaluator
 from snakebot.evolution.evolve import finish_run
 from snakebot.evolution.loop import OnGeneration, RunSpec, run_evolution
+from snakebot.evolution.sweep import Sweep, parallel_runs
 from snakebot.execution import Executor
 from snakebot.experiment import SUMMARY_NAME, ExperimentDir
 from snakebot.gp import Genotype, evaluate, load_genotype
 from snakebot.grammar import context_free_grammar, load_grammar
 from snakebot.physics import check_damaged, simulate
+from snakebot.store import GenerationRecord
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
 ADAPT_BRANCH = 1
@@ -135,25 +137,26 @@ def run_adapt(
     grammars = {"G": context_free_grammar(), "G*": learned}
     evo = dataclasses.replace(config.evolution, max_generations=config.adaptation.max_generations)
     finished = {r["run_key"] for r in exp.store.runs() if r["status"] == "finished"}
-    evaluators: dict[tuple[int, ...], Evaluator] = {}
-    for spec in specs:
-        if spec.key in finished:
-            continue
-        evaluator = evaluators.setdefault(
-            spec.damaged, Evaluator(executor, config.physics, spec.damaged, config.batch_size)
-        )
-        evaluator.cache.clear()
+    todo = [s for s in specs if s.key not in finished]
+    parallel = parallel_runs(config.parallel_runs, executor.workers, len(todo))
+    exp.note_execution({**executor.describe(), "parallel_runs": parallel})
+
+    def run_one(spec: RunSpec) -> None:
+        # A cache per run, as in evolve: resuming rebuilds exactly what it had.
+        evaluator = Evaluator(executor, config.physics, spec.damaged, config.batch_size)
         outcome = run_evolution(
-            spec,
-            exp.store,
-            evaluator,
-            grammars[spec.grammar],
-            evo,
-            config.gp,
-            config.adaptation.mutation_probability,
-            on_generation,
-        )
+            spec, exp.store, evaluator, grammars[spec.grammar], evo, config.gp,
+            config.adaptation.mutation_probability, committed,
+        )  # fmt: skip
         finish_run(exp, spec, outcome, config)
+
+    def committed(spec: RunSpec, record: GenerationRecord) -> None:
+        if on_generation:
+            on_generation(spec, record)
+        sweep.check()
+
+    sweep = Sweep(run_one, parallel)
+    sweep.run(todo)
     exp.finish_manifest()
     return build_adapt_report(exp)
 

@@ -155,7 +155,8 @@ class ExperimentConfig:
     runs: int = 10
     first_run: int = 0  # runs are first_run .. first_run + runs - 1: run k alone = run k of a sweep
     workers: int = 0  # 0: one worker process per core
-    batch_size: int = 8  # trials per task sent to a worker
+    batch_size: int = 8  # at most this many trials per task sent to a worker
+    parallel_runs: int = 0  # runs evolved side by side; 0: one more than the workers
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     gp: TreeLimits = field(default_factory=TreeLimits)
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
@@ -167,6 +168,7 @@ class ExperimentConfig:
         _require(self.first_run >= 0, "first_run", "must be >= 0")
         _require(self.workers >= 0, "workers", "must be >= 0 (0 = one per core)")
         _require(self.batch_size >= 1, "batch_size", "must be >= 1")
+        _require(self.parallel_runs >= 0, "parallel_runs", "must be >= 0 (0 = workers + 1)")
         self.physics.validate()
         self.evolution.validate()
         self.adaptation.validate()

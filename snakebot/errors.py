@@ -27,3 +27,11 @@ class StoreError(SnakegpError):
 
 class DamageError(SnakegpError, ValueError):
     """A damaged-segment specification is malformed or out of range."""
+
+
+class ExecutionError(SnakegpError):
+    """The evaluation backend cannot be set up (e.g. an unreachable Dask scheduler)."""
+
+
+class MediaError(SnakegpError):
+    """An animation cannot be written: unknown file type, or no encoder (ffmpeg) for it."""

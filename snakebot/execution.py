@@ -3,7 +3,8 @@
 The evolution loop only calls :meth:`Executor.map` with a picklable function
 and a list of tasks, and receives the results in task order. Any backend that
 keeps that promise (in-process, local processes, a Dask cluster) gives the same
-results, because a trial depends on nothing but its inputs.
+results, because a trial depends on nothing but its inputs. ``map`` may be
+called from several threads at once (one per concurrent run of a sweep).
 """
 
 from __future__ import annotations
@@ -17,6 +18,7 @@ from typing import Any, Protocol, TypeVar
 import numpy as np
 
 from snakebot.config import PhysicsConfig
+from snakebot.errors import ExecutionError
 from snakebot.physics import TrialResult, simulate_batch
 
 T = TypeVar("T")
@@ -33,6 +35,8 @@ class Executor(Protocol):
     def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]: ...
 
     def close(self) -> None: ...
+
+    def describe(self) -> dict[str, Any]: ...
 
 
 class InlineExecutor:
@@ -53,6 +57,9 @@ class InlineExecutor:
 
     def close(self) -> None:
         pass
+
+    def describe(self) -> dict[str, Any]:
+        return {"backend": "inline", "workers": 1}
 
     def __enter__(self) -> InlineExecutor:
         return self
@@ -78,6 +85,9 @@ class ProcessExecutor:
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
 
+    def describe(self) -> dict[str, Any]:
+        return {"backend": "processes", "workers": self.workers}
+
     def __enter__(self) -> ProcessExecutor:
         return self
 
@@ -93,8 +103,76 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
-def make_executor(workers: int) -> InlineExecutor | ProcessExecutor:
-    """``workers`` processes (0: one per core); a single worker runs in-process."""
+class DaskExecutor:
+    """Batches of trials on a Dask cluster: ``"local"`` starts a LocalCluster on
+    127.0.0.1 with one single-threaded worker process per core (``workers`` of
+    them when given); any other address joins an existing scheduler.
+
+    Dask re-runs the tasks of a worker that is lost, elsewhere; since a trial
+    depends only on its inputs, the results do not change.
+    """
+
+    def __init__(self, address: str, workers: int = 0, connect_timeout_s: float = 10.0) -> None:
+        try:
+            from distributed import Client, LocalCluster
+        except ImportError:
+            raise ExecutionError(
+                "--dask needs Dask's distributed scheduler: pip install 'snakegp[dask]'"
+            ) from None
+        self.address = address
+        self._cluster = None
+        try:
+            if address == "local":
+                self._cluster = LocalCluster(
+                    n_workers=workers or default_workers(), threads_per_worker=1,
+                    processes=True, host="127.0.0.1", dashboard_address=None,
+                )  # fmt: skip
+                self._client = Client(self._cluster)
+            else:
+                self._client = Client(address, timeout=connect_timeout_s)
+        except (OSError, TimeoutError, ValueError) as exc:
+            self.close()
+            raise ExecutionError(f"cannot reach the Dask scheduler at {address}: {exc}") from None
+        # Threads, not processes, are what run tasks; ODE runs one trial per process
+        # at a time anyway, so workers should be started with --nthreads 1.
+        self.workers = max(1, sum(self._client.nthreads().values()))
+
+    @property
+    def client(self) -> Any:
+        return self._client
+
+    def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
+        return self._client.submit(fn, *args, pure=False)
+
+    def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        futures = self._client.map(fn, list(items), pure=False)
+        return list(self._client.gather(futures))
+
+    def describe(self) -> dict[str, Any]:
+        return {"backend": "dask", "address": self.address, "workers": self.workers,
+                "scheduler": self._client.scheduler.address}  # fmt: skip
+
+    def close(self) -> None:
+        client = getattr(self, "_client", None)
+        if client is not None:
+            client.close()
+        if self._cluster is not None:
+            self._cluster.close()
+
+    def __enter__(self) -> DaskExecutor:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+
+def make_executor(
+    workers: int, dask: str | None = None
+) -> InlineExecutor | ProcessExecutor | DaskExecutor:
+    """``workers`` processes (0: one per core; a single worker runs in-process), or
+    a Dask cluster when ``dask`` is an address or ``"local"``."""
+    if dask:
+        return DaskExecutor(dask, workers)
     n = workers or default_workers()
     return InlineExecutor() if n == 1 else ProcessExecutor(n)
 
@@ -124,8 +202,9 @@ def simulate_tables(
     """Simulate (pitch, yaw) pairs through ``executor``, in batches; results in input order."""
     if not tables:
         return []
-    # Small enough batches that both workers stay busy to the end of a generation.
-    size = max(1, min(batch_size, -(-len(tables) // (2 * executor.workers))))
+    # Small enough batches (about 8 per worker) that trial times, which vary
+    # tenfold between gaits, even out and every worker stays busy to the end.
+    size = max(1, min(batch_size, -(-len(tables) // (8 * executor.workers))))
     batches = [
         TrialBatch(
             np.stack([p for p, _ in tables[i : i + size]]),

@@ -92,10 +92,11 @@ class ExperimentDir:
                 if stored_kind != kind:
                     raise StoreError(f"{path} holds a '{stored_kind}' experiment, not '{kind}'")
                 stored = (path / CONFIG_NAME).read_text(encoding="utf-8")
-                if _without_workers(stored) != _without_workers(config_yaml):
+                if _without_execution(stored) != _without_execution(config_yaml):
                     raise StoreError(
                         f"{path}: the config differs from the one the experiment started with; "
-                        "resume without --config and overrides (other than --workers)"
+                        "resume without --config and overrides "
+                        "(other than --workers, --parallel-runs, --dask)"
                     )
                 store = Store.open(path)
                 manifest = json.loads((path / MANIFEST_NAME).read_text(encoding="utf-8"))
@@ -152,6 +153,13 @@ class ExperimentDir:
             "started_at": now(),
             **(extra or {}),
         }
+        write_atomic(path, dump_json(manifest))
+
+    def note_execution(self, execution: dict[str, Any]) -> None:
+        """Append how this session computes (backend, workers) to the manifest."""
+        path = self.path / MANIFEST_NAME
+        manifest = json.loads(path.read_text(encoding="utf-8"))
+        manifest.setdefault("execution", []).append({**execution, "at": now()})
         write_atomic(path, dump_json(manifest))
 
     def finish_manifest(self) -> None:
@@ -211,9 +219,14 @@ class ExperimentDir:
         return path
 
 
-def _without_workers(config_yaml: str) -> str:
+#: Config keys that say how to compute, not what: they may change on --resume.
+EXECUTION_KEYS = ("workers", "batch_size", "parallel_runs")
+
+
+def _without_execution(config_yaml: str) -> str:
     import yaml
 
     data = yaml.safe_load(config_yaml) or {}
-    data.pop("workers", None)
+    for key in EXECUTION_KEYS:
+        data.pop(key, None)
     return json.dumps(data, sort_keys=True)

@@ -3,12 +3,15 @@
 Every generation of every run is written in one transaction (its statistics
 and all its individuals), so an interrupted experiment resumes from the last
 committed generation. The store knows records only: no GP, no physics.
+Runs of a sweep proceed concurrently in threads of one process, so every
+access goes through one lock.
 """
 
 from __future__ import annotations
 
 import json
 import sqlite3
+import threading
 from collections.abc import Iterable, Sequence
 from dataclasses import dataclass
 from pathlib import Path
@@ -101,9 +104,10 @@ class Store:
     def __init__(self, path: Path) -> None:
         self.path = path
         try:
-            self._db = sqlite3.connect(path, isolation_level=None)
+            self._db = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
         except sqlite3.Error as exc:
             raise StoreError(f"cannot open the results store {path}: {exc}") from None
+        self._lock = threading.RLock()
         self._db.execute("PRAGMA journal_mode=WAL")
         self._db.execute("PRAGMA synchronous=FULL")  # a committed generation survives power loss
         self._db.executescript(SCHEMA)
@@ -122,7 +126,8 @@ class Store:
         return store
 
     def close(self) -> None:
-        self._db.close()
+        with self._lock:
+            self._db.close()
 
     # -- meta -------------------------------------------------------------------------
     def set_meta(self, items: dict[str, str]) -> None:
@@ -132,8 +137,8 @@ class Store:
             )
 
     def meta(self, key: str) -> str | None:
-        row = self._db.execute("SELECT value FROM meta WHERE key = ?", (key,)).fetchone()
-        return None if row is None else row[0]
+        rows = self._fetch("SELECT value FROM meta WHERE key = ?", (key,))
+        return rows[0][0] if rows else None
 
     # -- runs -------------------------------------------------------------------------
     def ensure_run(self, run_key: str, ordinal: int, spec: dict[str, Any]) -> None:
@@ -170,10 +175,10 @@ class Store:
             )
 
     def runs(self) -> list[dict[str, Any]]:
-        rows = self._db.execute(
+        rows = self._fetch(
             "SELECT run_key, ordinal, spec, status, termination, best_fitness, best_generation, "
             "best_index, generations, result FROM runs ORDER BY ordinal"
-        ).fetchall()
+        )
         names = [
             "run_key",
             "ordinal",
@@ -243,12 +248,12 @@ class Store:
             )
 
     def generations(self, run_key: str) -> list[GenerationRecord]:
-        rows = self._db.execute(
+        rows = self._fetch(
             "SELECT generation, best, mean, median, worst, diversity, requested, simulated, "
             "invalid, wall_s, rng_state, extra FROM generations WHERE run_key = ? "
             "ORDER BY generation",
             (run_key,),
-        ).fetchall()
+        )
         return [
             GenerationRecord(
                 generation=r[0], best=r[1], mean=r[2], median=r[3], worst=r[4], diversity=r[5],
@@ -270,7 +275,7 @@ class Store:
         if generation is not None:
             query += " AND generation = ?"
             args += (generation,)
-        rows = self._db.execute(query + " ORDER BY generation, idx", args).fetchall()
+        rows = self._fetch(query + " ORDER BY generation, idx", args)
         return [
             (r[0], IndividualRecord(r[1], r[2], r[3], r[4], r[5], bool(r[6]), r[7], r[8], r[9]))
             for r in rows
@@ -278,25 +283,40 @@ class Store:
 
     def counts(self) -> tuple[int, int]:
         """Evaluations requested and simulated over the whole experiment."""
-        row = self._db.execute(
+        (row,) = self._fetch(
             "SELECT COALESCE(SUM(requested), 0), COALESCE(SUM(simulated), 0) FROM generations"
-        ).fetchone()
+        )
         return int(row[0]), int(row[1])
 
     # -- helpers ----------------------------------------------------------------------
+    def _fetch(self, query: str, args: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+        with self._lock:
+            return self._db.execute(query, args).fetchall()
+
     def _transaction(self) -> _Transaction:
-        return _Transaction(self._db)
+        return _Transaction(self._db, self._lock)
 
 
 class _Transaction:
-    def __init__(self, db: sqlite3.Connection) -> None:
+    """BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error), holding the store's lock."""
+
+    def __init__(self, db: sqlite3.Connection, lock: threading.RLock) -> None:
         self._db = db
+        self._lock = lock
 
     def __enter__(self) -> None:
-        self._db.execute("BEGIN IMMEDIATE")
+        self._lock.acquire()
+        try:
+            self._db.execute("BEGIN IMMEDIATE")
+        except BaseException:
+            self._lock.release()
+            raise
 
     def __exit__(self, exc_type: object, *rest: object) -> None:
-        self._db.execute("COMMIT" if exc_type is None else "ROLLBACK")
+        try:
+            self._db.execute("COMMIT" if exc_type is None else "ROLLBACK")
+        finally:
+            self._lock.release()
 
 
 def write_atomic(path: Path, text: str) -> None:

@@ -8,7 +8,7 @@ import click
 
 from cli.commands.evolve import resolve_config
 from cli.options import parse_int_list
-from cli.progress import check_resume_flags, run_with_progress
+from cli.progress import check_resume_flags, execution_options, run_with_progress
 from cli.tables import print_adapt_summary
 from snakebot.adaptation import evenly_damaged, run_adapt
 from snakebot.errors import DamageError
@@ -54,6 +54,7 @@ from snakebot.experiment import default_out
 @click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
 @click.option("--seed", type=int, help="Experiment seed (seed).")
 @click.option("--workers", type=int, help="Worker processes, 0 = one per core (workers).")
+@execution_options
 @click.option("--resume", is_flag=True, help="Continue the experiment in --out.")
 @click.option("--force", is_flag=True, help="Replace the experiment in --out.")
 @click.option("--quiet", is_flag=True, help="No progress display.")
@@ -69,6 +70,8 @@ def adapt(
     generations,
     seed,
     workers,
+    parallel_runs,
+    dask,
     resume,
     force,
     quiet,
@@ -92,6 +95,8 @@ def adapt(
         extra["seed"] = seed
     if workers is not None:
         extra["workers"] = workers
+    if parallel_runs is not None:
+        extra["parallel_runs"] = parallel_runs
     config = resolve_config(config_path, out, resume, extra)
     if segments is not None:
         chosen = parse_int_list(segments, "--segments")
@@ -108,7 +113,7 @@ def adapt(
     out = out or default_out("adapt")
     total_runs = len(damage) * 2 * config.adaptation.runs
     summary = run_with_progress(
-        config.workers, total_runs, config.adaptation.max_generations, quiet,
+        config.workers, dask, total_runs, config.adaptation.max_generations, quiet,
         lambda executor, on_generation: run_adapt(
             config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
             on_generation=on_generation,

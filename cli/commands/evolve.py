@@ -6,15 +6,19 @@ from pathlib import Path
 
 import click
 
-from cli.progress import check_resume_flags, run_with_progress
+from cli.progress import check_resume_flags, execution_options, run_with_progress
 from cli.tables import print_evolve_summary
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.evolution.evolve import run_evolve
 from snakebot.experiment import default_out
 
 
-def overrides(runs, population, generations, seed, workers, first_run=None) -> dict:
+def overrides(
+    runs, population, generations, seed, workers, first_run=None, parallel_runs=None
+) -> dict:
     out: dict = {}
+    if parallel_runs is not None:
+        out["parallel_runs"] = parallel_runs
     if first_run is not None:
         out["first_run"] = first_run
     if runs is not None:
@@ -69,7 +73,7 @@ def experiment_options(fn):
         ]
     ):
         fn = option(fn)
-    return fn
+    return execution_options(fn)
 
 
 def resolve_config(config_path, out, resume, extra):
@@ -82,16 +86,18 @@ def resolve_config(config_path, out, resume, extra):
 @click.command()
 @experiment_options
 def evolve(
-    config_path, out, runs, first_run, population, generations, seed, workers, resume, force, quiet
-) -> None:
+    config_path, out, runs, first_run, population, generations, seed, workers, parallel_runs, dask,
+    resume, force, quiet,
+) -> None:  # fmt: skip
     """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
     check_resume_flags(resume, force, out)
     config = resolve_config(
-        config_path, out, resume, overrides(runs, population, generations, seed, workers, first_run)
-    )
+        config_path, out, resume,
+        overrides(runs, population, generations, seed, workers, first_run, parallel_runs),
+    )  # fmt: skip
     out = out or default_out("evolve")
     summary = run_with_progress(
-        config.workers, config.runs, config.evolution.max_generations, quiet,
+        config.workers, dask, config.runs, config.evolution.max_generations, quiet,
         lambda executor, on_generation: run_evolve(
             config, out, executor, resume=resume, force=force, on_generation=on_generation
         ),

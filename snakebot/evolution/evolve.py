@@ -9,11 +9,13 @@ from typing import Any
 from snakebot.config import ExperimentConfig, dump_yaml
 from snakebot.evolution.evaluation import Evaluator
 from snakebot.evolution.loop import OnGeneration, RunOutcome, RunSpec, run_evolution
+from snakebot.evolution.sweep import Sweep, parallel_runs
 from snakebot.execution import Executor
 from snakebot.experiment import ExperimentDir
 from snakebot.gp import Genotype
 from snakebot.grammar.cfg import context_free_grammar
 from snakebot.physics import gait_class
+from snakebot.store import GenerationRecord
 
 #: spawn_key branch of the experiment seed used by healthy runs: run k uses (0, k).
 EVOLVE_BRANCH = 0
@@ -46,25 +48,29 @@ def run_evolve(
         config, {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)} for s in specs}
     )
     grammar = context_free_grammar()
-    evaluator = Evaluator(executor, config.physics, (), config.batch_size)
     finished = {r["run_key"] for r in exp.store.runs() if r["status"] == "finished"}
-    for spec in specs:
-        if spec.key in finished:
-            continue
-        evaluator.cache.clear()  # per-run cache: a resumed run rebuilds exactly this one
+    todo = [s for s in specs if s.key not in finished]
+    parallel = parallel_runs(config.parallel_runs, executor.workers, len(todo))
+    exp.note_execution({**executor.describe(), "parallel_runs": parallel})
+
+    def run_one(spec: RunSpec) -> None:
+        # A cache per run: a resumed run rebuilds exactly its own from the store.
+        evaluator = Evaluator(executor, config.physics, (), config.batch_size)
         outcome = run_evolution(
-            spec,
-            exp.store,
-            evaluator,
-            grammar,
-            config.evolution,
-            config.gp,
-            config.evolution.mutation_probability,
-            on_generation,
-        )
+            spec, exp.store, evaluator, grammar, config.evolution, config.gp,
+            config.evolution.mutation_probability, committed,
+        )  # fmt: skip
         finish_run(exp, spec, outcome, config)
         if on_run:
             on_run(spec, outcome)
+
+    def committed(spec: RunSpec, record: GenerationRecord) -> None:
+        if on_generation:
+            on_generation(spec, record)
+        sweep.check()
+
+    sweep = Sweep(run_one, parallel)
+    sweep.run(todo)
     exp.finish_manifest()
     from snakebot.report import build_report
 
