@@ -40,10 +40,15 @@ class Evaluator:
 
     def evaluate(self, genotypes: Sequence[Genotype]) -> tuple[list[TrialResult], list[str], int]:
         """Results and table hashes in input order, and how many trials were simulated."""
+        return self.evaluate_tables([self.tables(g) for g in genotypes])
+
+    def evaluate_tables(
+        self, tables: Sequence[tuple[np.ndarray, np.ndarray]]
+    ) -> tuple[list[TrialResult], list[str], int]:
+        """As :meth:`evaluate`, for (pitch, yaw) tables computed elsewhere."""
         hashes: list[str] = []
         todo: dict[str, tuple[np.ndarray, np.ndarray]] = {}
-        for genotype in genotypes:
-            pitch, yaw = self.tables(genotype)
+        for pitch, yaw in tables:
             key = self.table_hash(pitch, yaw)
             hashes.append(key)
             if key not in self.cache and key not in todo:

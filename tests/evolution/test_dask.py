@@ -27,7 +27,9 @@ def test_dask_local_cluster_gives_the_local_results(smoke_evolve, tmp_path):
 
 
 def test_unreachable_scheduler_is_a_user_error():
-    with pytest.raises(ExecutionError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:1"):
+    with pytest.raises(
+        ExecutionError, match="cannot reach the Dask scheduler at tcp://127.0.0.1:1"
+    ):
         DaskExecutor("tcp://127.0.0.1:1", connect_timeout_s=0.5)
 
 
