@@ -10,8 +10,10 @@ called from several threads at once (one per concurrent run of a sweep).
 from __future__ import annotations
 
 import os
+import threading
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
+from concurrent.futures.process import BrokenProcessPool
 from dataclasses import dataclass
 from typing import Any, Protocol, TypeVar
 
@@ -69,18 +71,44 @@ class InlineExecutor:
 
 
 class ProcessExecutor:
-    """Local worker processes, one trial at a time in each (ODE's global state)."""
+    """Local worker processes, one trial at a time in each (ODE's global state).
+
+    A worker process that dies (killed, out of memory) breaks the whole pool in
+    concurrent.futures; the pool is then replaced and the lost tasks run again.
+    """
+
+    #: A task list is tried this many times before the error is reported.
+    ATTEMPTS = 3
 
     def __init__(self, workers: int) -> None:
         self.workers = workers
+        self._lock = threading.Lock()
         self._pool = ProcessPoolExecutor(max_workers=workers)
+        self.replaced_pools = 0
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Future[R]:
         return self._pool.submit(fn, *args)
 
     def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
-        futures = [self._pool.submit(fn, item) for item in items]
-        return [f.result() for f in futures]
+        items = list(items)
+        for _ in range(self.ATTEMPTS):
+            pool = self._pool
+            try:
+                futures = [pool.submit(fn, item) for item in items]
+                return [f.result() for f in futures]
+            except BrokenProcessPool:
+                self._replace(pool)
+        raise ExecutionError(
+            f"worker processes died {self.ATTEMPTS} times running the same tasks "
+            "(out of memory? see dmesg)"
+        )
+
+    def _replace(self, broken: ProcessPoolExecutor) -> None:
+        with self._lock:
+            if self._pool is broken:  # other runs' threads may have replaced it already
+                self._pool = ProcessPoolExecutor(max_workers=self.workers)
+                self.replaced_pools += 1
+        broken.shutdown(wait=False, cancel_futures=True)
 
     def close(self) -> None:
         self._pool.shutdown(wait=True, cancel_futures=True)
@@ -136,6 +164,27 @@ class DaskExecutor:
         # Threads, not processes, are what run tasks; ODE runs one trial per process
         # at a time anyway, so workers should be started with --nthreads 1.
         self.workers = max(1, sum(self._client.nthreads().values()))
+        self._check_workers()
+
+    def _check_workers(self) -> None:
+        """Every worker must simulate with the same snakegp and ODE as this process."""
+        ours = simulator_identity()
+        try:
+            theirs = self._client.run(simulator_identity)
+        except Exception as exc:  # e.g. ModuleNotFoundError raised on a worker
+            self.close()
+            raise ExecutionError(
+                f"a Dask worker at {self.address} cannot run snakegp ({exc!r}): "
+                "install the same snakegp on every worker"
+            ) from None
+        wrong = {addr: ident for addr, ident in theirs.items() if ident != ours}
+        if wrong:
+            self.close()
+            addr, ident = next(iter(wrong.items()))
+            raise ExecutionError(
+                f"{len(wrong)} Dask worker(s) differ from this process, e.g. {addr}: "
+                f"{ident} instead of {ours}"
+            )
 
     @property
     def client(self) -> Any:
@@ -164,6 +213,17 @@ class DaskExecutor:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def simulator_identity() -> dict[str, Any]:
+    """What a trial's result depends on besides its inputs: the code that computes it."""
+    import snakebot
+
+    return {
+        "snakegp": snakebot.__version__,
+        "ode": snakebot.ode_version(),
+        "double_precision": snakebot.ode_double_precision(),
+    }
 
 
 def make_executor(

@@ -33,6 +33,14 @@ def test_unreachable_scheduler_is_a_user_error():
         DaskExecutor("tcp://127.0.0.1:1", connect_timeout_s=0.5)
 
 
+def test_workers_with_other_code_are_refused(monkeypatch):
+    import snakebot
+
+    monkeypatch.setattr(snakebot, "__version__", "0.0.0-other")  # this process only
+    with pytest.raises(ExecutionError, match="differ from this process"):
+        DaskExecutor("local", workers=1)
+
+
 def test_worker_killed_mid_generation_is_survived(smoke_evolve, tmp_path):
     config = load_config(ExperimentConfig, SMOKE, {"workers": 2})
     cluster = distributed.LocalCluster(
