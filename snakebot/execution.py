@@ -84,6 +84,7 @@ class ProcessExecutor:
         self.workers = workers
         self._lock = threading.Lock()
         self._pool = ProcessPoolExecutor(max_workers=workers)
+        self._closed = False
         self.replaced_pools = 0
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Future[R]:
@@ -97,6 +98,8 @@ class ProcessExecutor:
                 futures = [pool.submit(fn, item) for item in items]
                 return [f.result() for f in futures]
             except BrokenProcessPool:
+                if self._closed:  # interrupted (Ctrl-C reaches the workers too): no retry
+                    raise
                 self._replace(pool)
         raise ExecutionError(
             f"worker processes died {self.ATTEMPTS} times running the same tasks "
@@ -111,6 +114,7 @@ class ProcessExecutor:
         broken.shutdown(wait=False, cancel_futures=True)
 
     def close(self) -> None:
+        self._closed = True
         self._pool.shutdown(wait=True, cancel_futures=True)
 
     def describe(self) -> dict[str, Any]:
