@@ -44,6 +44,11 @@ def _register() -> None:
     main.add_command(learn_grammar.learn_grammar)
     main.add_command(show_grammar.show_grammar)
 
+    from cli.commands import analyze, replay
+
+    main.add_command(replay.replay)
+    main.add_command(analyze.analyze)
+
     from cli.commands import bench
 
     main.add_command(bench.bench)

@@ -6,7 +6,13 @@ import json
 
 import click
 
-from cli.options import parse_floats, parse_int_list
+from cli.options import (
+    genotype_from,
+    genotype_options,
+    parse_floats,
+    parse_int_list,
+    trial_options,
+)
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.physics import physics_settings, serpenoid_tables
 from snakebot.physics import simulate as run_trial
@@ -18,22 +24,8 @@ from snakebot.physics import simulate as run_trial
     metavar="A,B,OMEGA,PHASE,OFFSET",
     help="yaw = A sin(OMEGA t + PHASE j), pitch = B sin(OMEGA t + PHASE j + OFFSET).",
 )
-@click.option("--horizontal", metavar="SEXPR", help="Horizontal actuator (pitch) expression.")
-@click.option("--vertical", metavar="SEXPR", help="Vertical actuator (yaw) expression.")
-@click.option(
-    "--program",
-    type=click.Path(dir_okay=False),
-    metavar="FILE",
-    help="A genotype file (.xml or .sexp).",
-)
-@click.option("--damaged", metavar="S,S,...", help="Damaged segments (their joints go limp).")
-@click.option(
-    "--config",
-    "config_path",
-    type=click.Path(dir_okay=False),
-    metavar="YAML",
-    help="Take the physics settings from this experiment config.",
-)
+@genotype_options
+@trial_options
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_json) -> None:
     """Simulate one trial and print fitness, displacement, direction and gait class."""
@@ -55,14 +47,9 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         pitch, yaw = serpenoid_tables(a, b, omega, phase, offset, physics)
         source = {"serpenoid": list(params)}
     else:
-        from snakebot.gp import evaluate, genotype_from_sexprs, load_genotype
+        from snakebot.gp import evaluate
 
-        if program is not None:
-            genotype = load_genotype(program)
-        else:
-            if horizontal is None or vertical is None:
-                raise click.UsageError("--horizontal and --vertical go together")
-            genotype = genotype_from_sexprs(horizontal, vertical)
+        genotype = genotype_from(program, horizontal, vertical)
         pitch, yaw = evaluate(
             genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
         )

@@ -1,4 +1,4 @@
-"""The paper's figures, from plain data: Fig. 2a/b/c, Fig. 3b and Fig. 8.
+"""The paper's figures, from plain data: Fig. 2a/b/c, Fig. 3a/b and Fig. 8.
 
 Every function draws on its own :class:`matplotlib.figure.Figure` (Agg canvas, no
 pyplot state), writes ``<stem>.png`` and ``<stem>.svg`` atomically and returns the
@@ -14,13 +14,14 @@ from pathlib import Path
 from typing import Literal
 
 import numpy as np
-from matplotlib.collections import PatchCollection
+from matplotlib.collections import LineCollection, PatchCollection
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch
 from matplotlib.ticker import MaxNLocator
 from numpy.typing import ArrayLike
 
 from snakebot.analysis._save import new_figure, save_figure
+from snakebot.analysis.central_loop import central_loop
 from snakebot.analysis.stats import carry_forward, curve_band
 from snakebot.analysis.tracks import contact_tracks
 
@@ -175,6 +176,83 @@ def gait_top_view(
         handles.append(Line2D([], [], ls="", marker="o", ms=8, mfc="white",
                               mec=DAMAGED_EDGE, mew=1.6, label="damaged segment"))
     ax.legend(handles=handles, fontsize="x-small", loc="best", framealpha=0.8)
+    return save_figure(fig, path_stem)
+
+
+# --------------------------------------------------------------------------- Fig. 3a
+
+#: Below this centre-of-mass displacement the trial has no heading; Fig. 3a then uses x, y.
+_MIN_HEADING_M = 0.015
+
+
+def central_segment_figure(
+    trajectory: np.ndarray,
+    path_stem: Path | str,
+    *,
+    dt: float,
+    segment: int | None = None,
+    title: str = "",
+) -> list[Path]:
+    """Fig. 3a: the path of the central segment (cs) around the centre of mass (cm).
+
+    The path relative to the centre of mass (see
+    :func:`snakebot.analysis.central_loop.central_loop`) in a frame that moves with
+    the body and points along the whole trial's heading: left, seen from the side
+    (along the heading, height); right, seen from above (along the heading,
+    across it). Colour is time; the loop's size and number of turns are written in
+    the corner. Axes in metres, equal aspect, the same scale in both panels.
+    """
+    traj = _positions(trajectory)
+    if traj.shape[2] != 3:
+        raise ValueError(f"trajectory must have shape (steps, segments, 3), got {traj.shape}")
+    loop = central_loop(traj, dt, segment)
+    com = traj[:, :, :2].mean(axis=1)
+    move = com[-1] - com[0]
+    length = float(np.hypot(*move))
+    if length >= _MIN_HEADING_M:
+        along = move / length
+        names = ("along the heading (m)", "across the heading (m)")
+    else:
+        along = np.array([1.0, 0.0])
+        names = ("x (m)", "y (m)")
+    across = np.array([-along[1], along[0]])
+    rel = loop.relative
+    views = {
+        "seen from the side": (rel[:, :2] @ along, rel[:, 2], names[0], "height (m)"),
+        "seen from above": (rel[:, :2] @ along, rel[:, :2] @ across, names[0], names[1]),
+    }
+    reach = max(float(np.abs(rel).max()) * 1.15, 0.01)
+    times = np.arange(rel.shape[0]) * dt
+    fig = new_figure(8.4, 4.0)
+    axes = fig.subplots(1, 2)
+    lines = None
+    for ax, (view, (h, v, hname, vname)) in zip(axes, views.items(), strict=True):
+        points = np.stack([h, v], axis=1)
+        lines = LineCollection(
+            list(np.stack([points[:-1], points[1:]], axis=1)), cmap="viridis", linewidths=1.2
+        )
+        lines.set_array(times[:-1] if times.size > 1 else times)
+        ax.add_collection(lines)
+        ax.plot(h[:1], v[:1], "o", mfc="white", mec="black", ms=5, label="cs at the start")
+        ax.plot([0.0], [0.0], "+", color="black", ms=10, mew=1.6, label="cm")
+        ax.set_xlim(-reach, reach)
+        ax.set_ylim(-reach, reach)
+        ax.set_aspect("equal", adjustable="box")
+        ax.set_xlabel(hname)
+        ax.set_ylabel(vname)
+        ax.set_title(view, fontsize="medium")
+        ax.grid(True, alpha=0.25)
+    if lines is not None:
+        fig.colorbar(lines, ax=list(axes), label="time (s)", shrink=0.8)
+    axes[0].legend(fontsize="x-small", loc="upper left", framealpha=0.8)
+    if loop.turns > 0:
+        summary = f"segment {loop.segment}: loop radius {loop.radius_m:.3f} m, "
+        summary += f"{loop.turns:.1f} turns"
+    else:
+        summary = f"segment {loop.segment}: no loop (radius {loop.radius_m:.1g} m)"
+    axes[1].text(0.02, 0.02, summary, transform=axes[1].transAxes, fontsize="x-small")
+    if title:
+        fig.suptitle(title)
     return save_figure(fig, path_stem)
 
 
