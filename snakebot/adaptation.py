@@ -28,7 +28,6 @@ from snakebot.experiment import SUMMARY_NAME, ExperimentDir
 from snakebot.gp import Genotype, evaluate, load_genotype
 from snakebot.grammar import context_free_grammar, load_grammar
 from snakebot.physics import check_damaged, simulate
-from snakebot.store import GenerationRecord
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
 ADAPT_BRANCH = 1
@@ -146,14 +145,9 @@ def run_adapt(
         evaluator = Evaluator(executor, config.physics, spec.damaged, config.batch_size)
         outcome = run_evolution(
             spec, exp.store, evaluator, grammars[spec.grammar], evo, config.gp,
-            config.adaptation.mutation_probability, committed,
+            config.adaptation.mutation_probability, sweep.watch(on_generation),
         )  # fmt: skip
         finish_run(exp, spec, outcome, config)
-
-    def committed(spec: RunSpec, record: GenerationRecord) -> None:
-        if on_generation:
-            on_generation(spec, record)
-        sweep.check()
 
     sweep = Sweep(run_one, parallel)
     sweep.run(todo)

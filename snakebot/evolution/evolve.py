@@ -15,7 +15,6 @@ from snakebot.experiment import ExperimentDir
 from snakebot.gp import Genotype
 from snakebot.grammar.cfg import context_free_grammar
 from snakebot.physics import gait_class
-from snakebot.store import GenerationRecord
 
 #: spawn_key branch of the experiment seed used by healthy runs: run k uses (0, k).
 EVOLVE_BRANCH = 0
@@ -58,16 +57,11 @@ def run_evolve(
         evaluator = Evaluator(executor, config.physics, (), config.batch_size)
         outcome = run_evolution(
             spec, exp.store, evaluator, grammar, config.evolution, config.gp,
-            config.evolution.mutation_probability, committed,
+            config.evolution.mutation_probability, sweep.watch(on_generation),
         )  # fmt: skip
         finish_run(exp, spec, outcome, config)
         if on_run:
             on_run(spec, outcome)
-
-    def committed(spec: RunSpec, record: GenerationRecord) -> None:
-        if on_generation:
-            on_generation(spec, record)
-        sweep.check()
 
     sweep = Sweep(run_one, parallel)
     sweep.run(todo)

@@ -13,7 +13,8 @@ import queue
 import threading
 from collections.abc import Callable, Sequence
 
-from snakebot.evolution.loop import RunSpec
+from snakebot.evolution.loop import OnGeneration, RunSpec
+from snakebot.store import GenerationRecord
 
 
 class SweepStopped(Exception):
@@ -45,6 +46,17 @@ class Sweep:
         """Call between generations: ends this run when the sweep is stopping."""
         if self._stop.is_set() and threading.current_thread() is not threading.main_thread():
             raise SweepStopped
+
+    def watch(self, on_generation: OnGeneration | None) -> OnGeneration:
+        """The callback for a run's committed generations: passes each on, then
+        ends the run if the sweep is stopping."""
+
+        def committed(spec: RunSpec, record: GenerationRecord) -> None:
+            if on_generation:
+                on_generation(spec, record)
+            self.check()
+
+        return committed
 
     def run(self, specs: Sequence[RunSpec]) -> None:
         if self._parallel <= 1:
