@@ -2,9 +2,13 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from typing import Any
 
 from snakebot.experiment import ExperimentDir
+
+#: DIR/animations/<run key>.gif: the animations the HTML report embeds.
+ANIMATIONS_DIR = "animations"
 
 
 def build_report(exp: ExperimentDir) -> dict[str, Any]:
@@ -86,3 +90,40 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
     }
     exp.write_summary(summary)
     return summary
+
+
+def ensure_media(exp: ExperimentDir, echo: Callable[[str], None] = lambda _line: None) -> list[str]:
+    """Render what the HTML page embeds and is missing; returns what could not be done.
+
+    DIR/animations/<run>.gif for every finished run (from its recorded trial, the
+    experiment's physics and the run's damage) and the gait analysis
+    (DIR/gait-analysis.json and DIR/figures/gait/), each only if absent.
+    """
+    try:
+        from snakebot.analysis.animation import render_animation
+        from snakebot.analysis.gait import ANALYSIS_NAME, analyze_experiment
+        from snakebot.best_of_run import finished_runs, load_best_of_run
+    except ImportError as exc:  # e.g. Pillow missing: the page is built without them
+        return [f"animations and gait analysis skipped ({exc})"]
+    runs = finished_runs(exp)
+    if not runs:
+        return []
+    physics = exp.config().physics
+    out_dir = exp.path / ANIMATIONS_DIR
+    for run in runs:
+        key = run["run_key"]
+        path = out_dir / f"{key}.gif"
+        if path.exists():
+            continue
+        best = load_best_of_run(exp, key, physics)
+        out_dir.mkdir(exist_ok=True)
+        info = render_animation(
+            best.trajectory, dt=physics.control_dt, radius=physics.radius, path=path,
+            damaged=best.damaged, ground_contacts=best.ground_contacts,
+            title=f"{key}: fitness {best.fitness:.1f}, {best.gait}",
+        )  # fmt: skip
+        echo(f"animation: {exp.relative(info.path)} ({info.frames} frames)")
+    if not (exp.path / ANALYSIS_NAME).exists():
+        analyze_experiment(exp)
+        echo(f"gait analysis: {ANALYSIS_NAME}, figures/gait/")
+    return []

@@ -13,8 +13,20 @@ from snakebot.report import build_report
 
 @click.command()
 @click.argument("directory", type=click.Path(path_type=Path))
-def report(directory: Path) -> None:
-    """Rebuild summary.json, tables and figures of DIRECTORY without simulating."""
+@click.option(
+    "--html",
+    is_flag=True,
+    help="Also write DIR/report.html: one self-contained page (figures, tables, programs, "
+    "animations) that opens from disk.",
+)
+@click.option(
+    "--animations/--no-animations",
+    default=True,
+    show_default=True,
+    help="With --html: first render the missing DIR/animations/RUN.gif and gait analysis.",
+)
+def report(directory: Path, html: bool, animations: bool) -> None:
+    """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
     exp = ExperimentDir.open(directory)
     summary = build_report(exp)
     if exp.kind == "evolve":
@@ -23,3 +35,21 @@ def report(directory: Path) -> None:
         from cli.tables import print_adapt_summary
 
         print_adapt_summary(summary, directory)
+    try:
+        from snakebot.programs import best_programs, write_programs
+    except ImportError as exc:  # sympy comes with the [viz] extra
+        click.echo(f"programs.md not written: {exc} (pip install 'snakegp[viz]')", err=True)
+        return
+    programs = best_programs(exp)
+    click.echo(f"programs: {write_programs(exp, programs)}")
+    if not html:
+        return
+    if animations:
+        from snakebot.report import ensure_media
+
+        for note in ensure_media(exp, echo=click.echo):
+            click.echo(note, err=True)
+    from snakebot.html_report import write_html_report
+
+    path = write_html_report(exp, summary, programs)
+    click.echo(f"html report: {path} ({path.stat().st_size / 1e6:.1f} MB)")

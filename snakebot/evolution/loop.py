@@ -60,8 +60,8 @@ class RunOutcome:
     key: str
     termination: str
     best_fitness: float
-    best_generation: int
-    best_index: int
+    best_generation: int  # the first generation that reached best_fitness
+    best_index: int  # position of the best in the LAST generation (elites carry it there)
     best_xml: str
     generations: int  # the last generation's number
     direction_deg: float
