@@ -213,10 +213,14 @@ def run_bench(
     for t in timings:
         speedup = single.wall_s / t.wall_s if single else float("nan")
         target = TARGET_DASK_EFFICIENCY if t.backend == "dask" else TARGET_LOCAL_EFFICIENCY
+        # How much slower each physics step ran than with one worker: cores that
+        # share caches or a host slow each other down, whatever the software does.
+        step_slowdown = t.us_per_step / single.us_per_step if single else float("nan")
         scaling.append({
             "backend": t.backend, "workers": t.workers, "speedup": speedup,
             "efficiency": speedup / t.workers, "target_efficiency": target,
             "meets_target": bool(speedup / t.workers >= target) if t.workers > 1 else None,
+            "physics_step_slowdown": step_slowdown,
         })  # fmt: skip
     return {
         "snakegp_version": snakebot.__version__,

@@ -256,6 +256,19 @@ def run_batch(batch: TrialBatch) -> list[TrialResult]:
     return simulate_batch(batch.pitches, batch.yaws, batch.physics, batch.damaged)
 
 
+def batch_sizes(trials: int, workers: int, batch_size: int) -> list[int]:
+    """Guided batching: up to ``batch_size`` trials per batch while there is much
+    left, then smaller and smaller batches (at least 2), so that the last ones
+    end together although a trial costs 0.1-5 s depending on the gait."""
+    sizes = []
+    remaining = trials
+    while remaining > 0:
+        size = min(batch_size, remaining, max(2, -(-remaining // (4 * workers))))
+        sizes.append(size)
+        remaining -= size
+    return sizes
+
+
 def simulate_tables(
     executor: Executor,
     tables: Sequence[tuple[np.ndarray, np.ndarray]],
@@ -266,18 +279,16 @@ def simulate_tables(
     """Simulate (pitch, yaw) pairs through ``executor``, in batches; results in input order."""
     if not tables:
         return []
-    # Small enough batches (about 8 per worker) that trial times, which vary
-    # tenfold between gaits, even out and every worker stays busy to the end.
-    size = max(1, min(batch_size, -(-len(tables) // (8 * executor.workers))))
-    batches = [
-        TrialBatch(
-            np.stack([p for p, _ in tables[i : i + size]]),
-            np.stack([y for _, y in tables[i : i + size]]),
-            physics,
-            damaged,
+    batches = []
+    start = 0
+    for size in batch_sizes(len(tables), executor.workers, batch_size):
+        chunk = tables[start : start + size]
+        batches.append(
+            TrialBatch(
+                np.stack([p for p, _ in chunk]), np.stack([y for _, y in chunk]), physics, damaged
+            )
         )
-        for i in range(0, len(tables), size)
-    ]
+        start += size
     results: list[TrialResult] = []
     for chunk in executor.map(run_batch, batches):
         results.extend(chunk)

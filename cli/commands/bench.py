@@ -121,7 +121,7 @@ def print_bench(results: dict) -> None:
             str(timing["trials"]),
             f"{timing['wall_s']:.1f}",
             f"{timing['trials_per_s']:.2f}",
-            f"{timing['us_per_physics_step']:.0f}",
+            f"{timing['us_per_physics_step']:.0f} ({scale['physics_step_slowdown'] - 1:+.0%})",
             f"{timing['outside_physics_share']:.1%}",
             f"{scale['speedup']:.2f}",
             f"{scale['efficiency']:.0%}"
@@ -129,7 +129,11 @@ def print_bench(results: dict) -> None:
         )
     console = Console(width=max(100, Console().width))
     console.print(table)
-    console.print("outside: share of the workers' time not in the physics (GP, IPC, idle)")
+    console.print(
+        "µs/step: in brackets, how much slower a physics step ran than with 1 worker (the "
+        "cores slowing each other down)\noutside: share of the workers' time not in the "
+        "physics (GP, IPC, idle workers)"
+    )
     share = results["outside_physics_share"]
     if share is not None:
         verdict = "ok" if share <= results["outside_physics_target"] else "ABOVE TARGET"
