@@ -45,6 +45,20 @@ def finished_runs(exp: ExperimentDir) -> list[dict[str, Any]]:
     return [r for r in exp.store.runs() if r["status"] == "finished"]
 
 
+def showcase_runs(exp: ExperimentDir) -> list[dict[str, Any]]:
+    """The runs worth an animation: every run of an evolve experiment; for an
+    adaptation sweep (up to 160 runs) the best run of each damage level and grammar."""
+    runs = finished_runs(exp)
+    if exp.kind != "adapt":
+        return runs
+    best: dict[tuple[int, str], dict[str, Any]] = {}
+    for run in runs:
+        group = (len(run["spec"]["damaged"]), run["spec"]["grammar"])
+        if group not in best or run["best_fitness"] > best[group]["best_fitness"]:
+            best[group] = run
+    return [r for r in runs if r in best.values()]
+
+
 def load_best_of_run(exp: ExperimentDir, run_key: str, physics: PhysicsConfig) -> BestOfRun:
     """The best trial of one finished run; StoreError naming the runs if there is none."""
     runs = {r["run_key"]: r for r in exp.store.runs()}

@@ -95,17 +95,18 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
 def ensure_media(exp: ExperimentDir, echo: Callable[[str], None] = lambda _line: None) -> list[str]:
     """Render what the HTML page embeds and is missing; returns what could not be done.
 
-    DIR/animations/<run>.gif for every finished run (from its recorded trial, the
-    experiment's physics and the run's damage) and the gait analysis
-    (DIR/gait-analysis.json and DIR/figures/gait/), each only if absent.
+    DIR/animations/<run>.gif for every run of an evolve experiment, and for the
+    best run of each damage level and grammar of an adaptation sweep (from the
+    recorded trial, with the experiment's physics and the run's damage); and the
+    gait analysis (DIR/gait-analysis.json, DIR/figures/gait/); each only if absent.
     """
     try:
         from snakebot.analysis.animation import render_animation
         from snakebot.analysis.gait import ANALYSIS_NAME, analyze_experiment
-        from snakebot.best_of_run import finished_runs, load_best_of_run
+        from snakebot.best_of_run import load_best_of_run, showcase_runs
     except ImportError as exc:  # e.g. Pillow missing: the page is built without them
         return [f"animations and gait analysis skipped ({exc})"]
-    runs = finished_runs(exp)
+    runs = showcase_runs(exp)
     if not runs:
         return []
     physics = exp.config().physics

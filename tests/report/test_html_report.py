@@ -120,3 +120,25 @@ def test_user_errors_are_one_line(tmp_path):
     empty = invoke("report", tmp_path, "--html")
     assert empty.exit_code == 2 and "holds no experiment" in empty.output
     assert not (tmp_path / "report.html").exists()
+
+
+def test_adapt_animations_only_for_the_best_run_of_each_arm(adapt_report, tmp_path):
+    import shutil
+
+    from snakebot.best_of_run import finished_runs, showcase_runs
+    from snakebot.experiment import ExperimentDir
+    from snakebot.report import ANIMATIONS_DIR, ensure_media
+
+    copy = tmp_path / "adapt"
+    shutil.copytree(adapt_report["dir"], copy)
+    exp = ExperimentDir.open(copy)
+    runs = finished_runs(exp)
+    chosen = showcase_runs(exp)
+    groups = {(len(r["spec"]["damaged"]), r["spec"]["grammar"]) for r in runs}
+    assert len(runs) > len(chosen) == len(groups)
+    for run in chosen:
+        group = [r for r in runs if r["spec"]["grammar"] == run["spec"]["grammar"]]
+        assert run["best_fitness"] == max(r["best_fitness"] for r in group)
+    assert ensure_media(exp) == []
+    gifs = sorted(p.stem for p in (copy / ANIMATIONS_DIR).glob("*.gif"))
+    assert gifs == sorted(r["run_key"] for r in chosen)
