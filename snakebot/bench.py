@@ -172,25 +172,29 @@ def run_bench(
     evolve_population: int = 50,
     evolve_generations: int = 5,
     progress: Callable[[str], None] = lambda _: None,
+    repeat: int = 1,
 ) -> dict[str, Any]:
     """All the figures of ``snakegp bench`` as one JSON-able dict."""
     import snakebot
 
     genotypes = benchmark_population(programs, config.gp)
-    timings: list[PopulationTiming] = []
-    for n in worker_counts:
-        progress(f"benchmark population on {n} local worker{'s' if n > 1 else ''}")
-        with make_executor(n) as executor:
-            timings.append(
-                time_population(executor, "local", genotypes, config.physics, config.batch_size)
-            )
-    if dask:
-        n = max(worker_counts)
-        progress(f"benchmark population on Dask ({dask}, {n} workers)")
-        with make_executor(n, dask) as executor:
-            timings.append(
-                time_population(executor, "dask", genotypes, config.physics, config.batch_size)
-            )
+    setups = [("local", n) for n in worker_counts] + (
+        [("dask", max(worker_counts))] if dask else []
+    )
+    fastest: dict[tuple[str, int], PopulationTiming] = {}
+    # Repeats go round the setups (not one setup K times), so that a machine whose
+    # speed drifts biases none of them; the fastest of the K is kept, as timeit does.
+    for attempt in range(repeat):
+        for backend, n in setups:
+            where = f"Dask ({dask})" if backend == "dask" else "local"
+            progress(f"benchmark population, {where}, {n} worker(s), pass {attempt + 1}/{repeat}")
+            with make_executor(n, dask if backend == "dask" else None) as executor:
+                timing = time_population(
+                    executor, backend, genotypes, config.physics, config.batch_size
+                )
+            if (backend, n) not in fastest or timing.wall_s < fastest[backend, n].wall_s:
+                fastest[backend, n] = timing
+    timings = [fastest[setup] for setup in setups]
     cache = None
     if evolve_generations >= 0 and evolve_population > 0:
         progress("cache hit rate on an evolve run")
@@ -226,6 +230,7 @@ def run_bench(
         "snakegp_version": snakebot.__version__,
         "ode_version": snakebot.ode_version(),
         "population": {"programs": programs, "seed": 0, "plus": "reference serpenoid"},
+        "repeat": repeat,
         "physics": {"control_steps": config.physics.control_steps,
                     "substeps": config.physics.substeps, "solver": config.physics.solver},
         "timings": [t.as_dict() for t in timings],

@@ -57,6 +57,13 @@ from snakebot.store import dump_json, write_atomic
     show_default=True,
     help="Generations of that evolve run.",
 )
+@click.option(
+    "--repeat",
+    type=click.IntRange(1, 20),
+    default=1,
+    show_default=True,
+    help="Time every setup this many times (in turn) and keep the fastest.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the results as JSON.")
 @click.option(
     "--out",
@@ -64,7 +71,15 @@ from snakebot.store import dump_json, write_atomic
     help="Also write the JSON results to this file.",
 )
 def bench(
-    config_path, programs, worker_list, dask, evolve_population, evolve_generations, as_json, out
+    config_path,
+    programs,
+    worker_list,
+    dask,
+    evolve_population,
+    evolve_generations,
+    repeat,
+    as_json,
+    out,
 ) -> None:
     """Time the fixed benchmark population: trials/s, microseconds per physics step,
     the share of time outside the physics, the cache hit rate of an evolve run, and
@@ -88,6 +103,7 @@ def bench(
         evolve_population,
         evolve_generations,
         say,
+        repeat,
     )
     if out is not None:
         write_atomic(out, dump_json(results))

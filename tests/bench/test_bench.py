@@ -41,12 +41,15 @@ def test_bench_json(tmp_path):
         6,
         "--evolve-generations",
         1,
+        "--repeat",
+        2,
         "--json",
         "--out",
         out,
     )
     assert result.exit_code == 0, result.output
     results = json.loads(result.output)
+    assert results["repeat"] == 2
     assert json.loads(out.read_text()) == results
     timings = {(t["backend"], t["workers"]): t for t in results["timings"]}
     assert set(timings) == {("local", 1), ("local", 2), ("dask", 2)}  # 1 is always timed
