@@ -19,6 +19,7 @@ test:
 
 lint: setup
 	$(VENV)/bin/ruff check snakebot cli tests benchmarks
+	$(VENV)/bin/ruff format --check snakebot cli tests benchmarks
 	$(VENV)/bin/mypy snakebot cli
 
 bench: setup

@@ -256,9 +256,18 @@ class Store:
         )
         return [
             GenerationRecord(
-                generation=r[0], best=r[1], mean=r[2], median=r[3], worst=r[4], diversity=r[5],
-                requested=r[6], simulated=r[7], invalid=r[8], wall_s=r[9],
-                rng_state=json.loads(r[10]), extra=json.loads(r[11]),
+                generation=r[0],
+                best=r[1],
+                mean=r[2],
+                median=r[3],
+                worst=r[4],
+                diversity=r[5],
+                requested=r[6],
+                simulated=r[7],
+                invalid=r[8],
+                wall_s=r[9],
+                rng_state=json.loads(r[10]),
+                extra=json.loads(r[11]),
             )  # fmt: skip
             for r in rows
         ]

@@ -60,9 +60,7 @@ def save_figure(fig: Figure, path_stem: Path | str) -> list[Path]:
     paths[0].parent.mkdir(parents=True, exist_ok=True)
     with matplotlib.rc_context(_RC):  # type: ignore[arg-type]  # keys typed as Literal
         for path, fmt in zip(paths, FORMATS, strict=True):
-            fd, tmp_name = tempfile.mkstemp(
-                dir=path.parent, prefix=f".{path.name}.", suffix=".tmp"
-            )
+            fd, tmp_name = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
             try:
                 with os.fdopen(fd, "wb") as handle:
                     fig.savefig(handle, format=fmt, dpi=DPI, metadata=_METADATA[fmt])

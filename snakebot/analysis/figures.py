@@ -150,11 +150,11 @@ def gait_top_view(
         edges = [DAMAGED_EDGE if damaged_mask[s] else edge for s in range(segments)]
         widths = [1.6 if damaged_mask[s] else 0.5 for s in range(segments)]
         ax.add_collection(
-            PatchCollection(circles, facecolors=[face], edgecolors=edges, linewidths=widths,
-                            zorder=2 + k)
+            PatchCollection(
+                circles, facecolors=[face], edgecolors=edges, linewidths=widths, zorder=2 + k
+            )
         )
-    ax.plot(com[frames, 0], com[frames, 1], "o", color="black", ms=3.5,
-            zorder=3 + len(frames))
+    ax.plot(com[frames, 0], com[frames, 1], "o", color="black", ms=3.5, zorder=3 + len(frames))
 
     ax.set_xlim(*xlim)
     ax.set_ylim(*ylim)
@@ -165,16 +165,50 @@ def gait_top_view(
     if title:
         ax.set_title(title)
     handles = [
-        Line2D([], [], ls="", marker="o", ms=8, mfc=(0.85,) * 3, mec=(0.65,) * 3,
-               label=f"segments, step {frames[0]}"),
-        Line2D([], [], ls="", marker="o", ms=8, mfc=(0.25,) * 3, mec=(0.05,) * 3,
-               label=f"segments, step {frames[-1]}"),
-        Line2D([], [], ls="", marker="o", ms=3.5, color="black",
-               label=f"centre of mass, every {every} steps"),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            ms=8,
+            mfc=(0.85,) * 3,
+            mec=(0.65,) * 3,
+            label=f"segments, step {frames[0]}",
+        ),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            ms=8,
+            mfc=(0.25,) * 3,
+            mec=(0.05,) * 3,
+            label=f"segments, step {frames[-1]}",
+        ),
+        Line2D(
+            [],
+            [],
+            ls="",
+            marker="o",
+            ms=3.5,
+            color="black",
+            label=f"centre of mass, every {every} steps",
+        ),
     ]
     if bad:
-        handles.append(Line2D([], [], ls="", marker="o", ms=8, mfc="white",
-                              mec=DAMAGED_EDGE, mew=1.6, label="damaged segment"))
+        handles.append(
+            Line2D(
+                [],
+                [],
+                ls="",
+                marker="o",
+                ms=8,
+                mfc="white",
+                mec=DAMAGED_EDGE,
+                mew=1.6,
+                label="damaged segment",
+            )
+        )
     ax.legend(handles=handles, fontsize="x-small", loc="best", framealpha=0.8)
     return save_figure(fig, path_stem)
 
@@ -278,9 +312,7 @@ def contact_traces_figure(
     traj = _positions(trajectory)
     contacts = np.asarray(ground_contacts, dtype=bool)
     if contacts.shape != traj.shape[:2]:
-        raise ValueError(
-            f"ground_contacts must have shape {traj.shape[:2]}, got {contacts.shape}"
-        )
+        raise ValueError(f"ground_contacts must have shape {traj.shape[:2]}, got {contacts.shape}")
     if not radius > 0:
         raise ValueError(f"radius must be > 0, got {radius}")
     xy = traj[:, :, :2]
@@ -293,15 +325,28 @@ def contact_traces_figure(
     if points.size:
         ax.plot(points[:, 0], points[:, 1], ".", color="0.6", ms=2.5, label="ground contact")
     for i, track in enumerate(tracks):
-        ax.plot(track.footprints[:, 0], track.footprints[:, 1], "-o", color=f"C{i % 10}",
-                lw=1.0, ms=2.0, label="tracks" if i == 0 else None)
+        ax.plot(
+            track.footprints[:, 0],
+            track.footprints[:, 1],
+            "-o",
+            color=f"C{i % 10}",
+            lw=1.0,
+            ms=2.0,
+            label="tracks" if i == 0 else None,
+        )
     ax.plot(com[:, 0], com[:, 1], "-", color="black", lw=1.2, label="centre of mass")
     angles = [t.angle_deg for t in tracks if not math.isnan(t.angle_deg)]
     if angles:
         weights = [len(t.segments) for t in tracks if not math.isnan(t.angle_deg)]
         mean = float(np.average(angles, weights=weights))
-        ax.text(0.02, 0.02, f"{len(tracks)} tracks, {mean:.0f}° to heading",
-                transform=ax.transAxes, fontsize="small", va="bottom")
+        ax.text(
+            0.02,
+            0.02,
+            f"{len(tracks)} tracks, {mean:.0f}° to heading",
+            transform=ax.transAxes,
+            fontsize="small",
+            va="bottom",
+        )
     else:
         ax.text(0.02, 0.02, "no tracks", transform=ax.transAxes, fontsize="small")
     ax.set_xlim(*xlim)
@@ -393,15 +438,22 @@ def adaptation_figure(
             labels.append(f"{arm} (n={runs.shape[0]})")
         if reference is not None:
             ax.axhline(reference, color="black", ls=":", lw=1.0)
-        ax.set_title(f"({chr(ord('a') + k)}) {panel.label}" if n > 1 else panel.label,
-                     fontsize="medium")
+        ax.set_title(
+            f"({chr(ord('a') + k)}) {panel.label}" if n > 1 else panel.label, fontsize="medium"
+        )
         ax.set_xlabel("Generation")
         ax.xaxis.set_major_locator(MaxNLocator(integer=True))
         ax.grid(True, alpha=0.3)
         if k == 0:
             ax.set_ylabel("$F_d / F_h$")
-            ax.legend(handles, labels, fontsize="small", loc="best",
-                      title=f"mean, {level:.0%} CI", title_fontsize="x-small")
+            ax.legend(
+                handles,
+                labels,
+                fontsize="small",
+                loc="best",
+                title=f"mean, {level:.0%} CI",
+                title_fontsize="x-small",
+            )
     return save_figure(fig, path_stem)
 
 

@@ -177,23 +177,29 @@ def recovery_table(
         p = mann_whitney(finite_g, finite_gs) if finite_g.size and finite_gs.size else math.nan
         paper = PAPER_RECOVERY.get(row.damage)
         segs = " ".join(str(s) for s in row.segments)
-        writer.writerow([
-            row.damage,
-            segs,
-            finite_g.size,
-            finite_gs.size,
-            *(_num(v, 4) for v in g),
-            *(_num(v, 4) for v in gs),
-            _gens(rec_g),
-            _gens(rec_gs),
-            "" if math.isnan(p) else f"{p:.4g}",
-            *(("", "", "", "") if paper is None else (
-                f"{paper['G'].final:.2f}",
-                f"{paper['G*'].final:.2f}",
-                _gens(paper["G"].generations),
-                _gens(paper["G*"].generations),
-            )),
-        ])
+        writer.writerow(
+            [
+                row.damage,
+                segs,
+                finite_g.size,
+                finite_gs.size,
+                *(_num(v, 4) for v in g),
+                *(_num(v, 4) for v in gs),
+                _gens(rec_g),
+                _gens(rec_gs),
+                "" if math.isnan(p) else f"{p:.4g}",
+                *(
+                    ("", "", "", "")
+                    if paper is None
+                    else (
+                        f"{paper['G'].final:.2f}",
+                        f"{paper['G*'].final:.2f}",
+                        _gens(paper["G"].generations),
+                        _gens(paper["G*"].generations),
+                    )
+                ),
+            ]
+        )
         cells = [
             _plural(row.damage),
             segs or _NONE_MD,
@@ -202,12 +208,16 @@ def recovery_table(
             _gens(rec_g),
             _gens(rec_gs),
             _p_md(p),
-            *((_NONE_MD,) * 4 if paper is None else (
-                f"{paper['G'].final:.2f}",
-                f"{paper['G*'].final:.2f}",
-                _gens(paper["G"].generations),
-                _gens(paper["G*"].generations),
-            )),
+            *(
+                (_NONE_MD,) * 4
+                if paper is None
+                else (
+                    f"{paper['G'].final:.2f}",
+                    f"{paper['G*'].final:.2f}",
+                    _gens(paper["G"].generations),
+                    _gens(paper["G*"].generations),
+                )
+            ),
         ]
         md.append("| " + " | ".join(cells) + " |")
     return out.getvalue(), "\n".join(md) + "\n"

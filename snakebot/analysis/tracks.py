@@ -180,7 +180,8 @@ def contact_track_angle(
     track with a heading.
     """
     tracks = [
-        t for t in contact_tracks(trajectory, ground_contacts, min_footprints)
+        t
+        for t in contact_tracks(trajectory, ground_contacts, min_footprints)
         if not math.isnan(t.angle_deg)
     ]
     if not tracks:

@@ -64,8 +64,13 @@ def test_convergence_figure(tmp_path):
 
 def test_gait_top_view_of_the_reference_gait(tmp_path, reference_recording, physics):
     stem = tmp_path / "fig2b"
-    paths = gait_top_view(reference_recording.trajectory, physics.radius, stem,
-                          damaged=(3, 7, 11), title="reference sidewinding")
+    paths = gait_top_view(
+        reference_recording.trajectory,
+        physics.radius,
+        stem,
+        damaged=(3, 7, 11),
+        title="reference sidewinding",
+    )
     check_written(paths, stem)
     # damaged segments, and only they, are edged in red
     assert "#d62728" in paths[1].read_text()
@@ -91,16 +96,21 @@ def test_gait_top_view_of_tiny_synthetic_data(tmp_path):
 def test_contact_traces_figure(tmp_path, reference_recording, zero_recording, physics):
     for name, rec in (("ref", reference_recording), ("zero", zero_recording)):
         stem = tmp_path / f"fig3b_{name}"
-        check_written(contact_traces_figure(rec.trajectory, rec.ground_contacts,
-                                            physics.radius, stem), stem)
+        check_written(
+            contact_traces_figure(rec.trajectory, rec.ground_contacts, physics.radius, stem), stem
+        )
 
 
 def _panel(label: str, rng: np.random.Generator, runs: int = 5, gens: int = 6) -> Panel:
     g = np.arange(gens)
-    return Panel(label, g, {
-        "G": 0.5 + 0.08 * g + rng.normal(0, 0.03, (runs, gens)),
-        "G*": 0.55 + 0.09 * g + rng.normal(0, 0.03, (runs, gens)),
-    })
+    return Panel(
+        label,
+        g,
+        {
+            "G": 0.5 + 0.08 * g + rng.normal(0, 0.03, (runs, gens)),
+            "G*": 0.55 + 0.09 * g + rng.normal(0, 0.03, (runs, gens)),
+        },
+    )
 
 
 def test_adaptation_figure_four_panels(tmp_path):
@@ -116,8 +126,7 @@ def test_adaptation_figure_four_panels(tmp_path):
 def test_adaptation_figure_bootstrap_is_reproducible(tmp_path):
     panels = [_panel("1 segment", np.random.default_rng(1))]
     a = adaptation_figure(panels, tmp_path / "a", method="bootstrap")
-    b = adaptation_figure(panels, tmp_path / "b", method="bootstrap",
-                          rng=np.random.default_rng(0))
+    b = adaptation_figure(panels, tmp_path / "b", method="bootstrap", rng=np.random.default_rng(0))
     check_written(a, tmp_path / "a")
     assert a[0].read_bytes() == b[0].read_bytes()
     assert a[1].read_bytes() == b[1].read_bytes()

@@ -34,8 +34,9 @@ def test_mean_ci_matches_scipy_interval_at_other_levels():
     values = np.array([0.71, 0.93, 0.88, 1.02, 0.65, 0.97, 0.80])
     for level in (0.5, 0.9, 0.99):
         mean, low, high = mean_ci(values, level)
-        expect = scipy_stats.t.interval(level, values.size - 1, loc=values.mean(),
-                                        scale=scipy_stats.sem(values))
+        expect = scipy_stats.t.interval(
+            level, values.size - 1, loc=values.mean(), scale=scipy_stats.sem(values)
+        )
         assert mean == pytest.approx(values.mean())
         assert (low, high) == pytest.approx(expect, rel=1e-12)
 

@@ -27,10 +27,22 @@ def test_paper_recovery_holds_section_3_3():
 
 def _rows() -> list[RecoveryRow]:
     return [
-        RecoveryRow(4, (3, 7, 11, 13), [0.70, 0.80, 0.75], [0.79, 0.81, 0.83],
-                    [0.5, 0.7, 0.75], [0.5, 0.8, 0.81]),
-        RecoveryRow(1, (7,), [1.0, 1.1, 1.05, 0.95], [1.1, 1.2, 1.15, 1.05],
-                    [0.6, 0.9, 1.0, 1.02], [0.6, 1.01, 1.1, 1.12]),
+        RecoveryRow(
+            4,
+            (3, 7, 11, 13),
+            [0.70, 0.80, 0.75],
+            [0.79, 0.81, 0.83],
+            [0.5, 0.7, 0.75],
+            [0.5, 0.8, 0.81],
+        ),
+        RecoveryRow(
+            1,
+            (7,),
+            [1.0, 1.1, 1.05, 0.95],
+            [1.1, 1.2, 1.15, 1.05],
+            [0.6, 0.9, 1.0, 1.02],
+            [0.6, 1.01, 1.1, 1.12],
+        ),
         RecoveryRow(3, (2, 7, 12), [0.9], [0.9], [0.9], [0.9]),  # not a level of the paper
     ]
 
@@ -48,9 +60,12 @@ def test_recovery_table_csv():
     assert one["g_generations_to_recovery"] == "2"
     assert one["gstar_generations_to_recovery"] == "1"
     assert float(one["mann_whitney_p"]) == pytest.approx(
-        mann_whitney([1.0, 1.1, 1.05, 0.95], [1.1, 1.2, 1.15, 1.05]), rel=1e-3)
-    assert (one["paper_g_generations_to_recovery"], one["paper_gstar_generations_to_recovery"]) \
-        == ("25", "11")
+        mann_whitney([1.0, 1.1, 1.05, 0.95], [1.1, 1.2, 1.15, 1.05]), rel=1e-3
+    )
+    assert (one["paper_g_generations_to_recovery"], one["paper_gstar_generations_to_recovery"]) == (
+        "25",
+        "11",
+    )
     assert four["g_generations_to_recovery"] == NOT_REACHED
     assert (four["paper_g_final"], four["paper_gstar_final"]) == ("0.77", "0.80")
     assert four["paper_g_generations_to_recovery"] == NOT_REACHED
@@ -75,8 +90,9 @@ def test_recovery_table_markdown():
 
 
 def test_recovery_table_carries_every_paper_figure():
-    rows = [RecoveryRow.from_runs(d, (7,), [[0.5, 0.9]] * 3, [[0.5, 0.95]] * 3)
-            for d in (1, 2, 4, 8)]
+    rows = [
+        RecoveryRow.from_runs(d, (7,), [[0.5, 0.9]] * 3, [[0.5, 0.95]] * 3) for d in (1, 2, 4, 8)
+    ]
     csv_text, md = recovery_table(rows)
     for figure in ("25", "11", "0.94", "0.96", "0.77", "0.80", "0.64", "0.75"):
         assert figure in md and figure in csv_text
