@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from cli.commands.evolve import resolve_config
+from cli.commands.evolve import overrides, resolve_config
 from cli.options import parse_int_list
 from cli.progress import check_resume_flags, execution_options, run_with_progress
 from cli.tables import print_adapt_summary
@@ -78,7 +78,8 @@ def adapt(
 ) -> None:
     """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*."""
     check_resume_flags(resume, force, out)
-    extra: dict = {}
+    # runs and generations are the adaptation's own keys, not the healthy experiment's
+    extra = overrides(None, population, None, seed, workers, parallel_runs=parallel_runs)
     adaptation: dict = {}
     if runs is not None:
         adaptation["runs"] = runs
@@ -89,14 +90,6 @@ def adapt(
         adaptation["damage_levels"] = list(levels)
     if adaptation:
         extra["adaptation"] = adaptation
-    if population is not None:
-        extra["evolution"] = {"population": population}
-    if seed is not None:
-        extra["seed"] = seed
-    if workers is not None:
-        extra["workers"] = workers
-    if parallel_runs is not None:
-        extra["parallel_runs"] = parallel_runs
     config = resolve_config(config_path, out, resume, extra)
     if segments is not None:
         chosen = parse_int_list(segments, "--segments")
