@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+import json
+
 import click
 
 from cli.commands.learn_grammar import parse_int
@@ -21,9 +23,18 @@ from cli.commands.learn_grammar import parse_int
     metavar="FILE2",
     help="Show the difference FILE2 - FILE per context, largest first.",
 )
-def show_grammar(file: str, top: str | None, other: str | None) -> None:
+@click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON, not as a table.")
+def show_grammar(file: str, top: str | None, other: str | None, as_json: bool) -> None:
     """Print the probability distribution table of a learned grammar (grammar.json)."""
-    from snakebot.grammar.display import comparison_table, console, describe, grammar_table
+    from snakebot.grammar.display import (
+        comparison_rows,
+        comparison_table,
+        console,
+        describe,
+        describe_data,
+        grammar_rows,
+        grammar_table,
+    )
     from snakebot.grammar.learned import LearnedGrammar, compare
 
     grammar = LearnedGrammar.load(file)
@@ -34,20 +45,23 @@ def show_grammar(file: str, top: str | None, other: str | None) -> None:
         rows = compare(grammar, second)
         if n is not None:
             rows = rows[:n]
+        if as_json:
+            data = {"first": file, "second": other, "rows": comparison_rows(grammar, rows)}
+            click.echo(json.dumps(data, indent=1))
+            return
         title = (
             f"{file} vs {other}: {len(rows)} contexts by total variation distance "
             "((cf): context-free fallback, (u): uniform)"
         )
         screen.print(comparison_table(grammar, rows, ("PD 1", "PD 2"), title))
         return
+    keys, distances, title = None, None, describe(grammar)
     if n is not None:
         ranked = grammar.most_biased(n)
-        keys = [key for key, _tv in ranked]
-        screen.print(
-            grammar_table(
-                grammar, keys, dict(ranked),
-                title=f"{describe(grammar)}; the {len(keys)} furthest from uniform",
-            )
-        )  # fmt: skip
+        keys, distances = [key for key, _tv in ranked], dict(ranked)
+        title += f"; the {len(keys)} furthest from uniform"
+    if as_json:
+        data = {**describe_data(grammar), "rows": grammar_rows(grammar, keys, distances)}
+        click.echo(json.dumps(data, indent=1))
         return
-    screen.print(grammar_table(grammar, title=describe(grammar)))
+    screen.print(grammar_table(grammar, keys, distances, title=title))

@@ -33,6 +33,60 @@ def describe(grammar: LearnedGrammar) -> str:
     )
 
 
+def describe_data(grammar: LearnedGrammar) -> dict[str, object]:
+    """What :func:`describe` says, as data."""
+    return {
+        "source": grammar.source,
+        "context_depth": grammar.context_depth,
+        "reward": grammar.reward,
+        "smoothing": grammar.smoothing,
+        "programs": len(grammar.programs),
+        "contexts": len(grammar.keys()),
+    }
+
+
+def grammar_rows(
+    grammar: LearnedGrammar,
+    keys: Sequence[Key] | None = None,
+    distances: dict[Key, float] | None = None,
+) -> list[dict[str, object]]:
+    """The rows of :func:`grammar_table` as data: one per alternative of each context."""
+    wanted = set(keys) if keys is not None else None
+    order = {key: i for i, key in enumerate(keys)} if keys is not None else None
+    rows = []
+    for e in grammar.entries():
+        key = (e.expression, e.context, e.lhs)
+        if wanted is not None and key not in wanted:
+            continue
+        row: dict[str, object] = {
+            "expression": e.expression, "context": list(e.context), "lhs": e.lhs,
+            "rule": e.rule_id, "rhs": list(e.rhs), "arv": e.arv, "pd": e.pd,
+        }  # fmt: skip
+        if distances is not None:
+            row["tv"] = distances[key]
+        rows.append(row)
+    if order is not None:
+        rows.sort(key=lambda r: order[(r["expression"], tuple(r["context"]), r["lhs"])])  # type: ignore[arg-type]
+    return rows
+
+
+def comparison_rows(first: LearnedGrammar, rows: Sequence[Comparison]) -> list[dict[str, object]]:
+    """The rows of :func:`comparison_table` as data."""
+    out: list[dict[str, object]] = []
+    for row in rows:
+        expression, context, lhs = row.key
+        for alt in first.rules.alternatives(lhs, expression):
+            p = row.first.get(alt.rule_id, 0.0)
+            q = row.second.get(alt.rule_id, 0.0)
+            out.append({
+                "expression": expression, "context": list(context), "lhs": lhs,
+                "rule": alt.rule_id, "rhs": list(alt.rhs), "pd_first": p, "pd_second": q,
+                "delta": q - p, "tv": row.distance,
+                "first_level": row.first_level, "second_level": row.second_level,
+            })  # fmt: skip
+    return out
+
+
 def grammar_table(
     grammar: LearnedGrammar,
     keys: Sequence[Key] | None = None,

@@ -113,26 +113,36 @@ def test_learn_grammar_bad_input(tmp_path, experiment):
     one_line_error(run("learn-grammar", "--from", str(tmp_path / "broken")), 'no "runs"')
 
 
+def show_json(*args: str) -> dict:
+    result = run("show-grammar", *args, "--json")
+    assert result.exit_code == 0, result.output
+    return json.loads(result.stdout)
+
+
 def test_show_grammar(experiment, tmp_path):
     assert run("learn-grammar", "--from", str(experiment), "-q").exit_code == 0
     path = str(experiment / "grammar.json")
-    result = run("show-grammar", path)
-    assert result.exit_code == 0, result.output
-    assert (
-        "0.34" in result.stdout and "STM1" in result.stdout and "context depth 1" in result.stdout
-    )
-    top = run("show-grammar", path, "--top", "1")
-    assert top.exit_code == 0, top.output
-    assert "TV" in top.stdout and "0.83" in top.stdout and "sqrt" in top.stdout  # OP1 after 3
-    assert "CONST_PI" not in top.stdout  # only the one context furthest from uniform
+    table = run("show-grammar", path)  # the rich table renders; its text is not asserted on
+    assert table.exit_code == 0, table.output
+    data = show_json(path)
+    assert data["context_depth"] == 1 and data["programs"] == 56
+    stm1 = [r for r in data["rows"] if r["context"] == ["9.1"] and r["rule"] == "2.1"]
+    assert len(stm1) == 1 and stm1[0]["rhs"] == ["STM1"]
+    assert round(stm1[0]["pd"], 2) == 0.34 and stm1[0]["arv"] == 19
+    top = show_json(path, "--top", "1")["rows"]
+    contexts = {(r["expression"], tuple(r["context"]), r["lhs"]) for r in top}
+    assert contexts == {("horizontal", ("3",), "OP1")}  # the one context furthest from uniform
+    assert round(top[0]["tv"], 2) == 0.83
+    assert {r["rhs"][0] for r in top if r["pd"] == 1.0} == {"sin"}  # (sin time) tails
     other = tmp_path / "smooth"
     assert run("learn-grammar", "--from", str(experiment), "--smoothing", "1", "--out",
                str(other), "-q").exit_code == 0  # fmt: skip
-    diff = run("show-grammar", path, "--compare", str(other) + ".json", "--top", "3")
-    assert diff.exit_code == 0, diff.output
-    assert "PD 1" in diff.stdout and "PD 2" in diff.stdout and "TV" in diff.stdout
-    same = run("show-grammar", path, "--compare", path)
-    assert same.exit_code == 0 and "+0.00" in same.stdout and "0.34" in same.stdout
+    diff = show_json(path, "--compare", str(other) + ".json", "--top", "3")["rows"]
+    assert len({(r["expression"], tuple(r["context"]), r["lhs"]) for r in diff}) == 3
+    assert all(abs(r["delta"] - (r["pd_second"] - r["pd_first"])) < 1e-12 for r in diff)
+    assert max(r["tv"] for r in diff) > 0
+    same = show_json(path, "--compare", path)["rows"]
+    assert same and all(r["delta"] == 0 and r["tv"] == 0 for r in same)
 
 
 def test_show_grammar_bad_input(experiment, tmp_path):
