@@ -84,6 +84,12 @@ void bind_sim(py::module_& m) {
         .value("STEP", snakebot::Solver::Step)
         .value("QUICKSTEP", snakebot::Solver::QuickStep);
 
+    py::enum_<snakebot::RollingModel>(m, "RollingModel",
+                                      "Rolling resistance: LCP rows, explicit torque, or none.")
+        .value("ROWS", snakebot::RollingModel::Rows)
+        .value("TORQUE", snakebot::RollingModel::Torque)
+        .value("NONE", snakebot::RollingModel::None);
+
     py::class_<SimParams>(m, "SimParams",
                           "Every physical and numerical setting of a trial (see docs/physics.md).")
         .def(py::init<>())
@@ -95,6 +101,7 @@ void bind_sim(py::module_& m) {
         .def_readwrite("max_torque", &SimParams::max_torque)
         .def_readwrite("friction_mu", &SimParams::friction_mu)
         .def_readwrite("rolling_friction", &SimParams::rolling_friction)
+        .def_readwrite("rolling_model", &SimParams::rolling_model)
         .def_readwrite("contact_erp", &SimParams::contact_erp)
         .def_readwrite("contact_cfm", &SimParams::contact_cfm)
         .def_readwrite("self_collision", &SimParams::self_collision)
@@ -105,6 +112,8 @@ void bind_sim(py::module_& m) {
         .def_readwrite("substeps", &SimParams::substeps)
         .def_readwrite("iterations", &SimParams::iterations)
         .def_readwrite("seed", &SimParams::seed)
+        .def_readwrite("step_memory_reserve", &SimParams::step_memory_reserve)
+        .def_readwrite("initial_heading", &SimParams::initial_heading)
         .def_readwrite("control_steps", &SimParams::control_steps)
         .def_readwrite("control_dt", &SimParams::control_dt)
         .def_readwrite("max_speed", &SimParams::max_speed)
@@ -126,6 +135,8 @@ void bind_sim(py::module_& m) {
         .def_readonly("reason", &TrialResult::reason, "Why the trial is invalid; empty if valid.")
         .def_readonly("physics_steps", &TrialResult::physics_steps)
         .def_readonly("ode_messages", &TrialResult::ode_messages)
+        .def_readonly("cpu_seconds", &TrialResult::cpu_seconds,
+                      "CPU time the simulating thread spent in this trial.")
         .def_property_readonly("recorded",
                                [](const TrialResult& r) { return !r.trajectory.empty(); })
         .def("trajectory", &trajectory_array, py::arg("segments"),

@@ -8,6 +8,7 @@
 #include <cmath>
 #include <cstdarg>
 #include <cstdio>
+#include <ctime>
 #include <mutex>
 
 namespace snakebot {
@@ -66,6 +67,12 @@ bool finite3(const dReal* v) {
     return std::isfinite(v[0]) && std::isfinite(v[1]) && std::isfinite(v[2]);
 }
 
+double thread_cpu_seconds() {
+    timespec ts{};
+    clock_gettime(CLOCK_THREAD_CPUTIME_ID, &ts);
+    return static_cast<double>(ts.tv_sec) + 1e-9 * static_cast<double>(ts.tv_nsec);
+}
+
 // Owns the ODE objects of one trial; a fresh world per trial shares nothing.
 class SnakeWorld {
 public:
@@ -78,17 +85,27 @@ public:
         dWorldSetCFM(world_, p.cfm);
         dWorldSetQuickStepNumIterations(world_, p.iterations);
         dWorldSetAutoDisableFlag(world_, 0);
+        dWorldStepReserveInfo reserve{};
+        reserve.struct_size = sizeof reserve;
+        reserve.reserve_factor = dWORLDSTEP_RESERVEFACTOR_DEFAULT;
+        reserve.reserve_minimum = static_cast<unsigned>(p.step_memory_reserve);
+        dWorldSetStepMemoryReservationPolicy(world_, &reserve);
 
         const int n = p.segments;
         bodies_.resize(n);
         geoms_.resize(n);
-        // Straight along +x, resting on the ground, neighbours touching.
+        ground_normal_.assign(static_cast<std::size_t>(n), 0.0);
+        ground_contact_.assign(static_cast<std::size_t>(n), 0);
+        feedback_.resize(static_cast<std::size_t>(n));
+        // Straight along the heading (+x at heading 0), resting on the ground,
+        // neighbours touching.
+        const double cx = std::cos(p.initial_heading), cy = std::sin(p.initial_heading);
         for (int i = 0; i < n; ++i) {
             dBodyID body = dBodyCreate(world_);
             dMass mass;
             dMassSetSphereTotal(&mass, p.mass, p.radius);
             dBodySetMass(body, &mass);
-            dBodySetPosition(body, 2.0 * p.radius * i, 0, p.radius);
+            dBodySetPosition(body, 2.0 * p.radius * i * cx, 2.0 * p.radius * i * cy, p.radius);
             dGeomID geom = dCreateSphere(nullptr, p.radius);
             dGeomSetBody(geom, body);
             bodies_[i] = body;
@@ -103,9 +120,10 @@ public:
         for (int j = 0; j < n - 1; ++j) {
             dJointID joint = dJointCreateUniversal(world_, nullptr);
             dJointAttach(joint, bodies_[j], bodies_[j + 1]);
-            dJointSetUniversalAnchor(joint, 2.0 * p.radius * j + p.radius, 0, p.radius);
+            const double along = 2.0 * p.radius * j + p.radius;
+            dJointSetUniversalAnchor(joint, along * cx, along * cy, p.radius);
             dJointSetUniversalAxis1(joint, 0, 0, 1);
-            dJointSetUniversalAxis2(joint, 0, 1, 0);
+            dJointSetUniversalAxis2(joint, -cy, cx, 0);
             for (int param : {dParamLoStop, dParamLoStop2}) {
                 dJointSetUniversalParam(joint, param, -p.angle_limit);
             }
@@ -118,7 +136,9 @@ public:
         }
 
         surface_.mode = dContactApprox1 | dContactSoftERP | dContactSoftCFM;
-        if (p.rolling_friction > 0) surface_.mode |= dContactRolling;
+        if (p.rolling_friction > 0 && p.rolling_model == RollingModel::Rows) {
+            surface_.mode |= dContactRolling;
+        }
         surface_.mu = p.friction_mu;
         surface_.rho = p.rolling_friction;
         surface_.rho2 = p.rolling_friction;
@@ -164,7 +184,13 @@ public:
         dJointGroupEmpty(contacts_);
         const int n = p_.segments;
         for (int i = 0; i < n; ++i) {
-            if (add_contact(geoms_[i], ground_, bodies_[i], nullptr)) touching[i] = 1;
+            const auto k = static_cast<std::size_t>(i);
+            dJointID contact = add_contact(geoms_[i], ground_, bodies_[i], nullptr);
+            ground_contact_[k] = contact != nullptr;
+            if (contact) {
+                touching[k] = 1;
+                if (explicit_rolling()) dJointSetFeedback(contact, &feedback_[k]);
+            }
         }
         if (!p_.self_collision) return;
         for (int i = 0; i < n; ++i) {
@@ -175,8 +201,17 @@ public:
     }
 
     bool step(double dt) {
-        return (p_.solver == Solver::Step ? dWorldStep(world_, dt)
-                                          : dWorldQuickStep(world_, dt)) != 0;
+        if (explicit_rolling()) resist_rolling(dt);
+        const bool ok = (p_.solver == Solver::Step ? dWorldStep(world_, dt)
+                                                   : dWorldQuickStep(world_, dt)) != 0;
+        if (explicit_rolling()) {
+            // The normal force of this step's ground contact: the force on the
+            // sphere along the plane's normal (friction lies in the plane).
+            for (std::size_t i = 0; i < bodies_.size(); ++i) {
+                ground_normal_[i] = ground_contact_[i] ? std::max(0.0, feedback_[i].f1[2]) : 0.0;
+            }
+        }
+        return ok;
     }
 
     void centre_of_mass(double out[3]) const {
@@ -240,13 +275,34 @@ public:
     }
 
 private:
-    bool add_contact(dGeomID g1, dGeomID g2, dBodyID b1, dBodyID b2) {
+    bool explicit_rolling() const {
+        return p_.rolling_model == RollingModel::Torque && p_.rolling_friction > 0;
+    }
+
+    // Rolling resistance as an explicit torque (RollingModel::Torque): each
+    // sphere on the ground that was also on it in the previous step gets rho x N
+    // against its horizontal spin, at most what stops a free sphere's spin
+    // within this step (I |w_h| / dt), so the torque never reverses the spin.
+    void resist_rolling(double dt) {
+        const double inertia = 0.4 * p_.mass * p_.radius * p_.radius;
+        for (std::size_t i = 0; i < bodies_.size(); ++i) {
+            if (!ground_contact_[i] || ground_normal_[i] <= 0) continue;
+            const dReal* w = dBodyGetAngularVel(bodies_[i]);
+            const double spin = std::hypot(w[0], w[1]);
+            if (!(spin > 0)) continue;
+            const double torque =
+                std::min(p_.rolling_friction * ground_normal_[i], inertia * spin / dt);
+            dBodyAddTorque(bodies_[i], -torque * w[0] / spin, -torque * w[1] / spin, 0);
+        }
+    }
+
+    dJointID add_contact(dGeomID g1, dGeomID g2, dBodyID b1, dBodyID b2) {
         dContact contact{};
-        if (dCollide(g1, g2, 1, &contact.geom, sizeof(dContact)) == 0) return false;
+        if (dCollide(g1, g2, 1, &contact.geom, sizeof(dContact)) == 0) return nullptr;
         contact.surface = surface_;
         dJointID joint = dJointCreateContact(world_, contacts_, &contact);
         dJointAttach(joint, b1, b2);
-        return true;
+        return joint;
     }
 
     const SimParams& p_;
@@ -257,6 +313,11 @@ private:
     std::vector<dBodyID> bodies_;
     std::vector<dGeomID> geoms_;
     std::vector<dJointID> joints_;
+    // Explicit rolling resistance: each sphere's ground contact of the
+    // current step (its feedback) and the normal force of the previous step.
+    std::vector<dJointFeedback> feedback_;
+    std::vector<char> ground_contact_;
+    std::vector<double> ground_normal_;
 };
 
 void require(bool ok, const std::string& what) {
@@ -282,6 +343,13 @@ void check_params(const SimParams& p) {
     require(std::isfinite(p.erp) && p.erp >= 0 && p.erp <= 1, "erp must be in [0, 1]");
     require(std::isfinite(p.cfm) && p.cfm >= 0, "cfm must be >= 0");
     require(std::isfinite(p.gravity), "gravity must be finite");
+    require(p.rolling_model == RollingModel::Rows || p.rolling_model == RollingModel::Torque ||
+                p.rolling_model == RollingModel::None,
+            "rolling_model must be rows, torque or none");
+    require(std::isfinite(p.initial_heading) && std::fabs(p.initial_heading) <= 100.0,
+            "initial_heading must be a finite angle in [-100, 100] rad");
+    require(p.step_memory_reserve >= 0 && p.step_memory_reserve <= (1L << 30),
+            "step_memory_reserve must be in 0..2^30 bytes");
     require(p.substeps >= 1 && p.substeps <= 1000, "substeps must be in 1..1000");
     require(p.iterations >= 1 && p.iterations <= 10000, "iterations must be in 1..10000");
     require(p.control_steps >= 1 && p.control_steps <= 100000,
@@ -314,6 +382,7 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
     dAllocateODEDataForThread(dAllocateMaskAll);
     dRandSetSeed(p.seed);
     tls_message_count = 0;
+    const double cpu_start = thread_cpu_seconds();
 
     TrialResult result;
     const int n = p.segments;
@@ -381,6 +450,7 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
         result.reason = failure.what();
     }
     result.ode_messages = tls_message_count;
+    result.cpu_seconds = thread_cpu_seconds() - cpu_start;
 
     if (!result.valid) {
         result.fitness = result.displacement = result.dx = result.dy = 0;

@@ -13,10 +13,17 @@ namespace snakebot {
 
 enum class Solver { Step, QuickStep };
 
-// Every physical and numerical setting of a trial. The defaults are the
-// paper's body as measured in shared/design/physics-notes.md; the Python
-// layer (snakebot.physics.PhysicsConfig) owns the documented defaults and
-// always sets every field.
+// How a sphere on the ground resists rolling (docs/physics.md):
+// Rows: ODE's dContactRolling, two more bounded LCP rows per contact;
+// Torque: an explicit torque rho x N against the sphere's horizontal spin,
+//         N the normal force of its ground contact in the previous step,
+//         capped so that it cannot reverse the spin within a step;
+// None: free-rolling spheres.
+enum class RollingModel { Rows, Torque, None };
+
+// Every physical and numerical setting of a trial. The defaults match the
+// Python layer's (snakebot.config.PhysicsConfig), which owns the documented
+// defaults and always sets every field.
 struct SimParams {
     // body
     int segments = 15;
@@ -27,7 +34,8 @@ struct SimParams {
     double max_torque = 1.0;       // N m
     // contacts
     double friction_mu = 1.0;      // Coulomb, friction pyramid (dContactApprox1)
-    double rolling_friction = 0.01;  // m (dContactRolling rho), 0 disables
+    double rolling_friction = 0.01;  // m (rho), 0 disables
+    RollingModel rolling_model = RollingModel::Rows;
     double contact_erp = 0.2;
     double contact_cfm = 1e-4;
     bool self_collision = true;    // between non-adjacent segments
@@ -35,11 +43,13 @@ struct SimParams {
     double gravity = 9.81;
     double erp = 0.2;
     double cfm = 1e-5;
-    Solver solver = Solver::QuickStep;
-    int substeps = 5;              // physics steps per control step
+    Solver solver = Solver::Step;
+    int substeps = 10;             // physics steps per control step
     int iterations = 20;           // QuickStep only
     unsigned long seed = 0;        // dRandSetSeed before every trial
+    long step_memory_reserve = 65536;  // bytes ODE reserves for a step's working memory
     // trial
+    double initial_heading = 0.0;  // rad: the straight body is turned about the vertical
     int control_steps = 180;
     double control_dt = 0.05;      // s
     // invalid-trial detection
@@ -57,6 +67,7 @@ struct TrialResult {
     std::string reason;            // why invalid; empty when valid
     long physics_steps = 0;
     int ode_messages = 0;          // ODE warnings (e.g. LCP messages) during the trial
+    double cpu_seconds = 0.0;      // CPU time of this thread spent in the trial
     // Filled only when recording, one sample per control step plus the start:
     // (control_steps + 1) x segments x 3 positions, (control_steps + 1) x
     // segments ground-contact flags (any contact during that control step) and

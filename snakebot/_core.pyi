@@ -9,6 +9,11 @@ class Solver(Enum):
     STEP = ...
     QUICKSTEP = ...
 
+class RollingModel(Enum):
+    ROWS = ...
+    TORQUE = ...
+    NONE = ...
+
 class SimParams:
     segments: int
     radius: float
@@ -18,6 +23,7 @@ class SimParams:
     max_torque: float
     friction_mu: float
     rolling_friction: float
+    rolling_model: RollingModel
     contact_erp: float
     contact_cfm: float
     self_collision: bool
@@ -28,6 +34,8 @@ class SimParams:
     substeps: int
     iterations: int
     seed: int
+    step_memory_reserve: int
+    initial_heading: float
     control_steps: int
     control_dt: float
     max_speed: float
@@ -54,6 +62,8 @@ class TrialResult:
     def physics_steps(self) -> int: ...
     @property
     def ode_messages(self) -> int: ...
+    @property
+    def cpu_seconds(self) -> float: ...
     @property
     def recorded(self) -> bool: ...
     def trajectory(self, segments: int) -> npt.NDArray[np.float64]: ...

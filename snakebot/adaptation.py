@@ -21,13 +21,14 @@ from snakebot.config import ExperimentConfig, PhysicsConfig, dump_yaml
 from snakebot.errors import DamageError, StoreError
 from snakebot.evolution.evaluation import Evaluator
 from snakebot.evolution.evolve import finish_run
-from snakebot.evolution.loop import OnGeneration, RunSpec, run_evolution
+from snakebot.evolution.loop import OnGeneration, Operators, RunSpec, run_evolution
 from snakebot.evolution.sweep import Sweep, parallel_runs
 from snakebot.execution import Executor
 from snakebot.experiment import SUMMARY_NAME, ExperimentDir
+from snakebot.fidelity import full_fidelity, measure, screen_fidelity
 from snakebot.gp import Genotype, evaluate, load_genotype
 from snakebot.grammar import context_free_grammar, load_grammar
-from snakebot.physics import check_damaged, simulate
+from snakebot.physics import check_damaged
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
 ADAPT_BRANCH = 1
@@ -67,11 +68,14 @@ def healthy_bests(healthy: Path) -> list[tuple[str, Genotype]]:
     return bests
 
 
-def fitness_on(genotype: Genotype, physics: PhysicsConfig, damaged: Sequence[int] = ()) -> float:
+def fitness_on(genotype: Genotype, config: ExperimentConfig, damaged: Sequence[int] = ()) -> float:
+    """The full-fidelity fitness of a genotype under the experiment's physics."""
+    physics = config.physics
     pitch, yaw = evaluate(
         genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
     )
-    return simulate(pitch, yaw, physics, damaged).fitness
+    (result,) = measure(full_fidelity(config), pitch[None], yaw[None], damaged)
+    return result.fitness
 
 
 def adapt_specs(
@@ -119,7 +123,7 @@ def run_adapt(
     if resumed:
         fh = float(exp.store.meta("fh") or "nan")
     else:
-        fh = max(fitness_on(g, config.physics) for _, g in bests)
+        fh = max(fitness_on(g, config) for _, g in bests)
         shutil.copyfile(grammar_path, out / "grammar.json")
         exp.store.set_meta({
             "fh": repr(fh), "healthy": str(healthy.resolve()),
@@ -133,8 +137,15 @@ def run_adapt(
                        {"healthy": str(healthy.resolve()), "fh": fh,
                         "damage": {str(k): list(v) for k, v in damage.items()},
                         "grammar": str(grammar_path)})  # fmt: skip
-    grammars = {"G": context_free_grammar(), "G*": learned}
-    evo = dataclasses.replace(config.evolution, max_generations=config.adaptation.max_generations)
+    evo = dataclasses.replace(
+        config.evolution,
+        max_generations=config.adaptation.max_generations,
+        mutation_probability=config.adaptation.mutation_probability,
+    )
+    operators = {
+        "G": Operators(context_free_grammar(), evo, config.gp),
+        "G*": Operators(learned, evo, config.gp),
+    }
     finished = {r["run_key"] for r in exp.store.runs() if r["status"] == "finished"}
     todo = [s for s in specs if s.key not in finished]
     parallel = parallel_runs(config.parallel_runs, executor.workers, len(todo))
@@ -142,11 +153,13 @@ def run_adapt(
 
     def run_one(spec: RunSpec) -> None:
         # A cache per run, as in evolve: resuming rebuilds exactly what it had.
-        evaluator = Evaluator(executor, config.physics, spec.damaged, config.batch_size)
-        outcome = run_evolution(
-            spec, exp.store, evaluator, grammars[spec.grammar], evo, config.gp,
-            config.adaptation.mutation_probability, sweep.watch(on_generation),
+        evaluator = Evaluator(
+            executor, full_fidelity(config), spec.damaged, config.batch_size,
+            screen_fidelity(config),
         )  # fmt: skip
+        outcome = run_evolution(
+            spec, exp.store, evaluator, operators[spec.grammar], sweep.watch(on_generation)
+        )
         finish_run(exp, spec, outcome, config)
 
     sweep = Sweep(run_one, parallel)

@@ -23,9 +23,10 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from snakebot.config import ExperimentConfig, PhysicsConfig
+from snakebot.config import ExperimentConfig
 from snakebot.evolution.evaluation import Evaluator
 from snakebot.execution import Executor, make_executor
+from snakebot.fidelity import Fidelity, full_fidelity
 from snakebot.gp import Genotype, TreeLimits, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
 from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables
@@ -125,19 +126,19 @@ def time_population(
     executor: Executor,
     backend: str,
     genotypes: Sequence[Genotype],
-    physics: PhysicsConfig,
+    fidelity: Fidelity,
     batch_size: int,
 ) -> PopulationTiming:
     """Evaluate the benchmark population (plus the reference gait) once, timed."""
     executor.map(_warm_up, range(4 * executor.workers))  # start workers before the clock
     timing = TimingExecutor(executor)
-    evaluator = Evaluator(timing, physics, (), batch_size)
+    evaluator = Evaluator(timing, fidelity, (), batch_size)
     start = time.perf_counter()
     tables = [evaluator.tables(g) for g in genotypes]
-    tables.append(serpenoid_tables(*REFERENCE_SERPENOID, physics))
-    results, _, simulated = evaluator.evaluate_tables(tables)
+    tables.append(serpenoid_tables(*REFERENCE_SERPENOID, fidelity.physics))
+    simulated = evaluator.evaluate_tables(tables).simulated
     wall = time.perf_counter() - start
-    steps = sum(r.physics_steps for r in evaluator.cache.values())
+    steps = sum(r.physics_steps for r in evaluator.caches[fidelity.name].values())
     return PopulationTiming(
         backend, executor.workers, simulated, wall, timing.task_seconds, steps, timing.tasks
     )
@@ -190,7 +191,7 @@ def run_bench(
             progress(f"benchmark population, {where}, {n} worker(s), pass {attempt + 1}/{repeat}")
             with make_executor(n, dask if backend == "dask" else None) as executor:
                 timing = time_population(
-                    executor, backend, genotypes, config.physics, config.batch_size
+                    executor, backend, genotypes, full_fidelity(config), config.batch_size
                 )
             if (backend, n) not in fastest or timing.wall_s < fastest[backend, n].wall_s:
                 fastest[backend, n] = timing

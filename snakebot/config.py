@@ -40,6 +40,7 @@ class PhysicsConfig:
     max_torque: float = 1.0
     friction_mu: float = 1.0
     rolling_friction: float = 0.01
+    rolling_model: Literal["rows", "torque", "none"] = "rows"
     contact_erp: float = 0.2
     contact_cfm: float = 1e-4
     self_collision: bool = True
@@ -51,6 +52,8 @@ class PhysicsConfig:
     substeps: int = 10
     iterations: int = 20  # QuickStep only
     ode_seed: int = 0
+    step_memory_reserve: int = 65536  # bytes; ODE's own default
+    initial_heading: float = 0.0  # rad; the body starts straight along this heading
     control_steps: int = 180
     control_dt: float = 0.05
     max_speed: float = 50.0
@@ -124,6 +127,42 @@ class EvolutionConfig:
 
 
 @dataclass(frozen=True)
+class FidelityConfig:
+    """How a fitness is measured from trials (docs/physics.md, "Fidelity").
+
+    ``trials`` > 1 measures every fitness as the ``aggregate`` of that many
+    trials, trial j starting with the body turned by j x ``heading_step_deg``
+    (evaluation noise in Jakobi's sense: an exact symmetry of the ideal
+    physics, so any difference is numerical or a friction-pyramid artefact).
+    ``screen_substeps`` > 0 turns on multi-fidelity evaluation: every new
+    individual is screened by one trial with that many substeps (and the
+    screen's rolling model and solver); the individuals that would become an
+    elite or the best of a generation are then measured at full fidelity
+    (``physics`` and ``trials``), which is their fitness from then on.
+    """
+
+    trials: int = 1
+    heading_step_deg: float = 22.5
+    aggregate: Literal["mean", "min"] = "mean"
+    screen_substeps: int = 0  # 0: no screening, every fitness at full fidelity
+    screen_rolling_model: Literal["same", "rows", "torque", "none"] = "same"
+    screen_solver: Literal["same", "step", "quickstep"] = "same"
+
+    @property
+    def screening(self) -> bool:
+        return self.screen_substeps > 0
+
+    def validate(self, where: str = "fidelity") -> None:
+        _require(1 <= self.trials <= 64, f"{where}.trials", "must be in 1..64")
+        _require(
+            0 <= self.heading_step_deg <= 360, f"{where}.heading_step_deg", "must be in [0, 360]"
+        )
+        _require(
+            0 <= self.screen_substeps <= 1000, f"{where}.screen_substeps", "must be in 0..1000"
+        )
+
+
+@dataclass(frozen=True)
 class AdaptationConfig:
     """Adaptation to damage (paper §3.3); everything else as in ``evolution``."""
 
@@ -161,6 +200,7 @@ class ExperimentConfig:
     gp: TreeLimits = field(default_factory=TreeLimits)
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
     adaptation: AdaptationConfig = field(default_factory=AdaptationConfig)
+    fidelity: FidelityConfig = field(default_factory=FidelityConfig)
 
     def validate(self) -> None:
         _require(self.runs >= 1, "runs", "must be >= 1")
@@ -172,6 +212,7 @@ class ExperimentConfig:
         self.physics.validate()
         self.evolution.validate()
         self.adaptation.validate()
+        self.fidelity.validate()
 
 
 def _require(ok: bool, key: str, message: str) -> None:

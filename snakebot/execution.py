@@ -19,9 +19,9 @@ from typing import Any, Protocol, TypeVar
 
 import numpy as np
 
-from snakebot.config import PhysicsConfig
 from snakebot.errors import ExecutionError
-from snakebot.physics import TrialResult, simulate_batch
+from snakebot.fidelity import Fidelity, measure
+from snakebot.physics import TrialResult
 
 T = TypeVar("T")
 R = TypeVar("R")
@@ -248,17 +248,18 @@ def make_executor(
 
 @dataclass(frozen=True)
 class TrialBatch:
-    """The unit of work a worker receives: many trials of one body and damage."""
+    """The unit of work a worker receives: the fitnesses of many genotypes' angle
+    tables at one fidelity, on one body and damage."""
 
-    pitches: np.ndarray  # (trials, control_steps, joints)
+    pitches: np.ndarray  # (genotypes, control_steps, joints)
     yaws: np.ndarray
-    physics: PhysicsConfig
+    fidelity: Fidelity
     damaged: tuple[int, ...]
 
 
 def run_batch(batch: TrialBatch) -> list[TrialResult]:
-    """Simulate a batch (module-level, so it pickles to worker processes)."""
-    return simulate_batch(batch.pitches, batch.yaws, batch.physics, batch.damaged)
+    """Measure a batch (module-level, so it pickles to worker processes)."""
+    return measure(batch.fidelity, batch.pitches, batch.yaws, batch.damaged)
 
 
 def batch_sizes(trials: int, workers: int, batch_size: int) -> list[int]:
@@ -277,11 +278,11 @@ def batch_sizes(trials: int, workers: int, batch_size: int) -> list[int]:
 def simulate_tables(
     executor: Executor,
     tables: Sequence[tuple[np.ndarray, np.ndarray]],
-    physics: PhysicsConfig,
+    fidelity: Fidelity,
     damaged: tuple[int, ...],
     batch_size: int,
 ) -> list[TrialResult]:
-    """Simulate (pitch, yaw) pairs through ``executor``, in batches; results in input order."""
+    """Measure (pitch, yaw) pairs through ``executor``, in batches; results in input order."""
     if not tables:
         return []
     batches = []
@@ -290,7 +291,7 @@ def simulate_tables(
         part = tables[start : start + size]
         batches.append(
             TrialBatch(
-                np.stack([p for p, _ in part]), np.stack([y for _, y in part]), physics, damaged
+                np.stack([p for p, _ in part]), np.stack([y for _, y in part]), fidelity, damaged
             )
         )
         start += size

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 import functools
 from collections.abc import Sequence
-from dataclasses import asdict, dataclass
+from dataclasses import asdict, dataclass, field
 
 import numpy as np
 
@@ -35,6 +35,8 @@ class TrialResult:
     valid: bool
     reason: str
     physics_steps: int
+    #: CPU time of the simulating thread: a cost, not part of the result.
+    cpu_seconds: float = field(default=0.0, compare=False)
 
     @property
     def gait(self) -> str:
@@ -67,6 +69,13 @@ def gait_class(direction_deg: float, displacement_m: float) -> str:
     return "oblique"
 
 
+_ROLLING_MODELS = {
+    "rows": _core.RollingModel.ROWS,
+    "torque": _core.RollingModel.TORQUE,
+    "none": _core.RollingModel.NONE,
+}
+
+
 @functools.lru_cache(maxsize=32)
 def sim_params(physics: PhysicsConfig) -> _core.SimParams:
     """The core's settings object for a (validated) PhysicsConfig."""
@@ -74,6 +83,8 @@ def sim_params(physics: PhysicsConfig) -> _core.SimParams:
     for name, value in asdict(physics).items():
         if name == "solver":
             params.solver = _core.Solver.STEP if value == "step" else _core.Solver.QUICKSTEP
+        elif name == "rolling_model":
+            params.rolling_model = _ROLLING_MODELS[value]
         elif name == "ode_seed":
             params.seed = value
         else:
@@ -105,6 +116,7 @@ def _result(core: _core.TrialResult) -> TrialResult:
         valid=core.valid,
         reason=core.reason,
         physics_steps=core.physics_steps,
+        cpu_seconds=core.cpu_seconds,
     )
 
 

@@ -13,13 +13,13 @@ import json
 import sqlite3
 import threading
 from collections.abc import Iterable, Sequence
-from dataclasses import dataclass
+from dataclasses import asdict, dataclass
 from pathlib import Path
 from typing import Any
 
 from snakebot.errors import StoreError
 
-SCHEMA_VERSION = 1
+SCHEMA_VERSION = 2
 DB_NAME = "store.sqlite"
 
 SCHEMA = """
@@ -68,6 +68,51 @@ CREATE TABLE IF NOT EXISTS individuals (
 );
 """
 
+#: Added by schema 2 to the tables of schema 1 (a store of schema 1 is migrated
+#: when it is resumed, and read as it is otherwise): the logbook's spread and
+#: tree sizes, each individual's fidelity, parents and sizes, and every
+#: measured fitness (the evaluation cache) in ``trials``.
+ADDED_COLUMNS = {
+    "generations": [
+        ("std", "REAL"), ("cpu_s", "REAL NOT NULL DEFAULT 0"),
+        ("size_h_mean", "REAL"), ("size_h_max", "INTEGER"),
+        ("depth_h_mean", "REAL"), ("depth_h_max", "INTEGER"),
+        ("size_v_mean", "REAL"), ("size_v_max", "INTEGER"),
+        ("depth_v_mean", "REAL"), ("depth_v_max", "INTEGER"),
+    ],
+    "individuals": [
+        ("fidelity", "TEXT NOT NULL DEFAULT 'full'"),
+        ("parent_a", "INTEGER"), ("parent_b", "INTEGER"),
+        ("size_h", "INTEGER"), ("depth_h", "INTEGER"),
+        ("size_v", "INTEGER"), ("depth_v", "INTEGER"),
+    ],
+}  # fmt: skip
+TRIALS_SCHEMA = """
+CREATE TABLE IF NOT EXISTS trials (
+    run_key TEXT NOT NULL,
+    fidelity TEXT NOT NULL,
+    tables_hash TEXT NOT NULL,
+    generation INTEGER NOT NULL,
+    fitness REAL NOT NULL,
+    valid INTEGER NOT NULL,
+    reason TEXT NOT NULL,
+    direction_deg REAL NOT NULL,
+    displacement_m REAL NOT NULL,
+    cpu_s REAL NOT NULL,
+    PRIMARY KEY (run_key, fidelity, tables_hash)
+);
+"""
+
+
+@dataclass(frozen=True)
+class TreeShape:
+    """Size and depth of both expressions of a genotype (docs/gp.md)."""
+
+    size_h: int
+    depth_h: int
+    size_v: int
+    depth_v: int
+
 
 @dataclass(frozen=True)
 class IndividualRecord:
@@ -80,6 +125,24 @@ class IndividualRecord:
     reason: str
     direction_deg: float
     displacement_m: float
+    fidelity: str = "full"  # the fidelity of this fitness: "full" or "screen"
+    parents: tuple[int, ...] = ()  # indices in the previous generation
+    shape: TreeShape | None = None
+
+
+@dataclass(frozen=True)
+class TrialRecord:
+    """One measured fitness: what the evaluation cache holds."""
+
+    fidelity: str
+    tables_hash: str
+    generation: int
+    fitness: float
+    valid: bool
+    reason: str
+    direction_deg: float
+    displacement_m: float
+    cpu_s: float
 
 
 @dataclass(frozen=True)
@@ -96,33 +159,69 @@ class GenerationRecord:
     wall_s: float
     rng_state: dict[str, Any]
     extra: dict[str, Any]
+    std: float | None = None
+    cpu_s: float = 0.0  # CPU seconds of the trials simulated for this generation
+    sizes: dict[str, float] | None = None  # size_h_mean, size_h_max, ... (ADDED_COLUMNS)
+
+
+SIZE_COLUMNS = tuple(name for name, _ in ADDED_COLUMNS["generations"][2:])
 
 
 class Store:
-    """An experiment's SQLite database."""
+    """An experiment's SQLite database; ``readonly`` for commands that only read."""
 
-    def __init__(self, path: Path) -> None:
+    def __init__(self, path: Path, readonly: bool = False) -> None:
         self.path = path
+        self.readonly = readonly
+        self._lock = threading.RLock()
         try:
-            self._db = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
+            if readonly:
+                self._db = sqlite3.connect(
+                    f"{path.resolve().as_uri()}?mode=ro", uri=True, isolation_level=None,
+                    check_same_thread=False,
+                )  # fmt: skip
+                self._db.execute("SELECT count(*) FROM sqlite_master").fetchall()
+            else:
+                self._db = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
+                self._db.execute("PRAGMA journal_mode=WAL")
+                # a committed generation survives power loss
+                self._db.execute("PRAGMA synchronous=FULL")
+                self._db.executescript(SCHEMA)
+                self._read_columns()
+                self._add_missing_columns()
+            self._read_columns()
         except sqlite3.Error as exc:
             raise StoreError(f"cannot open the results store {path}: {exc}") from None
-        self._lock = threading.RLock()
-        self._db.execute("PRAGMA journal_mode=WAL")
-        self._db.execute("PRAGMA synchronous=FULL")  # a committed generation survives power loss
-        self._db.executescript(SCHEMA)
+
+    def _read_columns(self) -> None:
+        self._columns = {
+            table: {row[1] for row in self._db.execute(f"PRAGMA table_info({table})")}
+            for table in ("generations", "individuals", "trials")
+        }
+
+    def _add_missing_columns(self) -> None:
+        """Give the tables every column of this schema (a no-op on a current store)."""
+        with self._transaction():
+            for table, columns in ADDED_COLUMNS.items():
+                for name, decl in columns:
+                    if name not in self._columns[table]:
+                        self._db.execute(f"ALTER TABLE {table} ADD COLUMN {name} {decl}")
+            self._db.execute(TRIALS_SCHEMA)
 
     @classmethod
-    def open(cls, directory: Path) -> Store:
+    def open(cls, directory: Path, readonly: bool = False) -> Store:
         path = directory / DB_NAME
         if not path.is_file():
             raise StoreError(f"{directory} holds no experiment (no {DB_NAME})")
-        store = cls(path)
+        store = cls(path, readonly=readonly)
         version = store.meta("schema_version")
-        if version != str(SCHEMA_VERSION):
+        if version not in {str(v) for v in range(1, SCHEMA_VERSION + 1)}:
             raise StoreError(
-                f"{path}: store schema {version!r}, this snakegp reads {SCHEMA_VERSION}"
+                f"{path}: store schema {version!r}, this snakegp reads 1..{SCHEMA_VERSION}"
             )
+        if not readonly and version != str(SCHEMA_VERSION):
+            # Opening for writing added the new columns (nothing is lost); say so.
+            store.set_meta({"schema_version": str(SCHEMA_VERSION), "migrated_from": version})
         return store
 
     def close(self) -> None:
@@ -201,73 +300,51 @@ class Store:
 
     # -- generations ------------------------------------------------------------------
     def commit_generation(
-        self, run_key: str, record: GenerationRecord, individuals: Sequence[IndividualRecord]
+        self,
+        run_key: str,
+        record: GenerationRecord,
+        individuals: Sequence[IndividualRecord],
+        trials: Sequence[TrialRecord] = (),
     ) -> None:
-        """Write one generation and all its individuals atomically."""
+        """Write one generation, all its individuals and the fitnesses it measured,
+        atomically."""
+        sizes = record.sizes or {}
+        gen_row = {
+            "run_key": run_key, "generation": record.generation, "best": record.best,
+            "mean": record.mean, "median": record.median, "worst": record.worst,
+            "diversity": record.diversity, "requested": record.requested,
+            "simulated": record.simulated, "invalid": record.invalid, "wall_s": record.wall_s,
+            "rng_state": json.dumps(record.rng_state, sort_keys=True),
+            "extra": json.dumps(record.extra, sort_keys=True), "std": record.std,
+            "cpu_s": record.cpu_s, **{k: sizes.get(k) for k in SIZE_COLUMNS},
+        }  # fmt: skip
+        ind_rows = [_individual_row(run_key, record.generation, i) for i in individuals]
         with self._transaction():
-            self._db.execute(
-                "INSERT INTO generations (run_key, generation, best, mean, median, worst, "
-                "diversity, requested, simulated, invalid, wall_s, rng_state, extra) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                (
-                    run_key,
-                    record.generation,
-                    record.best,
-                    record.mean,
-                    record.median,
-                    record.worst,
-                    record.diversity,
-                    record.requested,
-                    record.simulated,
-                    record.invalid,
-                    record.wall_s,
-                    json.dumps(record.rng_state, sort_keys=True),
-                    json.dumps(record.extra, sort_keys=True),
-                ),
-            )
-            self._db.executemany(
-                "INSERT INTO individuals (run_key, generation, idx, origin, genotype_xml, "
-                "tables_hash, fitness, valid, reason, direction_deg, displacement_m) "
-                "VALUES (?, ?, ?, ?, ?, ?, ?, ?, ?, ?, ?)",
-                [
-                    (
-                        run_key,
-                        record.generation,
-                        i.idx,
-                        i.origin,
-                        i.genotype_xml,
-                        i.tables_hash,
-                        i.fitness,
-                        int(i.valid),
-                        i.reason,
-                        i.direction_deg,
-                        i.displacement_m,
-                    )
-                    for i in individuals
-                ],
-            )
+            _insert(self._db, "generations", [gen_row])
+            _insert(self._db, "individuals", ind_rows)
+            _insert(self._db, "trials", [{"run_key": run_key, **asdict(t)} for t in trials])
 
     def generations(self, run_key: str) -> list[GenerationRecord]:
-        rows = self._fetch(
-            "SELECT generation, best, mean, median, worst, diversity, requested, simulated, "
-            "invalid, wall_s, rng_state, extra FROM generations WHERE run_key = ? "
-            "ORDER BY generation",
-            (run_key,),
+        rows = self._rows(
+            "SELECT * FROM generations WHERE run_key = ? ORDER BY generation", (run_key,)
         )
         return [
             GenerationRecord(
-                generation=r[0],
-                best=r[1],
-                mean=r[2],
-                median=r[3],
-                worst=r[4],
-                diversity=r[5],
-                requested=r[6],
-                simulated=r[7],
-                invalid=r[8],
-                wall_s=r[9],
-                rng_state=json.loads(r[10]),
-                extra=json.loads(r[11]),
+                generation=r["generation"],
+                best=r["best"],
+                mean=r["mean"],
+                median=r["median"],
+                worst=r["worst"],
+                diversity=r["diversity"],
+                requested=r["requested"],
+                simulated=r["simulated"],
+                invalid=r["invalid"],
+                wall_s=r["wall_s"],
+                rng_state=json.loads(r["rng_state"]),
+                extra=json.loads(r["extra"]),
+                std=r.get("std"),
+                cpu_s=r.get("cpu_s") or 0.0,
+                sizes={k: r[k] for k in SIZE_COLUMNS if r.get(k) is not None} or None,
             )  # fmt: skip
             for r in rows
         ]
@@ -276,17 +353,34 @@ class Store:
         self, run_key: str, generation: int | None = None
     ) -> list[tuple[int, IndividualRecord]]:
         """(generation, record) pairs of one run, or of one of its generations."""
-        query = (
-            "SELECT generation, idx, origin, genotype_xml, tables_hash, fitness, valid, "
-            "reason, direction_deg, displacement_m FROM individuals WHERE run_key = ?"
-        )
+        query = "SELECT * FROM individuals WHERE run_key = ?"
         args: tuple[Any, ...] = (run_key,)
         if generation is not None:
             query += " AND generation = ?"
             args += (generation,)
-        rows = self._fetch(query + " ORDER BY generation, idx", args)
+        rows = self._rows(query + " ORDER BY generation, idx", args)
+        return [(r["generation"], _individual(r)) for r in rows]
+
+    def trials(self, run_key: str) -> list[TrialRecord]:
+        """Every fitness measured for a run (empty for a store of schema 1)."""
+        if not self._columns["trials"]:
+            return []
+        rows = self._rows(
+            "SELECT * FROM trials WHERE run_key = ? ORDER BY generation, fidelity, tables_hash",
+            (run_key,),
+        )
         return [
-            (r[0], IndividualRecord(r[1], r[2], r[3], r[4], r[5], bool(r[6]), r[7], r[8], r[9]))
+            TrialRecord(
+                fidelity=r["fidelity"],
+                tables_hash=r["tables_hash"],
+                generation=r["generation"],
+                fitness=r["fitness"],
+                valid=bool(r["valid"]),
+                reason=r["reason"],
+                direction_deg=r["direction_deg"],
+                displacement_m=r["displacement_m"],
+                cpu_s=r["cpu_s"],
+            )  # fmt: skip
             for r in rows
         ]
 
@@ -301,6 +395,13 @@ class Store:
     def _fetch(self, query: str, args: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
         with self._lock:
             return self._db.execute(query, args).fetchall()
+
+    def _rows(self, query: str, args: tuple[Any, ...] = ()) -> list[dict[str, Any]]:
+        """Rows as dicts by column name (a store of schema 1 lacks the newer columns)."""
+        with self._lock:
+            cursor = self._db.execute(query, args)
+            names = [d[0] for d in cursor.description]
+            return [dict(zip(names, row, strict=True)) for row in cursor.fetchall()]
 
     def _transaction(self) -> _Transaction:
         return _Transaction(self._db, self._lock)
@@ -326,6 +427,44 @@ class _Transaction:
             self._db.execute("COMMIT" if exc_type is None else "ROLLBACK")
         finally:
             self._lock.release()
+
+
+def _insert(db: sqlite3.Connection, table: str, rows: Sequence[dict[str, Any]]) -> None:
+    if not rows:
+        return
+    names = list(rows[0])
+    db.executemany(
+        f"INSERT INTO {table} ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+        [tuple(row[n] for n in names) for row in rows],
+    )
+
+
+def _individual_row(run_key: str, generation: int, i: IndividualRecord) -> dict[str, Any]:
+    shape = i.shape
+    parents = list(i.parents) + [None, None]
+    return {
+        "run_key": run_key, "generation": generation, "idx": i.idx, "origin": i.origin,
+        "genotype_xml": i.genotype_xml, "tables_hash": i.tables_hash, "fitness": i.fitness,
+        "valid": int(i.valid), "reason": i.reason, "direction_deg": i.direction_deg,
+        "displacement_m": i.displacement_m, "fidelity": i.fidelity,
+        "parent_a": parents[0], "parent_b": parents[1],
+        "size_h": shape.size_h if shape else None, "depth_h": shape.depth_h if shape else None,
+        "size_v": shape.size_v if shape else None, "depth_v": shape.depth_v if shape else None,
+    }  # fmt: skip
+
+
+def _individual(r: dict[str, Any]) -> IndividualRecord:
+    shape = None
+    if r.get("size_h") is not None:
+        shape = TreeShape(r["size_h"], r["depth_h"], r["size_v"], r["depth_v"])
+    return IndividualRecord(
+        idx=r["idx"], origin=r["origin"], genotype_xml=r["genotype_xml"],
+        tables_hash=r["tables_hash"], fitness=r["fitness"], valid=bool(r["valid"]),
+        reason=r["reason"], direction_deg=r["direction_deg"],
+        displacement_m=r["displacement_m"], fidelity=r.get("fidelity") or "full",
+        parents=tuple(p for p in (r.get("parent_a"), r.get("parent_b")) if p is not None),
+        shape=shape,
+    )  # fmt: skip
 
 
 def write_atomic(path: Path, text: str) -> None:

@@ -27,7 +27,7 @@ def test_stub_module_level_names_match():
 
 def test_stub_class_members_match():
     for node in stub_tree().body:
-        if not isinstance(node, ast.ClassDef) or node.name == "Solver":
+        if not isinstance(node, ast.ClassDef) or node.name in ("Solver", "RollingModel"):
             continue
         stubbed = set()
         for item in node.body:
@@ -39,8 +39,9 @@ def test_stub_class_members_match():
         assert public(stubbed) == actual, node.name
 
 
-def test_solver_values_match():
+def test_enum_values_match():
     assert set(_core.Solver.__members__) == {"STEP", "QUICKSTEP"}
+    assert set(_core.RollingModel.__members__) == {"ROWS", "TORQUE", "NONE"}
 
 
 def test_bound_functions_have_docstrings():

@@ -46,8 +46,8 @@ def show_grammar(file: str, top: str | None, other: str | None, as_json: bool) -
         if n is not None:
             rows = rows[:n]
         if as_json:
-            data = {"first": file, "second": other, "rows": comparison_rows(grammar, rows)}
-            click.echo(json.dumps(data, indent=1))
+            diff = {"first": file, "second": other, "rows": comparison_rows(grammar, rows)}
+            click.echo(json.dumps(diff, indent=1))
             return
         title = (
             f"{file} vs {other}: {len(rows)} contexts by total variation distance "
@@ -61,7 +61,8 @@ def show_grammar(file: str, top: str | None, other: str | None, as_json: bool) -
         keys, distances = [key for key, _tv in ranked], dict(ranked)
         title += f"; the {len(keys)} furthest from uniform"
     if as_json:
-        data = {**describe_data(grammar), "rows": grammar_rows(grammar, keys, distances)}
+        data: dict[str, object] = dict(describe_data(grammar))
+        data["rows"] = grammar_rows(grammar, keys, distances)
         click.echo(json.dumps(data, indent=1))
         return
     screen.print(grammar_table(grammar, keys, distances, title=title))

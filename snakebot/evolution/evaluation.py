@@ -1,4 +1,12 @@
-"""Fitness of genotypes: angle tables, a cache keyed by their hash, the executor."""
+"""Fitness of genotypes: angle tables, a cache per fidelity keyed by their hash, the executor.
+
+New individuals are measured at the *first* fidelity: the screen with
+multi-fidelity evaluation, else full fidelity. :meth:`Evaluator.confirm`
+measures chosen ones at full fidelity. Identical angle tables are measured once
+per fidelity and run; every fresh measurement is kept in :attr:`fresh` until
+the loop commits it with its generation, so a resumed run rebuilds exactly the
+cache it had.
+"""
 
 from __future__ import annotations
 
@@ -8,28 +16,53 @@ from dataclasses import dataclass, field
 
 import numpy as np
 
-from snakebot.config import PhysicsConfig
 from snakebot.execution import Executor, simulate_tables
+from snakebot.fidelity import Fidelity
 from snakebot.gp import Genotype, evaluate
 from snakebot.physics import TrialResult
+from snakebot.store import TrialRecord
+
+
+@dataclass(frozen=True)
+class Measured:
+    """Results of a list of genotypes, in order, and what it took."""
+
+    results: list[TrialResult]
+    hashes: list[str]
+    fidelity: str  # the fidelity level of these results
+    simulated: int  # how many were measured now rather than found in the cache
 
 
 @dataclass
 class Evaluator:
-    """Evaluates genotypes on one body; identical angle tables are simulated once."""
+    """Measures genotypes on one body (one run's cache)."""
 
     executor: Executor
-    physics: PhysicsConfig
+    full: Fidelity
     damaged: tuple[int, ...]
     batch_size: int
-    cache: dict[str, TrialResult] = field(default_factory=dict)
+    screen: Fidelity | None = None
+    caches: dict[str, dict[str, TrialResult]] = field(default_factory=dict)
+    fresh: list[tuple[str, str, TrialResult]] = field(default_factory=list)
 
     def __post_init__(self) -> None:
-        # The key covers everything a trial depends on besides the tables.
-        self._salt = repr((self.physics, self.damaged)).encode()
+        # Within a run the fidelities are fixed, so one key per angle tables
+        # serves every cache; the salt makes it unique across physics and damage.
+        self._salt = self.first.cache_salt(self.damaged)
+        for level in self.levels:
+            self.caches.setdefault(level.name, {})
+
+    @property
+    def first(self) -> Fidelity:
+        """The fidelity new individuals are measured at."""
+        return self.screen or self.full
+
+    @property
+    def levels(self) -> list[Fidelity]:
+        return [self.full] if self.screen is None else [self.screen, self.full]
 
     def tables(self, genotype: Genotype) -> tuple[np.ndarray, np.ndarray]:
-        p = self.physics
+        p = self.full.physics
         return evaluate(genotype, steps=p.control_steps, joints=p.joints, limit=p.angle_limit)
 
     def table_hash(self, pitch: np.ndarray, yaw: np.ndarray) -> str:
@@ -38,23 +71,61 @@ class Evaluator:
         digest.update(yaw.tobytes())
         return digest.hexdigest()
 
-    def evaluate(self, genotypes: Sequence[Genotype]) -> tuple[list[TrialResult], list[str], int]:
-        """Results and table hashes in input order, and how many trials were simulated."""
+    def evaluate(self, genotypes: Sequence[Genotype]) -> Measured:
+        """Results at the first fidelity, in input order."""
         return self.evaluate_tables([self.tables(g) for g in genotypes])
 
     def evaluate_tables(
-        self, tables: Sequence[tuple[np.ndarray, np.ndarray]]
-    ) -> tuple[list[TrialResult], list[str], int]:
+        self, tables: Sequence[tuple[np.ndarray, np.ndarray]], fidelity: Fidelity | None = None
+    ) -> Measured:
         """As :meth:`evaluate`, for (pitch, yaw) tables computed elsewhere."""
+        level = fidelity or self.first
+        cache = self.caches[level.name]
         hashes: list[str] = []
         todo: dict[str, tuple[np.ndarray, np.ndarray]] = {}
         for pitch, yaw in tables:
             key = self.table_hash(pitch, yaw)
             hashes.append(key)
-            if key not in self.cache and key not in todo:
+            if key not in cache and key not in todo:
                 todo[key] = (pitch, yaw)
         fresh = simulate_tables(
-            self.executor, list(todo.values()), self.physics, self.damaged, self.batch_size
+            self.executor, list(todo.values()), level, self.damaged, self.batch_size
         )
-        self.cache.update(zip(todo, fresh, strict=True))
-        return [self.cache[k] for k in hashes], hashes, len(todo)
+        for key, result in zip(todo, fresh, strict=True):
+            cache[key] = result
+            self.fresh.append((level.name, key, result))
+        return Measured([cache[k] for k in hashes], hashes, level.name, len(todo))
+
+    def confirm(self, genotypes: Sequence[Genotype]) -> Measured:
+        """Results at full fidelity (the cache answers for those measured before)."""
+        return self.evaluate_tables([self.tables(g) for g in genotypes], self.full)
+
+    def remember(self, trial: TrialRecord) -> None:
+        """Put a committed measurement back in the cache (resuming a run)."""
+        cache = self.caches.setdefault(trial.fidelity, {})
+        cache.setdefault(
+            trial.tables_hash,
+            TrialResult(
+                trial.fitness, trial.displacement_m, 0.0, 0.0, trial.direction_deg,
+                trial.valid, trial.reason, 0,
+            ),
+        )  # fmt: skip
+
+    def take_fresh(self, generation: int) -> list[TrialRecord]:
+        """The measurements since the last call, as records of ``generation``."""
+        out = [
+            TrialRecord(
+                level,
+                key,
+                generation,
+                r.fitness,
+                r.valid,
+                r.reason,
+                r.direction_deg,
+                r.displacement_m,
+                r.cpu_seconds,
+            )  # fmt: skip
+            for level, key, r in self.fresh
+        ]
+        self.fresh.clear()
+        return out

@@ -8,10 +8,11 @@ from typing import Any
 
 from snakebot.config import ExperimentConfig, dump_yaml
 from snakebot.evolution.evaluation import Evaluator
-from snakebot.evolution.loop import OnGeneration, RunOutcome, RunSpec, run_evolution
+from snakebot.evolution.loop import OnGeneration, Operators, RunOutcome, RunSpec, run_evolution
 from snakebot.evolution.sweep import Sweep, parallel_runs
 from snakebot.execution import Executor
 from snakebot.experiment import ExperimentDir
+from snakebot.fidelity import full_fidelity, screen_fidelity
 from snakebot.gp import Genotype
 from snakebot.grammar.cfg import context_free_grammar
 from snakebot.physics import gait_class
@@ -46,7 +47,7 @@ def run_evolve(
     exp.write_manifest(
         config, {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)} for s in specs}
     )
-    grammar = context_free_grammar()
+    ops = Operators(context_free_grammar(), config.evolution, config.gp)
     finished = {r["run_key"] for r in exp.store.runs() if r["status"] == "finished"}
     todo = [s for s in specs if s.key not in finished]
     parallel = parallel_runs(config.parallel_runs, executor.workers, len(todo))
@@ -54,11 +55,10 @@ def run_evolve(
 
     def run_one(spec: RunSpec) -> None:
         # A cache per run: a resumed run rebuilds exactly its own from the store.
-        evaluator = Evaluator(executor, config.physics, (), config.batch_size)
-        outcome = run_evolution(
-            spec, exp.store, evaluator, grammar, config.evolution, config.gp,
-            config.evolution.mutation_probability, sweep.watch(on_generation),
-        )  # fmt: skip
+        evaluator = Evaluator(
+            executor, full_fidelity(config), (), config.batch_size, screen_fidelity(config)
+        )
+        outcome = run_evolution(spec, exp.store, evaluator, ops, sweep.watch(on_generation))
         finish_run(exp, spec, outcome, config)
         if on_run:
             on_run(spec, outcome)

@@ -1,27 +1,45 @@
-"""One GP run: select, vary, evaluate the new, record; a transaction per generation.
+"""One GP run: vary, measure the new, confirm the top, record; a transaction per generation.
+
+The loop reads like DEAP's eaSimple::
+
+    population = first_generation()
+    while not (reason := terminated(...)):
+        population = next_generation(population)
 
 The random stream of generation g of a run is drawn from
 ``SeedSequence(seed, spawn_key=run_spawn_key + (g,))``, so a run resumed after
 generation g continues exactly as if it had never stopped, and run k of a
 sweep is the same whether it runs alone or among others.
+
+With multi-fidelity evaluation (docs/physics.md) new individuals are screened
+cheaply; before a generation is recorded, every individual that ranks among
+its top ``max(elitism, 1)`` is measured at full fidelity, which is its fitness
+from then on. Elites, the best of every generation, the best-of-run and the
+termination test therefore always see full-fidelity fitness.
 """
 
 from __future__ import annotations
 
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
 
 from snakebot.config import EvolutionConfig
-from snakebot.evolution.evaluation import Evaluator
+from snakebot.evolution.evaluation import Evaluator, Measured
 from snakebot.evolution.selection import tournament
 from snakebot.gp import Genotype, TreeLimits, crossover, mutate, ramped_population
 from snakebot.grammar.cfg import Grammar
 from snakebot.physics import TrialResult
-from snakebot.store import GenerationRecord, IndividualRecord, Store
+from snakebot.store import (
+    GenerationRecord,
+    IndividualRecord,
+    Store,
+    TreeShape,
+    TrialRecord,
+)
 
 
 @dataclass(frozen=True)
@@ -69,80 +87,252 @@ class RunOutcome:
 
 
 @dataclass
-class _Population:
-    genotypes: list[Genotype]
-    origins: list[str]
-    results: list[TrialResult]
-    hashes: list[str]
+class Population:
+    """A generation: genotypes with where they came from and their fitness."""
+
+    genotypes: list[Genotype] = field(default_factory=list)
+    origins: list[str] = field(default_factory=list)
+    parents: list[tuple[int, ...]] = field(default_factory=list)  # in the previous generation
+    results: list[TrialResult] = field(default_factory=list)
+    hashes: list[str] = field(default_factory=list)
+    fidelity: list[str] = field(default_factory=list)
+
+    def ranking(self) -> list[int]:
+        """Indices from the fittest down; ties go to the earlier index."""
+        return sorted(range(len(self.results)), key=lambda i: (-self.results[i].fitness, i))
+
+    def carried(self, indices: Sequence[int], origin: str) -> Population:
+        """The individuals at ``indices``, unchanged, as the start of the next generation."""
+        return Population(
+            [self.genotypes[i] for i in indices], [origin] * len(indices),
+            [(i,) for i in indices], [self.results[i] for i in indices],
+            [self.hashes[i] for i in indices], [self.fidelity[i] for i in indices],
+        )  # fmt: skip
+
+    def extend(self, offspring: Offspring, measured: Measured) -> None:
+        self.genotypes += offspring.genotypes
+        self.origins += offspring.origins
+        self.parents += offspring.parents
+        self.results += measured.results
+        self.hashes += measured.hashes
+        self.fidelity += [measured.fidelity] * len(measured.results)
+
+
+@dataclass
+class Offspring:
+    """New genotypes of a generation, not yet measured."""
+
+    genotypes: list[Genotype] = field(default_factory=list)
+    origins: list[str] = field(default_factory=list)
+    parents: list[tuple[int, ...]] = field(default_factory=list)
+
+    def add(self, genotype: Genotype, origin: str, parents: tuple[int, ...]) -> None:
+        self.genotypes.append(genotype)
+        self.origins.append(origin)
+        self.parents.append(parents)
 
 
 OnGeneration = Callable[[RunSpec, GenerationRecord], None]
 
 
-def _stats(results: Sequence[TrialResult], genotypes: Sequence[Genotype]) -> dict[str, float]:
-    fitness = np.array([r.fitness for r in results])
-    return {
-        "best": float(fitness.max()),
-        "mean": float(fitness.mean()),
-        "median": float(np.median(fitness)),
-        "worst": float(fitness.min()),
-        "diversity": len({g.key() for g in genotypes}) / len(genotypes),
-    }
+@dataclass(frozen=True)
+class Operators:
+    """What varies a population: the grammar, the loop's settings, the tree limits."""
+
+    grammar: Grammar
+    evo: EvolutionConfig
+    limits: TreeLimits
 
 
-def _next_generation(
-    pop: _Population,
-    rng: np.random.Generator,
-    grammar: Grammar,
-    evo: EvolutionConfig,
-    mutation_probability: float,
-    limits: TreeLimits,
-) -> tuple[list[Genotype], list[str], list[int]]:
-    """Elites (indices kept with their fitness), copies, crossover children, mutation."""
-    n = len(pop.genotypes)
+# -- the steps --------------------------------------------------------------------------
+
+
+def initial_population(spec: RunSpec, ops: Operators, rng: np.random.Generator) -> Offspring:
+    """Generation 0: the spec's seed genotypes, then ramped half-and-half from the grammar."""
+    out = Offspring()
+    seeded = [Genotype.from_xml(x) for x in spec.seeds_xml][: ops.evo.population]
+    for genotype in seeded:
+        out.add(genotype, "seed", ())
+    for genotype in ramped_population(
+        ops.grammar, rng, ops.evo.population - len(seeded), ops.limits
+    ):
+        out.add(genotype, "init", ())
+    return out
+
+
+def select_elites(pop: Population, evo: EvolutionConfig) -> list[int]:
+    return pop.ranking()[: evo.elitism]
+
+
+def vary(pop: Population, rng: np.random.Generator, ops: Operators, room: int) -> Offspring:
+    """``room`` offspring: tournament copies (reproduction ratio), then crossover
+    children of tournament pairs, then mutation of each with its probability."""
+    evo = ops.evo
     fitness = [r.fitness for r in pop.results]
-    order = sorted(range(n), key=lambda i: (-fitness[i], i))
-    elite_idx = order[: evo.elitism]
-    n_copies = min(round(evo.reproduction_ratio * n), n - len(elite_idx))
-    offspring: list[Genotype] = []
-    origins: list[str] = []
-    for _ in range(n_copies):
-        offspring.append(pop.genotypes[tournament(fitness, rng, evo.tournament_size)].copy())
-        origins.append("copy")
-    while len(offspring) < n - len(elite_idx):
-        a = pop.genotypes[tournament(fitness, rng, evo.tournament_size)]
-        b = pop.genotypes[tournament(fitness, rng, evo.tournament_size)]
-        for child in crossover(a, b, rng, limits):
-            if len(offspring) < n - len(elite_idx):
-                offspring.append(child)
-                origins.append("crossover")
-    for i in range(len(offspring)):
-        if rng.random() < mutation_probability:
-            offspring[i] = mutate(offspring[i], grammar, rng, limits)
-            origins[i] = "mutation"
-    return offspring, origins, elite_idx
+    out = Offspring()
+
+    def pick() -> int:
+        return tournament(fitness, rng, evo.tournament_size)
+
+    for _ in range(min(round(evo.reproduction_ratio * len(pop.genotypes)), room)):
+        i = pick()
+        out.add(pop.genotypes[i].copy(), "copy", (i,))
+    while len(out.genotypes) < room:
+        a, b = pick(), pick()
+        for child in crossover(pop.genotypes[a], pop.genotypes[b], rng, ops.limits):
+            if len(out.genotypes) < room:
+                out.add(child, "crossover", (a, b))
+    for i in range(len(out.genotypes)):
+        if rng.random() < evo.mutation_probability:
+            out.genotypes[i] = mutate(out.genotypes[i], ops.grammar, rng, ops.limits)
+            out.origins[i] = "mutation"
+    return out
 
 
-def _record(
-    store: Store,
+def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> int:
+    """Measure at full fidelity every individual that ranks among the top ``n``
+    until the top ``n`` are all full-fidelity; returns how many were simulated."""
+    if evaluator.screen is None:
+        return 0
+    simulated = 0
+    while todo := [i for i in pop.ranking()[:n] if pop.fidelity[i] != evaluator.full.name]:
+        measured = evaluator.confirm([pop.genotypes[i] for i in todo])
+        for i, result in zip(todo, measured.results, strict=True):
+            pop.results[i] = result
+            pop.fidelity[i] = measured.fidelity
+        simulated += measured.simulated
+    return simulated
+
+
+def terminated(
+    spec: RunSpec, evo: EvolutionConfig, generation: int, best: float, best_generation: int
+) -> str | None:
+    """Why the run ends after ``generation``, or None to go on."""
+    if spec.stop_early and best > evo.target_fitness:
+        return f"fitness > {evo.target_fitness:g}"
+    if generation >= evo.max_generations:
+        return f"generations > {evo.max_generations}"
+    if spec.stop_early and generation - best_generation >= evo.stagnation_generations:
+        return f"no improvement for {evo.stagnation_generations} generations"
+    return None
+
+
+# -- the run ----------------------------------------------------------------------------
+
+
+def run_evolution(
     spec: RunSpec,
-    generation: int,
-    pop: _Population,
-    requested: int,
-    simulated: int,
-    wall_s: float,
-    rng_state: Mapping[str, Any],
-    extra: Mapping[str, Any],
-) -> GenerationRecord:
-    stats = _stats(pop.results, pop.genotypes)
-    if spec.fh:
-        extra = {**extra, "fd_fh": stats["best"] / spec.fh}
-    record = GenerationRecord(
-        generation=generation, requested=requested, simulated=simulated,
-        invalid=sum(not r.valid for r in pop.results), wall_s=wall_s, rng_state=dict(rng_state),
-        extra=dict(extra), **stats,
+    store: Store,
+    evaluator: Evaluator,
+    ops: Operators,
+    on_generation: OnGeneration | None = None,
+) -> RunOutcome:
+    """Run (or resume) one GP run to its termination; every generation is committed."""
+    store.ensure_run(spec.key, spec.ordinal, spec.as_dict())
+    history = store.generations(spec.key)
+    if history:
+        generation = history[-1].generation
+        pop = restore(store, spec, generation, evaluator)
+    else:
+        generation = 0
+        pop, record = next_generation(spec, store, evaluator, ops, 0, None)
+        history = [record]
+        if on_generation:
+            on_generation(spec, record)
+    best, best_generation = best_so_far(history)
+    while not (reason := terminated(spec, ops.evo, generation, best, best_generation)):
+        generation += 1
+        pop, record = next_generation(spec, store, evaluator, ops, generation, pop)
+        if record.best > best:
+            best, best_generation = record.best, generation
+        if on_generation:
+            on_generation(spec, record)
+    top = pop.ranking()[0]
+    result = pop.results[top]
+    return RunOutcome(
+        spec.key, reason, result.fitness, best_generation, top, pop.genotypes[top].to_xml(),
+        generation, result.direction_deg, result.displacement_m,
     )  # fmt: skip
-    individuals = [
+
+
+def next_generation(
+    spec: RunSpec,
+    store: Store,
+    evaluator: Evaluator,
+    ops: Operators,
+    generation: int,
+    previous: Population | None,
+) -> tuple[Population, GenerationRecord]:
+    """Make, measure and commit generation ``generation`` (0 when ``previous`` is None)."""
+    started = time.perf_counter()
+    rng = spec.rng(generation)
+    state = rng.bit_generator.state
+    if previous is None:
+        pop, offspring = Population(), initial_population(spec, ops, rng)
+    else:
+        pop = previous.carried(select_elites(previous, ops.evo), "elite")
+        offspring = vary(previous, rng, ops, len(previous.genotypes) - len(pop.genotypes))
+    measured = evaluator.evaluate(offspring.genotypes)
+    pop.extend(offspring, measured)
+    simulated = measured.simulated + confirm_top(pop, evaluator, max(ops.evo.elitism, 1))
+    trials = evaluator.take_fresh(generation)
+    extra: dict[str, Any] = {}
+    if evaluator.screen is not None:  # how many fitnesses were measured at full fidelity
+        extra["confirmed"] = sum(t.fidelity == evaluator.full.name for t in trials)
+    record = _record(spec, generation, pop, len(offspring.genotypes), simulated, trials,
+                     time.perf_counter() - started, state, extra)  # fmt: skip
+    store.commit_generation(spec.key, record, _individuals(pop), trials)
+    return pop, record
+
+
+def best_so_far(history: Sequence[GenerationRecord]) -> tuple[float, int]:
+    """The best fitness of a run's generations and the first generation that reached it."""
+    best, best_generation = -np.inf, 0
+    for rec in history:
+        if rec.best > best:
+            best, best_generation = rec.best, rec.generation
+    return float(best), best_generation
+
+
+def restore(store: Store, spec: RunSpec, generation: int, evaluator: Evaluator) -> Population:
+    """The population of a committed generation, and the run's caches of fitnesses."""
+    rows = store.individuals(spec.key)
+    trials = store.trials(spec.key)
+    if not trials:  # a store of schema 1: every fitness was a full-fidelity single trial
+        trials = [_trial_of(gen, rec) for gen, rec in rows]
+    for trial in trials:
+        evaluator.remember(trial)
+    pop = Population()
+    for gen, rec in rows:
+        if gen == generation:
+            pop.genotypes.append(Genotype.from_xml(rec.genotype_xml))
+            pop.origins.append(rec.origin)
+            pop.parents.append(rec.parents)
+            pop.results.append(evaluator.caches[rec.fidelity][rec.tables_hash])
+            pop.hashes.append(rec.tables_hash)
+            pop.fidelity.append(rec.fidelity)
+    return pop
+
+
+# -- records ----------------------------------------------------------------------------
+
+
+def _trial_of(generation: int, rec: IndividualRecord) -> TrialRecord:
+    return TrialRecord(
+        rec.fidelity, rec.tables_hash, generation, rec.fitness, rec.valid, rec.reason,
+        rec.direction_deg, rec.displacement_m, 0.0,
+    )  # fmt: skip
+
+
+def _shape(genotype: Genotype) -> TreeShape:
+    return TreeShape(
+        genotype.horizontal.size, genotype.horizontal.depth,
+        genotype.vertical.size, genotype.vertical.depth,
+    )  # fmt: skip
+
+
+def _individuals(pop: Population) -> list[IndividualRecord]:
+    return [
         IndividualRecord(
             i,
             pop.origins[i],
@@ -153,131 +343,39 @@ def _record(
             r.reason,
             r.direction_deg,
             r.displacement_m,
-        )
+            pop.fidelity[i],
+            pop.parents[i],
+            _shape(g),
+        )  # fmt: skip
         for i, (g, r) in enumerate(zip(pop.genotypes, pop.results, strict=True))
     ]
-    store.commit_generation(spec.key, record, individuals)
-    return record
 
 
-def _initial(
+def _record(
     spec: RunSpec,
-    grammar: Grammar,
-    evo: EvolutionConfig,
-    limits: TreeLimits,
-    rng: np.random.Generator,
-) -> tuple[list[Genotype], list[str]]:
-    seeded = [Genotype.from_xml(x) for x in spec.seeds_xml][: evo.population]
-    fresh = ramped_population(grammar, rng, evo.population - len(seeded), limits)
-    return seeded + fresh, ["seed"] * len(seeded) + ["init"] * len(fresh)
-
-
-def _restore(store: Store, spec: RunSpec, generation: int, evaluator: Evaluator) -> _Population:
-    """The population of a committed generation, and the run's cache of trials."""
-    pop = _Population([], [], [], [])
-    for gen, rec in store.individuals(spec.key):
-        result = TrialResult(
-            rec.fitness, rec.displacement_m, 0.0, 0.0, rec.direction_deg, rec.valid, rec.reason, 0
-        )
-        evaluator.cache.setdefault(rec.tables_hash, result)
-        if gen == generation:
-            pop.genotypes.append(Genotype.from_xml(rec.genotype_xml))
-            pop.origins.append(rec.origin)
-            pop.results.append(result)
-            pop.hashes.append(rec.tables_hash)
-    return pop
-
-
-def _termination(
-    spec: RunSpec, evo: EvolutionConfig, generation: int, best: float, best_generation: int
-) -> str | None:
-    if spec.stop_early and best > evo.target_fitness:
-        return f"fitness > {evo.target_fitness:g}"
-    if generation >= evo.max_generations:
-        return f"generations > {evo.max_generations}"
-    if spec.stop_early and generation - best_generation >= evo.stagnation_generations:
-        return f"no improvement for {evo.stagnation_generations} generations"
-    return None
-
-
-def run_evolution(
-    spec: RunSpec,
-    store: Store,
-    evaluator: Evaluator,
-    grammar: Grammar,
-    evo: EvolutionConfig,
-    limits: TreeLimits,
-    mutation_probability: float,
-    on_generation: OnGeneration | None = None,
-) -> RunOutcome:
-    """Run (or resume) one GP run to its termination; every generation is committed."""
-    store.ensure_run(spec.key, spec.ordinal, spec.as_dict())
-    done = store.generations(spec.key)
-    best_so_far = -np.inf
-    best_generation = 0
-    for rec in done:  # replay the run's history to know its best and its stagnation
-        if rec.best > best_so_far:
-            best_so_far, best_generation = rec.best, rec.generation
-    if done:
-        generation = done[-1].generation
-        pop = _restore(store, spec, generation, evaluator)
-    else:
-        generation = 0
-        started = time.perf_counter()
-        rng = spec.rng(0)
-        state = rng.bit_generator.state
-        genotypes, origins = _initial(spec, grammar, evo, limits, rng)
-        results, hashes, simulated = evaluator.evaluate(genotypes)
-        pop = _Population(genotypes, origins, results, hashes)
-        record = _record(
-            store, spec, 0, pop, len(genotypes), simulated, time.perf_counter() - started, state, {}
-        )
-        best_so_far, best_generation = record.best, 0
-        if on_generation:
-            on_generation(spec, record)
-
-    while (reason := _termination(spec, evo, generation, best_so_far, best_generation)) is None:
-        generation += 1
-        started = time.perf_counter()
-        rng = spec.rng(generation)
-        state = rng.bit_generator.state
-        offspring, origins, elite_idx = _next_generation(
-            pop, rng, grammar, evo, mutation_probability, limits
-        )
-        results, hashes, simulated = evaluator.evaluate(offspring)
-        pop = _Population(
-            [pop.genotypes[i] for i in elite_idx] + offspring,
-            ["elite"] * len(elite_idx) + origins,
-            [pop.results[i] for i in elite_idx] + results,
-            [pop.hashes[i] for i in elite_idx] + hashes,
-        )
-        record = _record(
-            store,
-            spec,
-            generation,
-            pop,
-            len(offspring),
-            simulated,
-            time.perf_counter() - started,
-            state,
-            {},
-        )
-        if record.best > best_so_far:
-            best_so_far, best_generation = record.best, generation
-        if on_generation:
-            on_generation(spec, record)
-
-    fitness = [r.fitness for r in pop.results]
-    best_index = max(range(len(fitness)), key=lambda i: (fitness[i], -i))
-    best = pop.results[best_index]
-    return RunOutcome(
-        spec.key,
-        reason,
-        best.fitness,
-        best_generation,
-        best_index,
-        pop.genotypes[best_index].to_xml(),
-        generation,
-        best.direction_deg,
-        best.displacement_m,
-    )
+    generation: int,
+    pop: Population,
+    requested: int,
+    simulated: int,
+    trials: Sequence[TrialRecord],
+    wall_s: float,
+    rng_state: Mapping[str, Any],
+    extra: dict[str, Any],
+) -> GenerationRecord:
+    fitness = np.array([r.fitness for r in pop.results])
+    shapes = [_shape(g) for g in pop.genotypes]
+    sizes: dict[str, float] = {}
+    for name in ("size_h", "depth_h", "size_v", "depth_v"):
+        values = [getattr(s, name) for s in shapes]
+        sizes[f"{name}_mean"] = float(np.mean(values))
+        sizes[f"{name}_max"] = int(max(values))
+    if spec.fh:
+        extra = {**extra, "fd_fh": float(fitness.max()) / spec.fh}
+    return GenerationRecord(
+        generation=generation, best=float(fitness.max()), mean=float(fitness.mean()),
+        median=float(np.median(fitness)), worst=float(fitness.min()),
+        diversity=len({g.key() for g in pop.genotypes}) / len(pop.genotypes),
+        requested=requested, simulated=simulated, invalid=sum(not r.valid for r in pop.results),
+        wall_s=wall_s, rng_state=dict(rng_state), extra=extra, std=float(fitness.std()),
+        cpu_s=sum(t.cpu_s for t in trials), sizes=sizes,
+    )  # fmt: skip

@@ -7,7 +7,7 @@ from collections.abc import Sequence
 from rich.console import Console
 from rich.table import Table
 
-from snakebot.grammar.learned import Comparison, Key, LearnedGrammar
+from snakebot.grammar.learned import Comparison, Entry, Key, LearnedGrammar
 
 
 def console() -> Console:
@@ -51,13 +51,13 @@ def grammar_rows(
     distances: dict[Key, float] | None = None,
 ) -> list[dict[str, object]]:
     """The rows of :func:`grammar_table` as data: one per alternative of each context."""
-    wanted = set(keys) if keys is not None else None
     order = {key: i for i, key in enumerate(keys)} if keys is not None else None
+    entries = [e for e in grammar.entries() if order is None or _key(e) in order]
+    if order is not None:
+        entries.sort(key=lambda e: order[_key(e)])
     rows = []
-    for e in grammar.entries():
-        key = (e.expression, e.context, e.lhs)
-        if wanted is not None and key not in wanted:
-            continue
+    for e in entries:
+        key = _key(e)
         row: dict[str, object] = {
             "expression": e.expression, "context": list(e.context), "lhs": e.lhs,
             "rule": e.rule_id, "rhs": list(e.rhs), "arv": e.arv, "pd": e.pd,
@@ -65,9 +65,11 @@ def grammar_rows(
         if distances is not None:
             row["tv"] = distances[key]
         rows.append(row)
-    if order is not None:
-        rows.sort(key=lambda r: order[(r["expression"], tuple(r["context"]), r["lhs"])])  # type: ignore[arg-type]
     return rows
+
+
+def _key(entry: Entry) -> Key:
+    return (entry.expression, entry.context, entry.lhs)
 
 
 def comparison_rows(first: LearnedGrammar, rows: Sequence[Comparison]) -> list[dict[str, object]]:

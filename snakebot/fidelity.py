@@ -1,0 +1,184 @@
+"""How a fitness is measured: one trial, or the aggregate of several perturbed ones.
+
+A :class:`Fidelity` is the physics of a trial, the headings the body starts at
+(one trial per heading) and how their fitnesses are combined. An experiment
+measures at *full* fidelity (its ``physics`` and ``fidelity.trials``) and, with
+multi-fidelity evaluation, screens new individuals at a cheaper *screen*
+fidelity first. The *reference* is the yardstick of the physics study
+(docs/physics.md): dWorldStep at 1.25 ms, the mean of four headings.
+
+Turning the whole body about the vertical is an exact symmetry of the ideal
+physics; whatever it changes in a fitness is numerical (the integrator, chaos)
+or the friction pyramid's preferred axes. A gait whose fitness survives it is
+a property of the controller, not of the simulator.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import math
+from collections.abc import Sequence
+from dataclasses import dataclass
+from typing import Any, Literal
+
+import numpy as np
+
+from snakebot.config import ExperimentConfig, PhysicsConfig
+from snakebot.physics import TrialResult, simulate_batch
+
+Aggregate = Literal["mean", "min"]
+
+#: The study's reference: dWorldStep at this step, over REFERENCE_HEADINGS_DEG.
+REFERENCE_DT_S = 0.00125
+REFERENCE_HEADINGS_DEG = (0.0, 22.5, 45.0, 67.5)
+
+
+@dataclass(frozen=True)
+class Fidelity:
+    """The physics of one trial, the headings of its trials, and their aggregate."""
+
+    name: str  # "full", "screen", "reference": the cache level of this fidelity
+    physics: PhysicsConfig
+    headings_deg: tuple[float, ...] = (0.0,)
+    aggregate: Aggregate = "mean"
+
+    def trial_physics(self) -> list[PhysicsConfig]:
+        """One PhysicsConfig per trial: the physics turned to each heading."""
+        return [
+            dataclasses.replace(self.physics, initial_heading=math.radians(h))
+            if h
+            else self.physics
+            for h in self.headings_deg
+        ]
+
+    @property
+    def trials(self) -> int:
+        return len(self.headings_deg)
+
+    def describe(self) -> dict[str, Any]:
+        p = self.physics
+        return {
+            "solver": p.solver,
+            "dt_ms": 1000.0 * p.control_dt / p.substeps,
+            "rolling_model": p.rolling_model,
+            "headings_deg": list(self.headings_deg),
+            "aggregate": self.aggregate,
+        }
+
+    def cache_salt(self, damaged: Sequence[int]) -> bytes:
+        """Everything a fitness at this fidelity depends on besides the angle tables."""
+        if self.headings_deg == (0.0,) and _legacy_physics(self.physics):
+            # Single trials of the original physics keep the salt of the first
+            # store format, so an experiment started before fidelity levels
+            # existed resumes with its cache intact.
+            return repr((_LegacyRepr(self.physics), tuple(damaged))).encode()
+        return repr((self, tuple(damaged))).encode()
+
+
+def measure(
+    fidelity: Fidelity, pitches: np.ndarray, yaws: np.ndarray, damaged: Sequence[int]
+) -> list[TrialResult]:
+    """The fitness of each (pitch, yaw) pair of the (trials, steps, joints) arrays."""
+    per_heading = [simulate_batch(pitches, yaws, p, damaged) for p in fidelity.trial_physics()]
+    return [
+        combine([trials[i] for trials in per_heading], fidelity.headings_deg, fidelity.aggregate)
+        for i in range(len(pitches))
+    ]
+
+
+def combine(
+    results: Sequence[TrialResult], headings_deg: Sequence[float], aggregate: Aggregate
+) -> TrialResult:
+    """One result from the trials of one genotype: invalid if any trial is; else the
+    fitness and displacement aggregated, the direction and (dx, dy), turned back to
+    heading 0, averaged."""
+    if len(results) == 1:
+        return results[0]
+    steps = sum(r.physics_steps for r in results)
+    cpu = sum(r.cpu_seconds for r in results)
+    for r in results:
+        if not r.valid:
+            return dataclasses.replace(r, physics_steps=steps, cpu_seconds=cpu)
+    pick = min if aggregate == "min" else _mean
+    dx = dy = 0.0
+    for r, h in zip(results, headings_deg, strict=True):
+        c, s = math.cos(math.radians(h)), math.sin(math.radians(h))
+        dx += c * r.dx + s * r.dy
+        dy += -s * r.dx + c * r.dy
+    n = len(results)
+    return TrialResult(
+        fitness=pick([r.fitness for r in results]),
+        displacement_m=pick([r.displacement_m for r in results]),
+        dx=dx / n,
+        dy=dy / n,
+        direction_deg=_mean([r.direction_deg for r in results]),
+        valid=True,
+        reason="",
+        physics_steps=steps,
+        cpu_seconds=cpu,
+    )
+
+
+def _mean(values: Sequence[float]) -> float:
+    return math.fsum(values) / len(values)
+
+
+def full_fidelity(config: ExperimentConfig) -> Fidelity:
+    """What an experiment's recorded fitnesses mean: its physics over its trials."""
+    f = config.fidelity
+    headings = tuple(j * f.heading_step_deg for j in range(f.trials))
+    return Fidelity("full", config.physics, headings, f.aggregate)
+
+
+def screen_fidelity(config: ExperimentConfig) -> Fidelity | None:
+    """The cheap first look of multi-fidelity evaluation, or None without it."""
+    f = config.fidelity
+    if not f.screening:
+        return None
+    changes: dict[str, Any] = {"substeps": f.screen_substeps}
+    if f.screen_rolling_model != "same":
+        changes["rolling_model"] = f.screen_rolling_model
+    if f.screen_solver != "same":
+        changes["solver"] = f.screen_solver
+    return Fidelity("screen", dataclasses.replace(config.physics, **changes))
+
+
+def reference_fidelity(physics: PhysicsConfig, dt_s: float = REFERENCE_DT_S) -> Fidelity:
+    """The yardstick: ``physics`` stepped by dWorldStep at ``dt_s``, mean of four headings."""
+    substeps = max(1, round(physics.control_dt / dt_s))
+    return Fidelity(
+        "reference",
+        dataclasses.replace(physics, solver="step", substeps=substeps),
+        REFERENCE_HEADINGS_DEG,
+        "mean",
+    )
+
+
+#: The fields of the first PhysicsConfig, in its order, and the values the
+#: fields added since then must have for a config to mean the same physics.
+_LEGACY_FIELDS = (
+    "segments", "radius", "mass", "angle_limit", "servo_gain", "max_torque", "friction_mu",
+    "rolling_friction", "contact_erp", "contact_cfm", "self_collision", "gravity", "erp", "cfm",
+    "solver", "substeps", "iterations", "ode_seed", "control_steps", "control_dt", "max_speed",
+    "max_joint_gap",
+)  # fmt: skip
+LEGACY_PHYSICS_VALUES: dict[str, Any] = {
+    "rolling_model": "rows",
+    "step_memory_reserve": 65536,
+    "initial_heading": 0.0,
+}
+
+
+def _legacy_physics(physics: PhysicsConfig) -> bool:
+    return all(getattr(physics, k) == v for k, v in LEGACY_PHYSICS_VALUES.items())
+
+
+class _LegacyRepr:
+    """Prints a PhysicsConfig as the first PhysicsConfig's repr did."""
+
+    def __init__(self, physics: PhysicsConfig) -> None:
+        self._physics = physics
+
+    def __repr__(self) -> str:
+        fields = ", ".join(f"{k}={getattr(self._physics, k)!r}" for k in _LEGACY_FIELDS)
+        return f"PhysicsConfig({fields})"
