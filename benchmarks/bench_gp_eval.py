@@ -1,4 +1,4 @@
-"""Microseconds to evaluate a genotype on the full 180 x 14 grid (snakebot.gp.evaluate).
+"""Microseconds to evaluate a genotype on the full 180 x 14 grid (snakebot.gp.phenotype).
 
 Run: python benchmarks/bench_gp_eval.py [--repeat N]
 Target: well under 200 us for a ~50-symbol genotype (a physics trial takes 20-200 ms).
@@ -11,7 +11,8 @@ import time
 
 import numpy as np
 
-from snakebot.gp import Genotype, TreeLimits, evaluate, genotype_from_sexprs, random_genotype
+from snakebot.config import TreeLimits
+from snakebot.gp import Genotype, genotype_from_sexprs, grid_tables, random_genotype
 from snakebot.grammar import context_free_grammar
 
 REFERENCE = genotype_from_sexprs(
@@ -31,12 +32,12 @@ def _of_size(low: int, high: int, seed: int) -> Genotype:
 
 
 def _microseconds(genotype: Genotype, repeat: int) -> float:
-    evaluate(genotype)
+    grid_tables(genotype)
     best = float("inf")
     for _ in range(5):
         start = time.perf_counter()
         for _ in range(repeat):
-            evaluate(genotype)
+            grid_tables(genotype)
         best = min(best, (time.perf_counter() - start) / repeat)
     return best * 1e6
 
@@ -52,7 +53,7 @@ def main() -> None:
     ]
     for name, genotype in cases:
         us = _microseconds(genotype, args.repeat)
-        print(f"{name:36s} sizes {genotype.sizes()}  {us:8.1f} us per evaluate()")
+        print(f"{name:36s} sizes {genotype.sizes()}  {us:8.1f} us per grid_tables()")
 
 
 if __name__ == "__main__":

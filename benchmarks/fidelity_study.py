@@ -43,7 +43,7 @@ from snakebot.evolution.evolve import run_evolve
 from snakebot.execution import make_executor
 from snakebot.experiment import ExperimentDir
 from snakebot.fidelity import Fidelity, full_fidelity, measure, reference_fidelity, screen_fidelity
-from snakebot.gp import Genotype, evaluate, genotype_from_sexprs, ramped_population
+from snakebot.gp import Genotype, angle_tables, genotype_from_sexprs, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -150,7 +150,7 @@ def _measure_task(task: tuple[str, str, Fidelity]) -> list[dict[str, Any]]:
     horizontal, vertical, fidelity = task
     g = genotype_from_sexprs(horizontal, vertical)
     p = fidelity.physics
-    pitch, yaw = evaluate(g, steps=p.control_steps, joints=p.joints, limit=p.angle_limit)
+    pitch, yaw = angle_tables(g, p)
     out = []
     for heading in fidelity.headings_deg:
         single = dataclasses.replace(fidelity, headings_deg=(heading,))

@@ -58,14 +58,15 @@ def benchmark_gaits(n_random: int, n_programs: int, seed: int) -> list[dict]:
             {"name": f"random serpenoid {k}", "tables": serpenoid_tables(*params, physics)}
         )
     if n_programs:
-        from snakebot.gp import TreeLimits, evaluate, ramped_population
+        from snakebot.config import TreeLimits
+        from snakebot.gp import angle_tables, ramped_population
         from snakebot.grammar import context_free_grammar
 
         programs = ramped_population(
             context_free_grammar(), np.random.default_rng(seed), n_programs, TreeLimits()
         )
         for k, genotype in enumerate(programs):
-            tables = evaluate(genotype, physics.control_steps, physics.joints, physics.angle_limit)
+            tables = angle_tables(genotype, physics)
             gaits.append({"name": f"random program {k}", "tables": tables})
     return gaits
 

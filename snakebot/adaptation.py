@@ -26,7 +26,7 @@ from snakebot.evolution.sweep import Sweep, parallel_runs
 from snakebot.execution import Executor
 from snakebot.experiment import SUMMARY_NAME, ExperimentDir
 from snakebot.fidelity import full_fidelity, measure, screen_fidelity
-from snakebot.gp import Genotype, evaluate, load_genotype
+from snakebot.gp import Genotype, angle_tables, load_genotype
 from snakebot.grammar import context_free_grammar, load_grammar
 from snakebot.physics import check_damaged
 
@@ -71,9 +71,7 @@ def healthy_bests(healthy: Path) -> list[tuple[str, Genotype]]:
 def fitness_on(genotype: Genotype, config: ExperimentConfig, damaged: Sequence[int] = ()) -> float:
     """The full-fidelity fitness of a genotype under the experiment's physics."""
     physics = config.physics
-    pitch, yaw = evaluate(
-        genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
-    )
+    pitch, yaw = angle_tables(genotype, physics)
     (result,) = measure(full_fidelity(config), pitch[None], yaw[None], damaged)
     return result.fitness
 

@@ -23,11 +23,11 @@ from typing import Any, TypeVar
 
 import numpy as np
 
-from snakebot.config import ExperimentConfig
+from snakebot.config import ExperimentConfig, TreeLimits
 from snakebot.evolution.evaluation import Evaluator
 from snakebot.execution import Executor, make_executor
 from snakebot.fidelity import Fidelity, full_fidelity
-from snakebot.gp import Genotype, TreeLimits, ramped_population
+from snakebot.gp import Genotype, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
 from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables
 

@@ -18,7 +18,7 @@ import numpy as np
 from snakebot.config import PhysicsConfig
 from snakebot.errors import StoreError
 from snakebot.experiment import ExperimentDir
-from snakebot.gp import evaluate, load_genotype
+from snakebot.gp import angle_tables, load_genotype
 from snakebot.physics import gait_class, record
 
 
@@ -96,9 +96,7 @@ def _best_of(exp: ExperimentDir, run: dict[str, Any], physics: PhysicsConfig) ->
     if not xml.is_file():
         raise StoreError(f"run '{key}' of {exp.path} has neither a recording nor {xml.name}")
     genotype = load_genotype(xml)
-    pitch, yaw = evaluate(
-        genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
-    )
+    pitch, yaw = angle_tables(genotype, physics)
     rec = record(pitch, yaw, physics, damaged)
     return BestOfRun(
         key=key,

@@ -19,7 +19,6 @@ from typing import Any, Literal, TypeVar, get_args, get_origin
 import yaml
 
 from snakebot.errors import ConfigError
-from snakebot.gp.limits import TreeLimits
 
 T = TypeVar("T")
 
@@ -90,6 +89,61 @@ class PhysicsConfig:
         _require(1 <= self.iterations <= 10000, f"{where}.iterations", "must be in 1..10000")
         _require(
             1 <= self.control_steps <= 100000, f"{where}.control_steps", "must be in 1..100000"
+        )
+
+
+@dataclass(frozen=True)
+class TreeLimits:
+    """Limits that hold for every expression tree after every operator (config ``gp``).
+
+    ``size`` is the number of symbols of the prefix S-expression (functions,
+    variables and constants); ``depth`` is the depth of that expression tree, a
+    lone terminal having depth 1 (docs/gp.md). Initial trees have depths in
+    ``init_min_depth..init_max_depth`` (ramped half-and-half). The defaults leave
+    room for the reference gait (horizontal: size 16, depth 8).
+    """
+
+    max_depth: int = 8
+    max_size: int = 60
+    init_min_depth: int = 2
+    init_max_depth: int = 6
+
+    def __post_init__(self) -> None:
+        self._check_shape("gp")
+
+    def fits(self, tree: Any) -> bool:
+        """Whether a tree (anything with ``size`` and ``depth``) is within the limits."""
+        return bool(tree.size <= self.max_size and tree.depth <= self.max_depth)
+
+    def validate(self, where: str = "gp") -> None:
+        """The shape checks of construction, and that the limits suit each other."""
+        self._check_shape(where)
+        # A tree of depth d has at least d symbols (a chain of one-argument functions).
+        _require(
+            self.max_size >= self.init_max_depth,
+            f"{where}.max_size",
+            f"({self.max_size}) must be >= init_max_depth ({self.init_max_depth}): a tree of "
+            "depth d has at least d symbols",
+        )
+
+    def _check_shape(self, where: str) -> None:
+        # The generator itself copes with any of these (a single terminal at worst).
+        for name in ("max_depth", "max_size", "init_min_depth", "init_max_depth"):
+            value = getattr(self, name)
+            _require(
+                not isinstance(value, bool) and isinstance(value, int) and 1 <= value <= 10_000,
+                f"{where}.{name}",
+                f"must be an integer in 1..10000, got {value!r}",
+            )
+        _require(
+            self.init_min_depth <= self.init_max_depth,
+            f"{where}.init_min_depth",
+            f"({self.init_min_depth}) must be <= init_max_depth ({self.init_max_depth})",
+        )
+        _require(
+            self.init_max_depth <= self.max_depth,
+            f"{where}.init_max_depth",
+            f"({self.init_max_depth}) must be <= max_depth ({self.max_depth})",
         )
 
 
@@ -210,6 +264,7 @@ class ExperimentConfig:
         _require(self.batch_size >= 1, "batch_size", "must be >= 1")
         _require(self.parallel_runs >= 0, "parallel_runs", "must be >= 0 (0 = workers + 1)")
         self.physics.validate()
+        self.gp.validate()
         self.evolution.validate()
         self.adaptation.validate()
         self.fidelity.validate()

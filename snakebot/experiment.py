@@ -25,7 +25,7 @@ import numpy as np
 import snakebot
 from snakebot.config import ExperimentConfig, PhysicsConfig, from_mapping, load_yaml
 from snakebot.errors import StoreError
-from snakebot.gp import Genotype, evaluate, save_genotype
+from snakebot.gp import Genotype, angle_tables, save_genotype
 from snakebot.physics import Recording, physics_settings, record
 from snakebot.store import DB_NAME, SCHEMA_VERSION, Store, dump_json, write_atomic
 
@@ -187,9 +187,7 @@ class ExperimentDir:
             tmp = paths[kind].with_name(f".tmp-{paths[kind].name}")
             save_genotype(genotype, tmp)
             tmp.replace(paths[kind])
-        pitch, yaw = evaluate(
-            genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
-        )
+        pitch, yaw = angle_tables(genotype, physics)
         rec = record(pitch, yaw, physics, damaged)
         tmp = paths["recording"].with_name(f".tmp-{run_key}.npz")
         with open(tmp, "wb") as fh:

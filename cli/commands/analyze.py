@@ -85,16 +85,14 @@ def _analyze_genotype(program, horizontal, vertical, damaged, config_path, out) 
     from snakebot.analysis.gait import ANALYSIS_NAME, analyze_trial
     from snakebot.config import ExperimentConfig, load_config
     from snakebot.errors import StoreError
-    from snakebot.gp import evaluate
+    from snakebot.gp import angle_tables
     from snakebot.physics import check_damaged, physics_settings, record
     from snakebot.store import dump_json, write_atomic
 
     physics = load_config(ExperimentConfig, config_path).physics
     genotype = genotype_from(program, horizontal, vertical)
     segments = check_damaged(parse_int_list(damaged, "--damaged"), physics)
-    pitch, yaw = evaluate(
-        genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
-    )
+    pitch, yaw = angle_tables(genotype, physics)
     out_dir = out or Path("analysis")
     try:
         out_dir.mkdir(parents=True, exist_ok=True)

@@ -78,15 +78,13 @@ def replay(
     else:
         if run_key is not None:
             raise click.UsageError("--run goes with --from DIR")
-        from snakebot.gp import evaluate
+        from snakebot.gp import angle_tables
         from snakebot.physics import record
 
         physics = load_config(ExperimentConfig, config_path).physics
         genotype = genotype_from(program, horizontal, vertical)
         segments = check_damaged(parse_int_list(damaged, "--damaged"), physics)
-        pitch, yaw = evaluate(
-            genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
-        )
+        pitch, yaw = angle_tables(genotype, physics)
         rec = record(pitch, yaw, physics, segments)
         trajectory, contacts = rec.trajectory, rec.ground_contacts
         title = f"fitness {rec.result.fitness:.1f}, {rec.result.gait}"

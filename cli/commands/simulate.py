@@ -47,12 +47,10 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         pitch, yaw = serpenoid_tables(a, b, omega, phase, offset, physics)
         source = {"serpenoid": list(params)}
     else:
-        from snakebot.gp import evaluate
+        from snakebot.gp import angle_tables
 
         genotype = genotype_from(program, horizontal, vertical)
-        pitch, yaw = evaluate(
-            genotype, steps=physics.control_steps, joints=physics.joints, limit=physics.angle_limit
-        )
+        pitch, yaw = angle_tables(genotype, physics)
         source = {"horizontal": genotype.horizontal_sexpr(), "vertical": genotype.vertical_sexpr()}
     segments = parse_int_list(damaged, "--damaged")
     result = run_trial(pitch, yaw, physics, segments)

@@ -18,7 +18,7 @@ import numpy as np
 
 from snakebot.execution import Executor, simulate_tables
 from snakebot.fidelity import Fidelity
-from snakebot.gp import Genotype, evaluate
+from snakebot.gp import Genotype, angle_tables
 from snakebot.physics import TrialResult
 from snakebot.store import TrialRecord
 
@@ -63,7 +63,7 @@ class Evaluator:
 
     def tables(self, genotype: Genotype) -> tuple[np.ndarray, np.ndarray]:
         p = self.full.physics
-        return evaluate(genotype, steps=p.control_steps, joints=p.joints, limit=p.angle_limit)
+        return angle_tables(genotype, p)
 
     def table_hash(self, pitch: np.ndarray, yaw: np.ndarray) -> str:
         digest = hashlib.blake2b(self._salt, digest_size=16)

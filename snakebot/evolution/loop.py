@@ -27,10 +27,10 @@ from typing import Any
 
 import numpy as np
 
-from snakebot.config import EvolutionConfig
+from snakebot.config import EvolutionConfig, TreeLimits
 from snakebot.evolution.evaluation import Evaluator, Measured
 from snakebot.evolution.selection import tournament
-from snakebot.gp import Genotype, TreeLimits, crossover, mutate, ramped_population
+from snakebot.gp import Genotype, crossover, mutate, ramped_population
 from snakebot.grammar.cfg import Grammar
 from snakebot.physics import TrialResult
 from snakebot.store import (

@@ -6,20 +6,17 @@ the file formats.
 
 from __future__ import annotations
 
-from snakebot.gp.evaluate import evaluate, evaluate_raw, evaluate_tree
 from snakebot.gp.formats import (
-    format_k,
     parse_sexpr,
     to_infix,
-    to_sexpr,
     tree_from_xml,
     tree_to_xml,
 )
 from snakebot.gp.generate import FULL, GROW, derive, ramped_population, random_genotype, random_tree
 from snakebot.gp.genotype import Genotype, genotype_from_sexprs, load_genotype, save_genotype
-from snakebot.gp.limits import TreeLimits
 from snakebot.gp.operators import crossover, mutate
-from snakebot.gp.tree import Node, Step, check_derivable
+from snakebot.gp.phenotype import angle_tables, grid_tables, raw_values, tree_values
+from snakebot.gp.tree import Node, Step, check_derivable, format_k, to_sexpr
 
 __all__ = [
     "FULL",
@@ -27,13 +24,13 @@ __all__ = [
     "Genotype",
     "Node",
     "Step",
-    "TreeLimits",
     "check_derivable",
     "crossover",
     "derive",
-    "evaluate",
-    "evaluate_raw",
-    "evaluate_tree",
+    "angle_tables",
+    "grid_tables",
+    "raw_values",
+    "tree_values",
     "format_k",
     "genotype_from_sexprs",
     "load_genotype",

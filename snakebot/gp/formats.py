@@ -21,23 +21,14 @@ from functools import lru_cache
 from xml.sax.saxutils import escape
 
 from snakebot.errors import ConfigError, GenotypeError
-from snakebot.gp.tree import Node
+from snakebot.gp.tree import INT_SCALE, Node, format_k
 from snakebot.grammar.cfg import HORIZONTAL, VERTICAL, Alternative, RuleSet, default_rules
-
-#: The value of rule 8's integer k is k / INT_SCALE (the "x10" of CONST_x10).
-INT_SCALE = 10
 
 #: Input aliases of function symbols: (alias, arity) -> grammar terminal.
 ALIASES = {("neg", 1): "-"}
 
 _TOKEN = re.compile(r"\(|\)|[^\s()]+")
 _MAX_NESTING = 500
-
-
-def format_k(k: int) -> str:
-    """The decimal text of k/10: 0 -> "0", 5 -> "0.5", 13 -> "1.3", 20 -> "2"."""
-    whole, tenth = divmod(k, INT_SCALE)
-    return str(whole) if tenth == 0 else f"{whole}.{tenth}"
 
 
 class Codec:
@@ -112,31 +103,7 @@ def _decimal(text: str) -> Decimal | None:
     return value if value.is_finite() else None
 
 
-# -- S-expressions -----------------------------------------------------------------------
-
-
-def to_sexpr(tree: Node) -> str:
-    """The prefix S-expression of a tree rooted at GP or at any STM."""
-    parts: list[str] = []
-    _sexpr(tree, parts)
-    return "".join(parts)
-
-
-def _sexpr(node: Node, out: list[str]) -> None:
-    while len(node.children) == 1 and len(node.alt.rhs) == 1:
-        node = node.children[0]  # GP -> STM, STM -> X: no symbol of their own
-    kids = node.children
-    if kids:  # X -> OP STM ...
-        out.append("(")
-        out.append(kids[0].alt.rhs[0])
-        for arg in kids[1:]:
-            out.append(" ")
-            _sexpr(arg, out)
-        out.append(")")
-    elif node.k is not None:
-        out.append(format_k(node.k))
-    else:
-        out.append(node.alt.rhs[0])
+# -- S-expressions ---------------------------------------------------------------------
 
 
 class _Parser:

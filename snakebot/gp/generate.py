@@ -22,8 +22,8 @@ from __future__ import annotations
 
 import numpy as np
 
+from snakebot.config import TreeLimits
 from snakebot.gp.genotype import Genotype
-from snakebot.gp.limits import TreeLimits
 from snakebot.gp.tree import Node
 from snakebot.grammar.cfg import EXPRESSIONS, Alternative, Grammar
 

@@ -10,11 +10,10 @@ from snakebot.gp.formats import (
     parse_sexpr,
     parse_xml_text,
     to_infix,
-    to_sexpr,
     tree_from_element,
     tree_to_xml,
 )
-from snakebot.gp.tree import Node, Step, check_derivable
+from snakebot.gp.tree import Node, Step, check_derivable, to_sexpr
 from snakebot.grammar.cfg import EXPRESSIONS, HORIZONTAL, VERTICAL, RuleSet, default_rules
 
 XML_VERSION = "1"

@@ -10,9 +10,9 @@ from __future__ import annotations
 
 import numpy as np
 
+from snakebot.config import TreeLimits
 from snakebot.gp.generate import GROW, derive
 from snakebot.gp.genotype import Genotype
-from snakebot.gp.limits import TreeLimits
 from snakebot.grammar.cfg import EXPRESSIONS, Grammar
 
 

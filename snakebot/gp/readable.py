@@ -42,10 +42,10 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
-from snakebot.gp.evaluate import BOUND, DIVISION_EPS, evaluate_raw, evaluate_tree
-from snakebot.gp.formats import INT_SCALE, to_infix, to_sexpr
+from snakebot.gp.formats import to_infix
 from snakebot.gp.genotype import Genotype
-from snakebot.gp.tree import Node
+from snakebot.gp.phenotype import BOUND, DIVISION_EPS, raw_values, tree_values
+from snakebot.gp.tree import INT_SCALE, Node, to_sexpr
 from snakebot.grammar.cfg import HORIZONTAL, VERTICAL
 
 #: Expressions with more operations (sympy.count_ops) than this are shown as built.
@@ -139,7 +139,7 @@ def readable(
     genotype: Genotype, steps: int = 180, joints: int = 14, limit: float = math.pi / 4
 ) -> ReadableGenotype:
     """Both expressions of ``genotype`` in the three forms, on a steps x joints grid."""
-    raw_h, raw_v = evaluate_raw(genotype, steps, joints)
+    raw_h, raw_v = raw_values(genotype, steps, joints)
     shape = (steps, joints)
     adf = np.broadcast_to(raw_h, shape)
     forms = []
@@ -175,7 +175,7 @@ class _Builder:
         self.adf = adf
 
     def grid(self, node: Node) -> np.ndarray:
-        return evaluate_tree(node, self.steps, self.joints, adf=self.adf)
+        return tree_values(node, self.steps, self.joints, adf=self.adf)
 
     def build(self, node: Node) -> sp.Expr:
         statement = node

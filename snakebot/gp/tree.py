@@ -25,6 +25,9 @@ from snakebot.grammar.cfg import HORIZONTAL, STATEMENT, Alternative, RuleSet, de
 #: One step of a derivation: the rule id and, for an integer-range rule (8), k.
 Step = tuple[str, int | None]
 
+#: The value of rule 8's integer k is k / INT_SCALE (the "x10" of CONST_x10).
+INT_SCALE = 10
+
 
 class Node:
     """One rule application in a derivation tree."""
@@ -139,8 +142,6 @@ class Node:
         return hash(tuple(self.steps()))
 
     def __repr__(self) -> str:
-        from snakebot.gp.formats import to_sexpr
-
         if self.alt.lhs == default_rules().start:
             return f"Node({to_sexpr(self)!r})"
         return f"Node({self.alt}, {len(self.children)} children)"
@@ -234,3 +235,36 @@ def check_derivable(tree: Node, expression: str, rules: RuleSet | None = None) -
                 raise GenotypeError(f"rule {alt} carries k={node.k}")
         elif node.k is None or not span[0] <= node.k <= span[1]:
             raise GenotypeError(f"rule {alt} has k={node.k}, not in {span[0]}..{span[1]}")
+
+
+# -- the S-expression writer (the parsers are in snakebot.gp.formats) ----------------------
+
+
+def format_k(k: int) -> str:
+    """The decimal text of k/10: 0 -> "0", 5 -> "0.5", 13 -> "1.3", 20 -> "2"."""
+    whole, tenth = divmod(k, INT_SCALE)
+    return str(whole) if tenth == 0 else f"{whole}.{tenth}"
+
+
+def to_sexpr(tree: Node) -> str:
+    """The prefix S-expression of a tree rooted at GP or at any STM."""
+    parts: list[str] = []
+    _sexpr(tree, parts)
+    return "".join(parts)
+
+
+def _sexpr(node: Node, out: list[str]) -> None:
+    while len(node.children) == 1 and len(node.alt.rhs) == 1:
+        node = node.children[0]  # GP -> STM, STM -> X: no symbol of their own
+    kids = node.children
+    if kids:  # X -> OP STM ...
+        out.append("(")
+        out.append(kids[0].alt.rhs[0])
+        for arg in kids[1:]:
+            out.append(" ")
+            _sexpr(arg, out)
+        out.append(")")
+    elif node.k is not None:
+        out.append(format_k(node.k))
+    else:
+        out.append(node.alt.rhs[0])

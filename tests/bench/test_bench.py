@@ -9,7 +9,7 @@ from click.testing import CliRunner
 
 from cli.main import main
 from snakebot.bench import benchmark_population
-from snakebot.gp import TreeLimits
+from snakebot.config import TreeLimits
 
 SMOKE = Path(__file__).resolve().parents[2] / "experiments" / "smoke.yaml"
 

@@ -11,7 +11,7 @@ from conftest import SMOKE, invoke
 
 from snakebot.adaptation import evenly_damaged
 from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
-from snakebot.gp import Genotype, evaluate, load_genotype
+from snakebot.gp import Genotype, angle_tables, load_genotype
 from snakebot.physics import record
 
 
@@ -123,7 +123,7 @@ def test_damaged_joints_never_move_under_their_own_actuators(smoke_adapt):
     config = load_config(ExperimentConfig, smoke_adapt / "config.yaml")
     physics = config.physics
     genotype = load_genotype(smoke_adapt / "best" / "d2-Gstar-run-00.xml")
-    pitch, yaw = evaluate(genotype, physics.control_steps, physics.joints, physics.angle_limit)
+    pitch, yaw = angle_tables(genotype, physics)
     # Keep only the commands to the damaged joints: the body must not move at all.
     keep = np.zeros(physics.joints, bool)
     keep[[3, 10]] = True

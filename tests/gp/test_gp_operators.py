@@ -7,17 +7,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from snakebot.config import TreeLimits
 from snakebot.errors import ConfigError
 from snakebot.gp import (
     FULL,
     GROW,
     Genotype,
     Node,
-    TreeLimits,
     check_derivable,
     crossover,
     derive,
-    evaluate,
+    grid_tables,
     mutate,
     parse_sexpr,
     ramped_population,
@@ -50,7 +50,7 @@ def check_genotype(g: Genotype, limits: TreeLimits) -> None:
     assert "7.3" not in g.derivation("horizontal")
     assert Genotype.from_xml(g.to_xml()) == g
     assert Genotype.from_xml(g.to_xml()).to_xml() == g.to_xml()
-    pitch, yaw = evaluate(g)
+    pitch, yaw = grid_tables(g)
     for table in (pitch, yaw):
         assert table.shape == (180, 14) and table.dtype == np.float64
         assert table.flags.c_contiguous and np.isfinite(table).all()

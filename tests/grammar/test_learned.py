@@ -8,9 +8,9 @@ import numpy as np
 import pytest
 from scipy.stats import chisquare
 
+from snakebot.config import TreeLimits
 from snakebot.errors import ConfigError
 from snakebot.gp import (
-    TreeLimits,
     genotype_from_sexprs,
     mutate,
     random_genotype,

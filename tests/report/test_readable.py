@@ -9,14 +9,14 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from snakebot.config import TreeLimits
 from snakebot.gp import (
     FULL,
-    TreeLimits,
-    evaluate,
-    evaluate_raw,
     genotype_from_sexprs,
+    grid_tables,
     ramped_population,
     random_genotype,
+    raw_values,
 )
 from snakebot.gp.readable import SIMPLIFY_MAX_OPS, numpy_function, readable
 from snakebot.grammar import context_free_grammar
@@ -123,8 +123,8 @@ def test_simplified_forms_compute_what_evaluate_computes(seed, grid):
     population = ramped_population(G, np.random.default_rng(seed), 10, TreeLimits())
     for genotype in population:
         forms = readable(genotype, steps, joints, limit)
-        raw_h, raw_v = evaluate_raw(genotype, steps, joints)
-        pitch, yaw = evaluate(genotype, steps, joints, limit)
+        raw_h, raw_v = raw_values(genotype, steps, joints)
+        pitch, yaw = grid_tables(genotype, steps, joints, limit)
         for which in ("value", "simplified_value"):
             h, v = grid_values(forms, which, steps, joints, raw_h)
             label = f"{which} of {genotype!r}"
@@ -144,7 +144,7 @@ def test_big_trees_are_bounded_in_time():
         start = time.perf_counter()
         forms = readable(genotype)
         assert time.perf_counter() - start < 10, genotype
-        raw_h, raw_v = evaluate_raw(genotype)
+        raw_h, raw_v = raw_values(genotype)
         h, v = grid_values(forms, "simplified_value", 180, 14, raw_h)
         assert_close(h, raw_h, repr(genotype))
         assert_close(v, raw_v, repr(genotype))

@@ -9,16 +9,16 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
+from snakebot.config import TreeLimits
 from snakebot.errors import ConfigError
 from snakebot.gp import (
-    TreeLimits,
-    evaluate,
-    evaluate_raw,
-    evaluate_tree,
     genotype_from_sexprs,
+    grid_tables,
     parse_sexpr,
     random_genotype,
+    raw_values,
     to_sexpr,
+    tree_values,
 )
 from snakebot.grammar import context_free_grammar
 
@@ -32,18 +32,18 @@ def test_reference_gait():
     g = genotype_from_sexprs(REF_H, REF_V)
     assert g.sizes() == (16, 12) and g.depths() == (8, 6)
     assert TreeLimits().fits(g.horizontal)
-    pitch, yaw = evaluate(g, steps=180, joints=14, limit=math.pi / 4)
+    pitch, yaw = grid_tables(g, steps=180, joints=14, limit=math.pi / 4)
     np.testing.assert_allclose(pitch, 0.25 * np.sin(0.31416 * T + 0.7 * J + np.pi / 2), atol=1e-4)
     np.testing.assert_allclose(yaw, 0.5 * np.sin(0.31416 * T + 0.7 * J), atol=1e-4)
     assert pitch.dtype == np.float64 and pitch.flags.c_contiguous and pitch.shape == (180, 14)
 
 
 def tables(h: str, v: str = "0", **kw) -> tuple[np.ndarray, np.ndarray]:
-    return evaluate(genotype_from_sexprs(h, v), **kw)
+    return grid_tables(genotype_from_sexprs(h, v), **kw)
 
 
 def raw(h: str) -> np.ndarray:
-    return evaluate_tree(parse_sexpr(h))
+    return tree_values(parse_sexpr(h))
 
 
 def test_protected_operators():
@@ -74,7 +74,7 @@ def test_adf_is_the_unclamped_horizontal_value():
     pitch, yaw = tables("(* 2 time)", "(- ADF (* 2 time))")
     assert pitch.max() == pytest.approx(math.pi / 4)  # clamped
     assert (yaw == 0).all()  # ADF was 2*time, not its clamped value
-    h, v = evaluate_raw(genotype_from_sexprs("(sqr (sqr (sqr (sqr time))))", "ADF"))
+    h, v = raw_values(genotype_from_sexprs("(sqr (sqr (sqr (sqr time))))", "ADF"))
     np.testing.assert_array_equal(np.broadcast_to(h, (180, 14)), np.broadcast_to(v, (180, 14)))
     assert np.broadcast_to(v, (180, 14)).max() == 1e6  # protected (clipped) value
 
@@ -88,9 +88,9 @@ def test_constants_broadcast_to_full_shape():
 def test_grid_arguments_checked():
     g = genotype_from_sexprs("time", "time")
     with pytest.raises(ConfigError, match="steps must be an integer >= 1"):
-        evaluate(g, steps=0)
+        grid_tables(g, steps=0)
     with pytest.raises(ConfigError, match="joint limit"):
-        evaluate(g, limit=-1.0)
+        grid_tables(g, limit=-1.0)
 
 
 def test_results_do_not_alias_each_other_or_the_grid():
@@ -146,12 +146,12 @@ def reference_value(text: str, adf: np.ndarray | None = None) -> np.ndarray:
 def test_matches_an_always_clipping_reference_and_is_deterministic(seed):
     limits = TreeLimits(max_depth=8, max_size=40, init_min_depth=3, init_max_depth=8)
     g = random_genotype(context_free_grammar(), np.random.default_rng(seed), limits)
-    h, v = evaluate_raw(g)
+    h, v = raw_values(g)
     want_h = reference_value(to_sexpr(g.horizontal))
     want_v = reference_value(to_sexpr(g.vertical), adf=want_h)
     np.testing.assert_allclose(np.broadcast_to(h, (180, 14)), want_h, rtol=1e-9, atol=1e-9)
     np.testing.assert_allclose(np.broadcast_to(v, (180, 14)), want_v, rtol=1e-9, atol=1e-9)
-    pitch, yaw = evaluate(g)
-    pitch2, yaw2 = evaluate(g.copy())
+    pitch, yaw = grid_tables(g)
+    pitch2, yaw2 = grid_tables(g.copy())
     assert pitch.tobytes() == pitch2.tobytes() and yaw.tobytes() == yaw2.tobytes()
     assert np.isfinite(pitch).all() and np.isfinite(yaw).all()

@@ -1,4 +1,7 @@
-"""Vectorised evaluation of genotypes on the (control step x joint) grid.
+"""The phenotype: a genotype's angle tables on the (control step x joint) grid.
+
+:func:`angle_tables` is what every trial runs: the (pitch, yaw) tables of a
+genotype for a physics (its control steps, joints and joint limit).
 
 ``time`` is the control step index 0..steps-1 along axis 0, ``segment_id`` the
 joint index 0..joints-1 along axis 1. Values are numpy arrays that broadcast
@@ -21,10 +24,11 @@ from functools import lru_cache
 
 import numpy as np
 
+from snakebot.config import PhysicsConfig
 from snakebot.errors import ConfigError, GenotypeError
-from snakebot.gp.formats import INT_SCALE, codec
+from snakebot.gp.formats import codec
 from snakebot.gp.genotype import Genotype
-from snakebot.gp.tree import Node
+from snakebot.gp.tree import INT_SCALE, Node
 from snakebot.grammar.cfg import RuleSet, default_rules
 
 #: Bound of every intermediate value.
@@ -224,7 +228,7 @@ def _check_grid(steps: int, joints: int) -> None:
             raise ConfigError(f"evaluation grid: {name} must be an integer >= 1, got {value!r}")
 
 
-def evaluate_raw(
+def raw_values(
     genotype: Genotype, steps: int = 180, joints: int = 14, rules: RuleSet | None = None
 ) -> tuple[Array, Array]:
     """Both expressions' protected, unclamped values, broadcastable to (steps, joints)."""
@@ -243,7 +247,7 @@ def _as_array(value: Value) -> Array:
     return np.full((1, 1), value, dtype=np.float64)
 
 
-def evaluate(
+def grid_tables(
     genotype: Genotype,
     steps: int = 180,
     joints: int = 14,
@@ -257,9 +261,14 @@ def evaluate(
     """
     if not (isinstance(limit, int | float) and math.isfinite(limit) and limit > 0):
         raise ConfigError(f"evaluation: the joint limit must be a number > 0, got {limit!r}")
-    h, v = evaluate_raw(genotype, steps, joints, rules)
+    h, v = raw_values(genotype, steps, joints, rules)
     shape = (int(steps), int(joints))
     return _clamped(h, shape, limit), _clamped(v, shape, limit)
+
+
+def angle_tables(genotype: Genotype, physics: PhysicsConfig) -> tuple[Array, Array]:
+    """The (pitch, yaw) tables a trial of ``genotype`` under ``physics`` runs."""
+    return grid_tables(genotype, physics.control_steps, physics.joints, physics.angle_limit)
 
 
 def _clamped(value: Value, shape: tuple[int, int], limit: float) -> Array:
@@ -268,7 +277,7 @@ def _clamped(value: Value, shape: tuple[int, int], limit: float) -> Array:
     return np.minimum(out, limit, out=out)
 
 
-def evaluate_tree(
+def tree_values(
     tree: Node,
     steps: int = 180,
     joints: int = 14,
