@@ -21,6 +21,7 @@ lint: setup
 	$(VENV)/bin/ruff check snakebot cli tests benchmarks
 	$(VENV)/bin/ruff format --check snakebot cli tests benchmarks
 	$(VENV)/bin/mypy snakebot cli
+	$(VENV)/bin/lint-imports --no-cache
 
 bench: setup
 	$(SNAKEGP) bench

@@ -39,12 +39,12 @@ import numpy as np
 from scipy import stats
 
 from snakebot.config import ExperimentConfig, from_mapping, load_yaml, merge
-from snakebot.evolution.evolve import run_evolve
 from snakebot.execution import make_executor
-from snakebot.experiment import ExperimentDir
+from snakebot.experiments.evolve import run_evolve
 from snakebot.fidelity import Fidelity, full_fidelity, measure, reference_fidelity, screen_fidelity
 from snakebot.gp import Genotype, angle_tables, genotype_from_sexprs, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
+from snakebot.store.directory import ExperimentDir
 
 ROOT = Path(__file__).resolve().parent.parent
 ARTEFACT_KEEP = 0.8  # a fitness that keeps less than this share at the reference

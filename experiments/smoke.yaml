@@ -1,6 +1,7 @@
 # Under a minute on 2 cores, for tests: tiny populations and a 3-second trial
 # (60 control steps) with 10 ms physics steps. Not for results.
 name: smoke
+purpose: test        # every report of it says: not results
 seed: 3
 runs: 2
 workers: 0

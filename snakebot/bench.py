@@ -24,7 +24,7 @@ from typing import Any, TypeVar
 import numpy as np
 
 from snakebot.config import ExperimentConfig, TreeLimits
-from snakebot.evolution.evaluation import Evaluator
+from snakebot.evolution.fitness import Evaluator
 from snakebot.execution import Executor, make_executor
 from snakebot.fidelity import Fidelity, full_fidelity
 from snakebot.gp import Genotype, ramped_population
@@ -146,14 +146,14 @@ def time_population(
 
 def cache_hit_rate(config: ExperimentConfig, executor: Executor) -> dict[str, Any]:
     """Requested and simulated evaluations of a real (small) evolve run."""
-    from snakebot.evolution.evolve import run_evolve
+    from snakebot.experiments.evolve import run_evolve
 
     with tempfile.TemporaryDirectory(prefix="snakegp-bench-") as tmp:
         start = time.perf_counter()
-        summary = run_evolve(config, Path(tmp) / "evolve", executor)
+        exp = run_evolve(config, Path(tmp) / "evolve", executor)
         wall = time.perf_counter() - start
-    requested = summary["evaluations_requested"]
-    simulated = summary["evaluations_simulated"]
+        requested, simulated = exp.store.counts()
+        exp.close()
     return {
         "runs": config.runs,
         "population": config.evolution.population,

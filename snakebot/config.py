@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import dataclasses
 import math
+import re
+import reprlib
 import types
 import typing
 from collections.abc import Mapping
@@ -67,18 +69,13 @@ class PhysicsConfig:
         return 2.0 * self.radius * self.segments
 
     def validate(self, where: str = "physics") -> None:
+        """The core's own checks (cpp/snakebot_sim.cpp, check_params), at the door."""
         positive = ["radius", "mass", "angle_limit", "control_dt", "max_speed", "max_joint_gap"]
         for name in positive:
             _require(getattr(self, name) > 0, f"{where}.{name}", "must be > 0")
         non_negative = [
-            "servo_gain",
-            "max_torque",
-            "friction_mu",
-            "rolling_friction",
-            "contact_cfm",
-            "cfm",
-            "ode_seed",
-        ]
+            "servo_gain", "max_torque", "friction_mu", "rolling_friction", "contact_cfm", "cfm",
+        ]  # fmt: skip
         for name in non_negative:
             _require(getattr(self, name) >= 0, f"{where}.{name}", "must be >= 0")
         for name in ["erp", "contact_erp"]:
@@ -89,6 +86,18 @@ class PhysicsConfig:
         _require(1 <= self.iterations <= 10000, f"{where}.iterations", "must be in 1..10000")
         _require(
             1 <= self.control_steps <= 100000, f"{where}.control_steps", "must be in 1..100000"
+        )
+        _require(self.control_dt <= 10, f"{where}.control_dt", "must be in (0, 10] s")
+        _require(0 <= self.ode_seed < 2**64, f"{where}.ode_seed", "must be in 0..2^64-1")
+        _require(
+            0 <= self.step_memory_reserve <= 2**30,
+            f"{where}.step_memory_reserve",
+            "must be in 0..2^30 bytes",
+        )
+        _require(
+            abs(self.initial_heading) <= 100,
+            f"{where}.initial_heading",
+            "must be in [-100, 100] rad",
         )
 
 
@@ -133,7 +142,7 @@ class TreeLimits:
             _require(
                 not isinstance(value, bool) and isinstance(value, int) and 1 <= value <= 10_000,
                 f"{where}.{name}",
-                f"must be an integer in 1..10000, got {value!r}",
+                f"must be an integer in 1..10000, got {_show(value)}",
             )
         _require(
             self.init_min_depth <= self.init_max_depth,
@@ -161,8 +170,16 @@ class EvolutionConfig:
     stagnation_generations: int = 16
 
     def validate(self, where: str = "evolution") -> None:
-        _require(self.population >= 2, f"{where}.population", "must be >= 2")
-        _require(self.tournament_size >= 1, f"{where}.tournament_size", "must be >= 1")
+        _require(
+            2 <= self.population <= MAX_POPULATION,
+            f"{where}.population",
+            f"must be in 2..{MAX_POPULATION}",
+        )
+        _require(
+            1 <= self.tournament_size <= self.population,
+            f"{where}.tournament_size",
+            "must be in 1..population",
+        )
         _require(
             0 <= self.elitism < self.population, f"{where}.elitism", "must be in 0..population-1"
         )
@@ -174,9 +191,15 @@ class EvolutionConfig:
             f"{where}.mutation_probability",
             "must be in [0, 1]",
         )
-        _require(self.max_generations >= 0, f"{where}.max_generations", "must be >= 0")
         _require(
-            self.stagnation_generations >= 1, f"{where}.stagnation_generations", "must be >= 1"
+            0 <= self.max_generations <= MAX_GENERATIONS,
+            f"{where}.max_generations",
+            f"must be in 0..{MAX_GENERATIONS}",
+        )
+        _require(
+            1 <= self.stagnation_generations <= MAX_GENERATIONS,
+            f"{where}.stagnation_generations",
+            f"must be in 1..{MAX_GENERATIONS}",
         )
 
 
@@ -230,20 +253,26 @@ class AdaptationConfig:
         _require(len(self.damage_levels) > 0, f"{where}.damage_levels", "must not be empty")
         for level in self.damage_levels:
             _require(level >= 1, f"{where}.damage_levels", "must hold counts >= 1")
-        _require(self.runs >= 1, f"{where}.runs", "must be >= 1")
+        _require(1 <= self.runs <= MAX_RUNS, f"{where}.runs", f"must be in 1..{MAX_RUNS}")
         _require(
             0 <= self.mutation_probability <= 1,
             f"{where}.mutation_probability",
             "must be in [0, 1]",
         )
-        _require(self.max_generations >= 0, f"{where}.max_generations", "must be >= 0")
+        _require(
+            0 <= self.max_generations <= MAX_GENERATIONS,
+            f"{where}.max_generations",
+            f"must be in 0..{MAX_GENERATIONS}",
+        )
 
 
 @dataclass(frozen=True)
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
+    config_version: int = 2  # CONFIG_VERSION: what keys a config omits mean
     name: str = "experiment"
+    purpose: Literal["results", "test"] = "results"  # "test": every report says so
     seed: int = 0
     runs: int = 10
     first_run: int = 0  # runs are first_run .. first_run + runs - 1: run k alone = run k of a sweep
@@ -257,17 +286,43 @@ class ExperimentConfig:
     fidelity: FidelityConfig = field(default_factory=FidelityConfig)
 
     def validate(self) -> None:
-        _require(self.runs >= 1, "runs", "must be >= 1")
-        _require(self.seed >= 0, "seed", "must be >= 0")
-        _require(self.first_run >= 0, "first_run", "must be >= 0")
-        _require(self.workers >= 0, "workers", "must be >= 0 (0 = one per core)")
-        _require(self.batch_size >= 1, "batch_size", "must be >= 1")
-        _require(self.parallel_runs >= 0, "parallel_runs", "must be >= 0 (0 = workers + 1)")
+        _require(
+            self.config_version in (1, CONFIG_VERSION),
+            "config_version",
+            f"must be 1 or {CONFIG_VERSION} (this snakegp's), got {self.config_version}",
+        )
+        _require(1 <= self.runs <= MAX_RUNS, "runs", f"must be in 1..{MAX_RUNS}")
+        _require(0 <= self.seed < 2**128, "seed", "must be in 0..2^128-1")
+        _require(
+            0 <= self.first_run <= MAX_RUN_NUMBER, "first_run", f"must be in 0..{MAX_RUN_NUMBER}"
+        )
+        _require(0 <= self.workers <= 4096, "workers", "must be in 0..4096 (0 = one per core)")
+        _require(1 <= self.batch_size <= 100_000, "batch_size", "must be in 1..100000")
+        _require(
+            0 <= self.parallel_runs <= 4096, "parallel_runs", "must be in 0..4096 (0 = workers + 1)"
+        )
         self.physics.validate()
         self.gp.validate()
         self.evolution.validate()
         self.adaptation.validate()
         self.fidelity.validate()
+        levels = self.adaptation.damage_levels
+        _require(
+            all(level <= self.physics.joints for level in levels),
+            "adaptation.damage_levels",
+            f"must hold counts in 1..{self.physics.joints} (the segments with a joint)",
+        )
+        _require(
+            len(set(levels)) == len(levels),
+            "adaptation.damage_levels",
+            "must not name a damage level twice",
+        )
+
+
+MAX_RUNS = 100_000
+MAX_RUN_NUMBER = 10**9
+MAX_POPULATION = 1_000_000
+MAX_GENERATIONS = 100_000
 
 
 def _require(ok: bool, key: str, message: str) -> None:
@@ -280,12 +335,14 @@ def _convert(value: Any, annotation: Any, key: str) -> Any:
     origin = get_origin(annotation)
     if dataclasses.is_dataclass(annotation):
         if not isinstance(value, Mapping):
-            raise ConfigError(f"config key '{key}' must be a mapping, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be a mapping, got {_show(value)}")
         return from_mapping(annotation, value, prefix=f"{key}.")  # type: ignore[arg-type]
     if origin is Literal:
         choices = get_args(annotation)
         if value not in choices:
-            raise ConfigError(f"config key '{key}' must be one of {list(choices)}, got {value!r}")
+            raise ConfigError(
+                f"config key '{key}' must be one of {list(choices)}, got {_show(value)}"
+            )
         return value
     if origin in (typing.Union, types.UnionType):
         options = get_args(annotation)
@@ -295,26 +352,26 @@ def _convert(value: Any, annotation: Any, key: str) -> Any:
         return _convert(value, inner[0], key)
     if origin is tuple:
         if not isinstance(value, list | tuple):
-            raise ConfigError(f"config key '{key}' must be a list, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be a list, got {_show(value)}")
         (item_type, _ellipsis) = get_args(annotation)
         return tuple(_convert(v, item_type, f"{key}[{i}]") for i, v in enumerate(value))
     if annotation is bool:
         if not isinstance(value, bool):
-            raise ConfigError(f"config key '{key}' must be true or false, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be true or false, got {_show(value)}")
         return value
     if annotation is int:
         if isinstance(value, bool) or not isinstance(value, int):
-            raise ConfigError(f"config key '{key}' must be an integer, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be an integer, got {_show(value)}")
         return value
     if annotation is float:
         if isinstance(value, bool) or not isinstance(value, int | float):
-            raise ConfigError(f"config key '{key}' must be a number, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be a number, got {_show(value)}")
         if not math.isfinite(value):
-            raise ConfigError(f"config key '{key}' must be finite, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be finite, got {_show(value)}")
         return float(value)
     if annotation is str:
         if not isinstance(value, str):
-            raise ConfigError(f"config key '{key}' must be a string, got {value!r}")
+            raise ConfigError(f"config key '{key}' must be a string, got {_show(value)}")
         return value
     raise TypeError(f"unsupported annotation {annotation!r} for {key}")  # a bug, not user error
 
@@ -346,19 +403,74 @@ def to_mapping(config: Any) -> dict[str, Any]:
     return out
 
 
+class _StrictLoader(yaml.SafeLoader):
+    """PyYAML's safe loader, stricter: duplicate keys and alias floods are errors, and
+    ``1e9`` is a number (YAML 1.1 wants ``1.0e9``)."""
+
+    MAX_ALIASES = 100
+
+    def __init__(self, stream: str) -> None:
+        super().__init__(stream)
+        self.aliases = 0
+
+    def compose_node(self, parent: Any, index: Any) -> Any:
+        if self.check_event(yaml.AliasEvent):
+            self.aliases += 1
+            if self.aliases > self.MAX_ALIASES:
+                raise ConfigError(f"uses more than {self.MAX_ALIASES} YAML aliases (*name)")
+        return super().compose_node(parent, index)
+
+    def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+        seen: set[Any] = set()
+        for key_node, _value_node in node.value:
+            key = self.construct_object(key_node, deep=True)
+            if key in seen:
+                raise ConfigError(
+                    f"has the key {_show(key)} twice (line {key_node.start_mark.line + 1})"
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+_StrictLoader.add_constructor(
+    "tag:yaml.org,2002:map",
+    lambda loader, node: loader.construct_mapping(node, deep=True),  # type: ignore[arg-type]
+)
+_StrictLoader.add_implicit_resolver(
+    "tag:yaml.org,2002:float",
+    re.compile(r"^[-+]?(?:[0-9][0-9_]*)(?:\.[0-9_]*)?[eE][-+]?[0-9]+$"),
+    list("-+0123456789"),
+)
+
+
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping, turning every failure into a ConfigError naming the file."""
     path = Path(path)
     try:
-        text = path.read_text(encoding="utf-8")
+        raw = path.read_bytes()
+    except IsADirectoryError:
+        raise ConfigError(f"config file {path} is a directory") from None
     except OSError as exc:
         raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
+    if len(raw) > MAX_CONFIG_BYTES:
+        raise ConfigError(f"config file {path} is larger than {MAX_CONFIG_BYTES // 1024} KiB")
     try:
-        data = yaml.safe_load(text)
+        text = raw.decode("utf-8")
+    except UnicodeDecodeError:
+        found = "UTF-16" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else "not UTF-8"
+        raise ConfigError(
+            f"config file {path} is {found} text; save it as UTF-8 (the encoding configs use)"
+        ) from None
+    try:
+        data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a safe loader
+    except ConfigError as exc:
+        raise ConfigError(f"config file {path} {exc}") from None
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         where = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         raise ConfigError(f"config file {path} is not valid YAML{where}") from None
+    except RecursionError:
+        raise ConfigError(f"config file {path} is nested too deeply") from None
     if data is None:
         return {}
     if not isinstance(data, Mapping):
@@ -366,6 +478,16 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
             f"config file {path} must hold a mapping of keys, not {type(data).__name__}"
         )
     return dict(data)
+
+
+def _show(value: Any) -> str:
+    """A value for an error message, bounded (a YAML alias flood must not be expanded)."""
+    return _SHORT.repr(value)
+
+
+_SHORT = reprlib.Repr()
+_SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring = 2, 4, 4, 60
+MAX_CONFIG_BYTES = 1 << 20
 
 
 def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:
@@ -384,9 +506,42 @@ def load_config(
 ) -> T:
     """Load, merge CLI overrides into, and validate a config of type ``cls``."""
     data = load_yaml(path) if path is not None else {}
-    config = from_mapping(cls, merge(data, overrides or {}))
+    data = merge(data, overrides or {})
+    if cls is ExperimentConfig:
+        data = with_version_defaults(data)
+    config = from_mapping(cls, data)
     config.validate()  # type: ignore[attr-defined]
     return config
+
+
+#: The version of the config format. Version 2 added ``physics.rolling_model``,
+#: ``physics.step_memory_reserve``, ``physics.initial_heading`` and ``fidelity``;
+#: a version-1 config means the values they had before they existed.
+CONFIG_VERSION = 2
+LEGACY_VALUES: dict[int, dict[str, Any]] = {
+    1: {
+        "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
+                    "initial_heading": 0.0, "solver": "step", "substeps": 10},
+        "fidelity": {"trials": 1, "screen_substeps": 0},
+    },
+}  # fmt: skip
+
+
+def with_version_defaults(data: Mapping[str, Any]) -> dict[str, Any]:
+    """An experiment config of an older ``config_version`` with the values of its
+    time for the keys it does not give (so it means what it meant then)."""
+    version = data.get("config_version", CONFIG_VERSION)
+    if version == CONFIG_VERSION or version not in LEGACY_VALUES:
+        return dict(data)  # a version from the future is refused by validate()
+    return merge(LEGACY_VALUES[version], data)
+
+
+def load_experiment_config(path: str | Path) -> ExperimentConfig:
+    """An experiment directory's own config.yaml: one without ``config_version`` was
+    written before versions existed (version 1), whatever today's defaults are."""
+    data = load_yaml(path)
+    data.setdefault("config_version", 1)
+    return load_config(ExperimentConfig, None, data)
 
 
 def dump_yaml(config: Any) -> str:

@@ -5,8 +5,7 @@ from __future__ import annotations
 import json
 
 from click.testing import CliRunner
-
-from cli.main import main
+from snakegp.main import main
 
 REFERENCE = "0.5,0.25,0.31416,0.7,1.5708"
 

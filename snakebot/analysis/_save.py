@@ -29,8 +29,13 @@ _RC: dict[str, Any] = {"svg.hashsalt": "snakegp", "svg.fonttype": "path"}
 
 
 def new_figure(width: float, height: float) -> Figure:
-    """A figure of the given size (inches) on an Agg canvas, outside pyplot's global state."""
-    fig = Figure(figsize=(width, height), layout="constrained")
+    """A figure of the given size (inches) on an Agg canvas, outside pyplot's global state.
+
+    Its resolution is :data:`DPI`, the one it is saved at, so the window extents of
+    its artists (after ``fig.canvas.draw()``) are pixel positions in the PNG file
+    (from the bottom left), and the PNG is ``width * DPI`` by ``height * DPI`` pixels.
+    """
+    fig = Figure(figsize=(width, height), dpi=DPI, layout="constrained")
     FigureCanvasAgg(fig)
     return fig
 

@@ -5,10 +5,8 @@ central segment goes round the centre of mass like a point on a wheel, and (b)
 the body touches the ground along parallel diagonal lines. For one recorded
 trial, :func:`analyze_recording` draws both figures and measures both: the loop
 (:mod:`snakebot.analysis.central_loop`) and the tracks
-(:mod:`snakebot.analysis.tracks`). :func:`analyze_experiment` does it for every
-best-of-run of an experiment directory (through :mod:`snakebot.best_of_run`: unlike
-the rest of this package, it reads experiment directories) and writes
-``gait-analysis.json``.
+(:mod:`snakebot.analysis.tracks`). :func:`snakebot.report.gait.analyze_experiment`
+does it for every best-of-run of an experiment directory.
 """
 
 from __future__ import annotations
@@ -23,15 +21,8 @@ import numpy as np
 from snakebot.analysis.central_loop import central_loop
 from snakebot.analysis.figures import central_segment_figure, contact_traces_figure
 from snakebot.analysis.tracks import contact_track_angle, contact_tracks
-from snakebot.best_of_run import finished_runs, load_bests_of_runs
 from snakebot.config import PhysicsConfig
-from snakebot.errors import StoreError
-from snakebot.experiment import ExperimentDir
 from snakebot.physics import Recording, gait_class
-from snakebot.store import dump_json, write_atomic
-
-#: The experiment's analysis, beside its summary.json.
-ANALYSIS_NAME = "gait-analysis.json"
 
 
 def analyze_recording(
@@ -115,48 +106,6 @@ def analyze_trial(
         damaged=damaged,
         title=title,
     )
-
-
-def analyze_experiment(exp: ExperimentDir) -> dict[str, Any]:
-    """Fig. 3 of every finished best-of-run of an evolve or adapt experiment directory.
-
-    Reads the recorded trials (re-simulating one only if its recording is missing), writes
-    ``DIR/figures/gait/<run>-loop`` and ``<run>-contacts`` (PNG, SVG) and
-    ``DIR/gait-analysis.json``, and returns what that file holds.
-    """
-    config = exp.config()
-    physics = config.physics
-    if not finished_runs(exp):
-        raise StoreError(f"{exp.path} has no finished run: nothing to analyse")
-    out_dir = exp.path / "figures" / "gait"
-    runs = []
-    for best in load_bests_of_runs(exp, physics):
-        metrics = analyze_recording(
-            best.trajectory,
-            best.ground_contacts,
-            physics=physics,
-            fitness=best.fitness,
-            displacement_m=best.displacement_m,
-            direction_deg=best.direction_deg,
-            out_dir=out_dir,
-            name=best.key,
-            damaged=best.damaged,
-            title=f"{best.key} (fitness {best.fitness:.1f}, {best.gait})",
-        )
-        metrics["figures"] = [exp.relative(Path(p)) for p in metrics["figures"]]
-        del metrics["name"]  # the run key says it
-        runs.append({"run": best.key, "re_recorded": best.re_recorded, **metrics})
-    unfinished = [r["run_key"] for r in exp.store.runs() if r["status"] != "finished"]
-    with_tracks = sum(r["gait"] == "sidewinding" and r["tracks"] > 0 for r in runs)
-    analysis = {
-        "kind": exp.kind,
-        "experiment": config.name,
-        "runs": runs,
-        "unfinished_runs": unfinished,
-        "summary": f"sidewinding with contact tracks in {with_tracks} of {len(runs)} runs",
-    }
-    write_atomic(exp.path / ANALYSIS_NAME, dump_json(analysis))
-    return analysis
 
 
 def _json_value(value: Any) -> Any:

@@ -180,3 +180,39 @@ def mann_whitney(a: ArrayLike, b: ArrayLike) -> float:
         return 1.0
     p = float(_scipy_stats.mannwhitneyu(x, y, alternative="two-sided").pvalue)
     return 1.0 if math.isnan(p) else min(p, 1.0)
+
+
+def vargha_delaney_a12(a: ArrayLike, b: ArrayLike) -> float:
+    """Vargha and Delaney's A12: the probability that a value drawn from ``a`` exceeds one
+    drawn from ``b``, ties counting half (0.5: no effect; 0.56, 0.64, 0.71: small,
+    medium, large effects). Both samples must be non-empty and finite."""
+    x = np.asarray(a, dtype=np.float64).ravel()
+    y = np.asarray(b, dtype=np.float64).ravel()
+    if x.size == 0 or y.size == 0:
+        raise ValueError("vargha_delaney_a12 needs two non-empty samples")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("vargha_delaney_a12 needs finite values")
+    greater = (x[:, None] > y[None, :]).sum()
+    ties = (x[:, None] == y[None, :]).sum()
+    return float((greater + 0.5 * ties) / (x.size * y.size))
+
+
+def first_reaching(curve: ArrayLike, threshold: float) -> int | None:
+    """The first index of ``curve`` at or above ``threshold``; None if it never gets there
+    (a censored observation: it may get there after the curve ends)."""
+    hits = np.flatnonzero(np.asarray(curve, dtype=np.float64).ravel() >= threshold)
+    return int(hits[0]) if hits.size else None
+
+
+def censored_median(times: Sequence[int | None]) -> float | None:
+    """The median of event times where None means "not by the end" (censored at one
+    common horizon, so the Kaplan-Meier median is the plain median with censored runs
+    counted as later than every event); None when at least half are censored."""
+    if not times:
+        return None
+    ordered = sorted(times, key=lambda t: (t is None, t if t is not None else 0))
+    n = len(ordered)
+    middle = ordered[(n - 1) // 2 : n // 2 + 1]
+    if any(t is None for t in middle):
+        return None
+    return float(np.mean([t for t in middle if t is not None]))

@@ -9,9 +9,10 @@ the ground (lateral undulation without lift, an arc skidding sideways) leaves
 smears instead, and a body that lies still leaves nothing laid one after the
 other; neither has tracks.
 
-Lengths below are in *segment spacings*: the median distance between the centres
-of neighbouring segments over the trial (2 radii plus the joint gap, about 0.1 m
-for the paper's body), so the method does not depend on the body's size.
+Lengths below are in *segment spacings* unless said otherwise: the median
+distance between the centres of neighbouring segments over the trial (2 radii
+plus the joint gap, about 0.1 m for the paper's body), so the method does not
+depend on the body's size.
 
 How a track is found (:func:`contact_tracks`):
 
@@ -52,11 +53,17 @@ it. It is NaN when the centre of mass moved less than :data:`MIN_TRAVEL_M`
 meanwhile. :func:`contact_track_angle` is the footprint-weighted mean of the
 track angles.
 
+Why these conditions: linking by time alone (any neighbour that touches down
+later) chains imprints of different tracks into zig-zags and counts skids as
+tracks, which gives angles that mean nothing. Stationarity, the distance limit
+and the one-follower rule keep a chain on one line on the ground; the length and
+straightness tests drop the short arcs a rocking or hopping body leaves.
+
 For the reference sidewinding serpenoid on the default physics
 (:data:`snakebot.physics.REFERENCE_SERPENOID`, 180 steps) this gives 9 parallel
-tracks, 7 of them laid by all 15 segments, each at 55-57 degrees to its travel
-(mean 55.7); the flat lateral wave, a body lying still and time-constant
-programs give none.
+tracks, 7 of them laid by all 15 segments (tail first), one gait period (20 steps)
+apart, each at 55-57 degrees to its travel (mean 55.4); the flat lateral wave, a
+body lying still and time-constant programs give none.
 """
 
 from __future__ import annotations

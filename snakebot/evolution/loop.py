@@ -28,7 +28,7 @@ from typing import Any
 import numpy as np
 
 from snakebot.config import EvolutionConfig, TreeLimits
-from snakebot.evolution.evaluation import Evaluator, Measured
+from snakebot.evolution.fitness import Evaluator, Measured
 from snakebot.evolution.selection import tournament
 from snakebot.gp import Genotype, crossover, mutate, ramped_population
 from snakebot.grammar.cfg import Grammar

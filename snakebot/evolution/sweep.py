@@ -13,8 +13,10 @@ import queue
 import threading
 from collections.abc import Callable, Sequence
 
-from snakebot.evolution.loop import OnGeneration, RunSpec
-from snakebot.store import GenerationRecord
+from snakebot.evolution.fitness import Evaluator
+from snakebot.evolution.loop import OnGeneration, Operators, RunOutcome, RunSpec, run_evolution
+from snakebot.store.database import Store
+from snakebot.store.records import GenerationRecord
 
 
 class SweepStopped(Exception):
@@ -97,3 +99,30 @@ class Sweep:
                 self._errors.append(exc)
                 self._stop.set()
                 return
+
+
+def run_sweep(
+    specs: Sequence[RunSpec],
+    store: Store,
+    evaluator_for: Callable[[RunSpec], Evaluator],
+    operators_for: Callable[[RunSpec], Operators],
+    parallel: int,
+    on_generation: OnGeneration | None = None,
+    on_finished: Callable[[RunSpec, RunOutcome], None] | None = None,
+) -> None:
+    """Run (or resume) every run of ``specs`` that the store has not finished,
+    ``parallel`` at a time. Each run gets its own evaluator (its own cache, which
+    a resumed run rebuilds exactly from the store); ``on_finished`` is called with
+    each run's outcome, in its thread, before the next run of that thread starts."""
+    finished = {r.key for r in store.finished_runs()}
+    todo = [s for s in specs if s.key not in finished]
+
+    def run_one(spec: RunSpec) -> None:
+        outcome = run_evolution(
+            spec, store, evaluator_for(spec), operators_for(spec), sweep.watch(on_generation)
+        )
+        if on_finished:
+            on_finished(spec, outcome)
+
+    sweep = Sweep(run_one, parallel)
+    sweep.run(todo)

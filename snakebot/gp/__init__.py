@@ -13,7 +13,13 @@ from snakebot.gp.formats import (
     tree_to_xml,
 )
 from snakebot.gp.generate import FULL, GROW, derive, ramped_population, random_genotype, random_tree
-from snakebot.gp.genotype import Genotype, genotype_from_sexprs, load_genotype, save_genotype
+from snakebot.gp.genotype import (
+    Genotype,
+    genotype_file_text,
+    genotype_from_sexprs,
+    load_genotype,
+    save_genotype,
+)
 from snakebot.gp.operators import crossover, mutate
 from snakebot.gp.phenotype import angle_tables, grid_tables, raw_values, tree_values
 from snakebot.gp.tree import Node, Step, check_derivable, format_k, to_sexpr
@@ -32,6 +38,7 @@ __all__ = [
     "raw_values",
     "tree_values",
     "format_k",
+    "genotype_file_text",
     "genotype_from_sexprs",
     "load_genotype",
     "mutate",

@@ -212,16 +212,21 @@ def load_genotype(path: str | Path, rules: RuleSet | None = None) -> Genotype:
     return Genotype.from_sexp_text(text, rules, label=str(path))
 
 
+def genotype_file_text(genotype: Genotype, suffix: str) -> str:
+    """The text of a genotype file: pretty XML (``.xml``) or the two-line ``.sexp`` form."""
+    if suffix.lower() == ".xml":
+        return genotype.to_xml(pretty=True) + "\n"
+    if suffix.lower() == ".sexp":
+        return genotype.to_sexp_text()
+    raise GenotypeError(f"a genotype file must end in .xml or .sexp, not {suffix!r}")
+
+
 def save_genotype(genotype: Genotype, path: str | Path) -> None:
     """Write ``path`` as XML (``.xml``) or the two-line S-expression form (``.sexp``)."""
     path = Path(path)
-    suffix = path.suffix.lower()
-    if suffix == ".xml":
-        text = genotype.to_xml(pretty=True) + "\n"
-    elif suffix == ".sexp":
-        text = genotype.to_sexp_text()
-    else:
+    if path.suffix.lower() not in (".xml", ".sexp"):
         raise GenotypeError(f"{path}: a genotype file must end in .xml or .sexp")
+    text = genotype_file_text(genotype, path.suffix)
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         path.write_text(text, encoding="utf-8")

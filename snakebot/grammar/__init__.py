@@ -2,12 +2,13 @@
 
 ``snakebot.bnf`` (package data) holds the rules; :func:`default_rules` reads it.
 :class:`ContextFreeGrammar` is G; :class:`~snakebot.grammar.learned.LearnedGrammar`
-is G*. Both satisfy the :class:`Grammar` protocol that GP uses.
+is G* (its files: :mod:`~snakebot.grammar.files`; two of them side by side:
+:mod:`~snakebot.grammar.compare`). Both satisfy the :class:`Grammar` protocol that
+GP uses. Nothing here knows GP trees or experiment directories: G* learns from
+programs' derivations (anything with ``sexprs()`` and ``derivation(expression)``).
 """
 
 from __future__ import annotations
-
-from typing import TYPE_CHECKING, Any
 
 from snakebot.grammar.cfg import (
     EXPRESSIONS,
@@ -24,9 +25,8 @@ from snakebot.grammar.cfg import (
     parse_bnf,
     rule_sort_key,
 )
-
-if TYPE_CHECKING:
-    from snakebot.grammar.learned import LearnedGrammar
+from snakebot.grammar.files import load_learned_grammar, save_grammar
+from snakebot.grammar.learned import LearnedGrammar, SourceProgram
 
 __all__ = [
     "EXPRESSIONS",
@@ -40,26 +40,18 @@ __all__ = [
     "RuleSet",
     "context_free_grammar",
     "default_rules",
+    "SourceProgram",
     "load_grammar",
+    "load_learned_grammar",
     "load_rules",
     "parse_bnf",
     "rule_sort_key",
+    "save_grammar",
 ]
-
-
-def __getattr__(name: str) -> Any:
-    # G* needs snakebot.gp, which needs this package: import it on first use.
-    if name == "LearnedGrammar":
-        from snakebot.grammar.learned import LearnedGrammar
-
-        return LearnedGrammar
-    raise AttributeError(f"module 'snakebot.grammar' has no attribute {name!r}")
 
 
 def load_grammar(path: str | None) -> Grammar:
     """G for ``None``, else the learned grammar G* saved at ``path`` (grammar.json)."""
     if path is None:
         return context_free_grammar()
-    from snakebot.grammar.learned import LearnedGrammar
-
-    return LearnedGrammar.load(path)
+    return load_learned_grammar(path)

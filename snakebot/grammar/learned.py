@@ -18,19 +18,14 @@ that LHS added up), then to uniform; every fallback is counted in
 
 from __future__ import annotations
 
-import csv
-import io
-import json
 import math
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
-from pathlib import Path
-from typing import Any
+from dataclasses import dataclass, field
+from typing import Any, Protocol
 
 import numpy as np
 
-from snakebot.errors import ConfigError, SnakegpError, StoreError
-from snakebot.gp.genotype import Genotype, genotype_from_sexprs, load_genotype
+from snakebot.errors import ConfigError
 from snakebot.grammar.cfg import EXPRESSIONS, Alternative, RuleSet, default_rules, rule_sort_key
 
 FORMAT = "snakegp-learned-grammar"
@@ -38,19 +33,44 @@ VERSION = 1
 START = "^"  #: pads the context at the start of a derivation
 REWARDS = ("count", "fitness")
 MAX_CONTEXT_DEPTH = 8
+#: Bounds that keep every sum of the table finite (reward values add up in fsum).
+MAX_SMOOTHING = 1e6
+MAX_REWARD_VALUE = 1e15
 FALLBACKS = ("unseen_context", "zero_mass", "uniform")
 
 Key = tuple[str, tuple[str, ...], str]  # (expression, context, lhs)
 
 
+class Program(Protocol):
+    """What G* needs of a program: its text and its leftmost derivations (a Genotype)."""
+
+    def sexprs(self) -> tuple[str, str]: ...
+
+    def derivation(self, expression: str) -> list[str]: ...
+
+
 @dataclass(frozen=True)
 class SourceProgram:
-    """A best-of-run program the grammar is learned from."""
+    """A best-of-run program the grammar is learned from.
 
-    genotype: Genotype
+    ``derivations`` (rule ids of each expression's leftmost derivation) are what
+    learning reads; a grammar read back from grammar.json keeps only the text.
+    """
+
+    horizontal: str  # S-expressions
+    vertical: str
     fitness: float
     run: int | None = None
     file: str | None = None
+    derivations: dict[str, tuple[str, ...]] = field(default_factory=dict, compare=False)
+
+    @classmethod
+    def of(
+        cls, program: Program, fitness: float, run: int | None = None, file: str | None = None
+    ) -> SourceProgram:
+        horizontal, vertical = program.sexprs()
+        derivations = {e: tuple(program.derivation(e)) for e in EXPRESSIONS}
+        return cls(horizontal, vertical, float(fitness), run, file, derivations)
 
 
 @dataclass(frozen=True)
@@ -96,9 +116,11 @@ def check_options(context_depth: Any, reward: Any, smoothing: Any) -> None:
         isinstance(smoothing, bool)
         or not isinstance(smoothing, int | float)
         or not math.isfinite(smoothing)
-        or smoothing < 0
+        or not 0 <= smoothing <= MAX_SMOOTHING
     ):
-        raise ConfigError(f"smoothing must be a number >= 0, got {smoothing!r}")
+        raise ConfigError(
+            f"smoothing must be a number in [0, {MAX_SMOOTHING:g}], got {smoothing!r}"
+        )
 
 
 class LearnedGrammar:
@@ -143,8 +165,10 @@ class LearnedGrammar:
                         f"rule {rule_id!r} is not an alternative of {lhs} in the {expression} "
                         "grammar"
                     )
-                if not (math.isfinite(value) and value >= 0):
-                    raise ConfigError(f"reward values must be finite and >= 0, got {value!r}")
+                if not (math.isfinite(value) and 0 <= value <= MAX_REWARD_VALUE):
+                    raise ConfigError(
+                        f"reward values must be in [0, {MAX_REWARD_VALUE:g}], got {value!r}"
+                    )
             row = {a.rule_id: float(values.get(a.rule_id, 0.0)) for a in alts}
             self._arv[(expression, tuple(context), lhs)] = row
             total = totals.setdefault((expression, lhs), {a.rule_id: 0.0 for a in alts})
@@ -163,7 +187,7 @@ class LearnedGrammar:
     @classmethod
     def learn(
         cls,
-        programs: Iterable[SourceProgram | tuple[Genotype, float]],
+        programs: Iterable[SourceProgram | tuple[Program, float]],
         *,
         context_depth: int = 1,
         reward: str = "count",
@@ -171,12 +195,11 @@ class LearnedGrammar:
         rules: RuleSet | None = None,
         source: str | None = None,
     ) -> LearnedGrammar:
-        """Learn the table from best-of-run programs, ``(genotype, fitness)`` pairs."""
+        """Learn the table from best-of-run programs, or ``(genotype, fitness)`` pairs."""
         check_options(context_depth, reward, smoothing)
         rules = rules if rules is not None else default_rules()
         sources = [
-            p if isinstance(p, SourceProgram) else SourceProgram(p[0], float(p[1]))
-            for p in programs
+            p if isinstance(p, SourceProgram) else SourceProgram.of(p[0], p[1]) for p in programs
         ]
         if not sources:
             raise ConfigError("no programs to learn the grammar from")
@@ -191,7 +214,9 @@ class LearnedGrammar:
             value = 1.0 if reward == "count" else float(fitness)
             for expression in EXPRESSIONS:
                 choice = set(rules.choice_lhs(expression))
-                derivation = program.genotype.derivation(expression)
+                derivation = list(program.derivations.get(expression, ()))
+                if not derivation:
+                    raise ConfigError(f"program {index} has no derivation to learn from")
                 for i, rule_id in enumerate(derivation):
                     lhs = rules.rule(rule_id).lhs
                     if lhs not in choice:
@@ -209,33 +234,11 @@ class LearnedGrammar:
             programs=sources,
         )
 
-    @classmethod
-    def learn_from_experiment(
-        cls,
-        directory: str | Path,
-        *,
-        context_depth: int = 1,
-        reward: str = "count",
-        smoothing: float = 0.0,
-        rules: RuleSet | None = None,
-    ) -> LearnedGrammar:
-        """Learn from the best-of-run programs listed in ``DIR/summary.json``."""
-        check_options(context_depth, reward, smoothing)
-        programs = read_experiment_programs(directory, rules)
-        return cls.learn(
-            programs,
-            context_depth=context_depth,
-            reward=reward,
-            smoothing=smoothing,
-            rules=rules,
-            source=str(directory),
-        )
-
     # -- the table -----------------------------------------------------------------
 
     def keys(self) -> list[Key]:
         """The learned contexts, in table order (expression, context, LHS)."""
-        return sorted(self._arv, key=_table_order(self.rules))
+        return sorted(self._arv, key=table_order(self.rules))
 
     def arv(self, expression: str, context: tuple[str, ...], lhs: str) -> dict[str, float] | None:
         """Aggregated reward values of a learned context (``None`` if not learned)."""
@@ -357,138 +360,6 @@ class LearnedGrammar:
         self.fallbacks = dict.fromkeys(FALLBACKS, 0)
         self.choices = 0
 
-    # -- files ---------------------------------------------------------------------
-
-    def to_dict(self) -> dict[str, Any]:
-        return {
-            "format": FORMAT,
-            "version": VERSION,
-            "context_depth": self.context_depth,
-            "reward": self.reward,
-            "smoothing": self.smoothing,
-            "start_marker": START,
-            "source": self.source,
-            "programs": [
-                {
-                    "run": p.run,
-                    "file": p.file,
-                    "fitness": p.fitness,
-                    "horizontal": p.genotype.horizontal_sexpr(),
-                    "vertical": p.genotype.vertical_sexpr(),
-                }
-                for p in self.programs
-            ],
-            "entries": [
-                {
-                    "expression": e.expression,
-                    "context": list(e.context),
-                    "lhs": e.lhs,
-                    "rule": e.rule_id,
-                    "rhs": " ".join(e.rhs),
-                    "arv": _number(e.arv),
-                    "pd": round(e.pd, 6),
-                }
-                for e in self.entries()
-            ],
-        }
-
-    def to_json(self) -> str:
-        return json.dumps(self.to_dict(), indent=1, sort_keys=True) + "\n"
-
-    def to_csv(self) -> str:
-        buffer = io.StringIO()
-        writer = csv.writer(buffer, lineterminator="\n")
-        writer.writerow(["expression", "context", "lhs", "rule", "rhs", "arv", "pd"])
-        for e in self.entries():
-            writer.writerow(
-                [e.expression, " ".join(e.context), e.lhs, e.rule_id, " ".join(e.rhs),
-                 _number(e.arv), f"{e.pd:.6f}"]
-            )  # fmt: skip
-        return buffer.getvalue()
-
-    def save(self, json_path: str | Path, csv_path: str | Path | None = None) -> None:
-        """Write grammar.json (loadable) and, unless ``csv_path`` is None, the CSV table."""
-        outputs = [(Path(json_path), self.to_json())]
-        if csv_path is not None:
-            outputs.append((Path(csv_path), self.to_csv()))
-        for path, text in outputs:
-            try:
-                path.parent.mkdir(parents=True, exist_ok=True)
-                path.write_text(text, encoding="utf-8")
-            except OSError as exc:
-                raise ConfigError(f"{path}: cannot write ({exc.strerror})") from None
-
-    @classmethod
-    def from_dict(
-        cls, data: Any, rules: RuleSet | None = None, label: str = "grammar"
-    ) -> LearnedGrammar:
-        if not isinstance(data, dict) or data.get("format") != FORMAT:
-            raise ConfigError(f'{label}: not a learned grammar (no "format": "{FORMAT}")')
-        if data.get("version") != VERSION:
-            raise ConfigError(
-                f"{label}: learned grammar version {data.get('version')!r} is not supported "
-                f"(expected {VERSION})"
-            )
-        try:
-            depth, reward, smoothing = data["context_depth"], data["reward"], data["smoothing"]
-            entries = data["entries"]
-            raw_programs = data.get("programs", [])
-        except KeyError as exc:
-            raise ConfigError(f"{label}: missing key {exc.args[0]!r}") from None
-        try:
-            check_options(depth, reward, smoothing)
-        except ConfigError as exc:
-            raise ConfigError(f"{label}: {exc}") from None
-        rules = rules if rules is not None else default_rules()
-        arv: dict[Key, dict[str, float]] = {}
-        try:
-            for e in entries:
-                key = (e["expression"], tuple(e["context"]), e["lhs"])
-                value = e["arv"]
-                if isinstance(value, bool) or not isinstance(value, int | float):
-                    raise ConfigError(f"arv must be a number, got {value!r}")
-                arv.setdefault(key, {})[e["rule"]] = float(value)
-            programs = [
-                SourceProgram(
-                    genotype_from_sexprs(p["horizontal"], p["vertical"], rules),
-                    float(p["fitness"]),
-                    p.get("run"),
-                    p.get("file"),
-                )
-                for p in raw_programs
-            ]
-            return cls(
-                arv,
-                context_depth=depth,
-                reward=reward,
-                smoothing=smoothing,
-                rules=rules,
-                source=data.get("source"),
-                programs=programs,
-            )
-        except (KeyError, TypeError) as exc:
-            raise ConfigError(f"{label}: malformed entry ({exc})") from None
-        except SnakegpError as exc:
-            raise ConfigError(f"{label}: {exc}") from None
-
-    @classmethod
-    def load(cls, path: str | Path, rules: RuleSet | None = None) -> LearnedGrammar:
-        """Read a grammar.json written by :meth:`save`."""
-        path = Path(path)
-        try:
-            text = path.read_text(encoding="utf-8")
-        except FileNotFoundError:
-            raise ConfigError(f"{path}: no such learned grammar file") from None
-        except (OSError, UnicodeDecodeError) as exc:
-            raise ConfigError(f"{path}: cannot read ({exc})") from None
-        try:
-            data = json.loads(text)
-        except json.JSONDecodeError as exc:
-            raise ConfigError(
-                f"{path}: not JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
-            ) from None
-        return cls.from_dict(data, rules, label=str(path))
-
     def __repr__(self) -> str:
         return (
             f"LearnedGrammar(context_depth={self.context_depth}, reward={self.reward!r}, "
@@ -532,56 +403,6 @@ def _number(value: float) -> int | float:
     return int(value) if float(value).is_integer() and abs(value) < 2**53 else value
 
 
-def read_experiment_programs(
-    directory: str | Path, rules: RuleSet | None = None
-) -> list[SourceProgram]:
-    """The best-of-run programs of an evolve experiment directory (its summary.json)."""
-    directory = Path(directory)
-    if not directory.exists():
-        raise StoreError(f"{directory}: no such experiment directory")
-    if not directory.is_dir():
-        raise StoreError(f"{directory}: not a directory")
-    summary_path = directory / "summary.json"
-    if not summary_path.is_file():
-        raise StoreError(f"{directory}: no summary.json (is it an evolve experiment directory?)")
-    try:
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError) as exc:
-        raise StoreError(f"{summary_path}: cannot read it as JSON ({exc})") from None
-    runs = summary.get("runs") if isinstance(summary, dict) else None
-    if not isinstance(runs, list) or not runs:
-        raise StoreError(f'{summary_path}: no "runs" list of best-of-run programs')
-    programs: list[SourceProgram] = []
-    for index, run in enumerate(runs):
-        if not isinstance(run, dict):
-            raise StoreError(f"{summary_path}: runs[{index}] is not an object")
-        fitness = run.get("best_fitness")
-        if isinstance(fitness, bool) or not isinstance(fitness, int | float):
-            raise StoreError(f"{summary_path}: runs[{index}] has no numeric best_fitness")
-        relative = run.get("best_xml") or run.get("best_sexp")
-        if not isinstance(relative, str):
-            raise StoreError(f"{summary_path}: runs[{index}] names no best_xml or best_sexp file")
-        genotype = load_genotype(directory / relative, rules)
-        run_id = run.get("run", index)
-        programs.append(
-            SourceProgram(
-                genotype, float(fitness), run_id if isinstance(run_id, int) else index, relative
-            )
-        )
-    return programs
-
-
-def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, Path]:
-    """Where learn-grammar writes: DIR/grammar.{json,csv}, or FILE.json and FILE.csv."""
-    if out is None:
-        base = Path(directory) / "grammar"
-    else:
-        base = Path(out)
-        if base.suffix.lower() in (".json", ".csv"):
-            base = base.with_suffix("")
-    return base.with_name(base.name + ".json"), base.with_name(base.name + ".csv")
-
-
 def total_variation(p: Mapping[str, float], q: Mapping[str, float]) -> float:
     """Total variation distance 1/2 sum |p - q| over the union of the keys."""
     keys = set(p) | set(q)
@@ -593,40 +414,6 @@ def distance_from_uniform(distribution: Mapping[str, float]) -> float:
     return total_variation(distribution, dict.fromkeys(distribution, 1.0 / n)) if n else 0.0
 
 
-@dataclass(frozen=True)
-class Comparison:
-    """One context of two grammars: both distributions and their distance."""
-
-    key: Key
-    first: dict[str, float]
-    second: dict[str, float]
-    first_level: str  # "context", "context_free" or "uniform" (where the PD comes from)
-    second_level: str
-    distance: float  # total variation distance between the two
-
-
-def compare(first: LearnedGrammar, second: LearnedGrammar) -> list[Comparison]:
-    """Every context learned by either grammar, by decreasing distance between them.
-
-    A context one grammar did not learn is compared through that grammar's
-    fallback (its context-free learned distribution, else uniform).
-    """
-    if first.context_depth != second.context_depth:
-        raise ConfigError(
-            f"cannot compare grammars of context depth {first.context_depth} and "
-            f"{second.context_depth}"
-        )
-    keys = sorted(set(first.keys()) | set(second.keys()), key=_table_order(first.rules))
-    rows = []
-    for key in keys:
-        expression, context, lhs = key
-        p, level_p = first.effective_distribution(expression, context, lhs)
-        q, level_q = second.effective_distribution(expression, context, lhs)
-        rows.append(Comparison(key, p, q, level_p, level_q, total_variation(p, q)))
-    rows.sort(key=lambda c: -c.distance)
-    return rows
-
-
-def _table_order(rules: RuleSet) -> Any:
+def table_order(rules: RuleSet) -> Any:
     order = {lhs: i for i, lhs in enumerate(rules.nonterminals)}
     return lambda k: (EXPRESSIONS.index(k[0]), _context_sort(k[1]), order[k[2]])

@@ -42,8 +42,7 @@ def smoke_reference_recording(smoke_physics) -> Recording:
 def smoke_experiment(tmp_path_factory, smoke_config_path):
     """A finished smoke evolve experiment (2 runs, in process): read it, do not change it."""
     from click.testing import CliRunner
-
-    from cli.main import main
+    from snakegp.main import main
 
     out = tmp_path_factory.mktemp("gait-evolve") / "smoke"
     result = CliRunner().invoke(

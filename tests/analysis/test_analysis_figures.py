@@ -62,6 +62,21 @@ def test_convergence_figure(tmp_path):
         convergence_figure({"empty": []}, tmp_path / "x")
 
 
+def test_convergence_figure_of_many_runs_has_one_legend_entry_for_them(tmp_path, monkeypatch):
+    import snakebot.analysis.figures as figures
+
+    saved = []
+    real = figures.save_figure
+    monkeypatch.setattr(
+        figures, "save_figure", lambda fig, stem: saved.append(fig) or real(fig, stem)
+    )
+    curves = {f"run {i}": np.linspace(i, 50 + i, 5 + i % 4) for i in range(15)}
+    check_written(convergence_figure(curves, tmp_path / "many"), tmp_path / "many")
+    (legend,) = saved[0].legends
+    labels = [t.get_text() for t in legend.get_texts()]
+    assert labels == ["median of 15 runs", "interquartile range", "target (100)", "each run"]
+
+
 def test_gait_top_view_of_the_reference_gait(tmp_path, reference_recording, physics):
     stem = tmp_path / "fig2b"
     paths = gait_top_view(
@@ -91,6 +106,8 @@ def test_gait_top_view_of_tiny_synthetic_data(tmp_path):
         gait_top_view(traj, 0.0, stem)
     with pytest.raises(ValueError):
         gait_top_view(traj[:, :, 0], 0.05, stem)
+    with pytest.raises(ValueError, match="dt"):
+        gait_top_view(traj, 0.05, stem, dt=0.0)
 
 
 def test_contact_traces_figure(tmp_path, reference_recording, zero_recording, physics):

@@ -12,8 +12,8 @@ import pytest
 from click.testing import CliRunner
 from matplotlib.colors import to_rgb
 from PIL import Image
+from snakegp.main import main
 
-from cli.main import main
 from snakebot.analysis import animation
 
 HORIZONTAL = "(* 0.5 (* 0.5 (sin (+ (+ (* (* 3.1416 0.1) time) (* 0.7 segment_id)) 1.5708))))"

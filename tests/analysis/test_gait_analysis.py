@@ -10,10 +10,11 @@ import numpy as np
 import pytest
 
 from snakebot.analysis.central_loop import MIN_LOOP_RADIUS_M, central_loop
-from snakebot.analysis.gait import ANALYSIS_NAME, analyze_experiment, analyze_trial
+from snakebot.analysis.gait import analyze_trial
 from snakebot.errors import StoreError
-from snakebot.experiment import ExperimentDir
 from snakebot.physics import REFERENCE_SERPENOID
+from snakebot.report.gait import ANALYSIS_NAME, analyze_experiment
+from snakebot.store.directory import ExperimentDir
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -97,13 +98,13 @@ def experiment_copy(smoke_experiment, tmp_path):
 def test_analyze_experiment_covers_every_run(experiment_copy):
     exp = ExperimentDir.open(experiment_copy)
     analysis = analyze_experiment(exp)
-    runs = [r for r in exp.store.runs() if r["status"] == "finished"]
-    assert [r["run"] for r in analysis["runs"]] == [r["run_key"] for r in runs]
+    runs = exp.store.finished_runs()
+    assert [r["run"] for r in analysis["runs"]] == [r.key for r in runs]
     assert analysis["kind"] == "evolve" and analysis["unfinished_runs"] == []
     for row, run in zip(analysis["runs"], runs, strict=True):
-        assert row["fitness"] == run["best_fitness"] and row["re_recorded"] is False
-        assert row["gait"] == run["result"]["gait"]
-        key = run["run_key"]
+        assert row["fitness"] == run.best_fitness and row["re_recorded"] is False
+        assert row["gait"] == run.result["gait"]
+        key = run.key
         for suffix in ("loop.png", "loop.svg", "contacts.png", "contacts.svg"):
             assert f"figures/gait/{key}-{suffix}" in row["figures"]
             assert (experiment_copy / "figures" / "gait" / f"{key}-{suffix}").is_file()
@@ -121,7 +122,8 @@ def test_a_missing_recording_is_simulated_again(experiment_copy):
     # the same trial: a trial depends on nothing but genotype, damage and physics
     assert after["run-00"]["fitness"] == pytest.approx(before["run-00"]["fitness"], rel=1e-12)
     for key in ("tracks", "loop_turns", "loop_radius_m", "track_angle_deg", "displacement_m"):
-        assert after["run-00"][key] == pytest.approx(before["run-00"][key], rel=1e-9)
+        was, now = before["run-00"][key], after["run-00"][key]
+        assert now == was if was is None else now == pytest.approx(was, rel=1e-9)
     assert not (experiment_copy / "best" / "run-00.npz").exists()  # the experiment is read only
 
 
@@ -137,7 +139,7 @@ def test_damage_comes_from_the_recording(experiment_copy):
 
 
 def test_an_experiment_without_finished_runs_is_an_error(tmp_path, smoke_config_path):
-    exp, _ = ExperimentDir.create(
+    exp = ExperimentDir.create(
         tmp_path / "empty", "evolve", smoke_config_path.read_text(), resume=False, force=False
     )
     with pytest.raises(StoreError, match="no finished run"):

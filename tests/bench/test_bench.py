@@ -6,8 +6,8 @@ import json
 from pathlib import Path
 
 from click.testing import CliRunner
+from snakegp.main import main
 
-from cli.main import main
 from snakebot.bench import benchmark_population
 from snakebot.config import TreeLimits
 

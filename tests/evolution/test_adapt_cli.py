@@ -7,10 +7,10 @@ import sqlite3
 
 import numpy as np
 import pytest
-from conftest import SMOKE, invoke
+from evolution_helpers import SMOKE, invoke
 
-from snakebot.adaptation import evenly_damaged
 from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
+from snakebot.experiments.adapt import evenly_damaged
 from snakebot.gp import Genotype, angle_tables, load_genotype
 from snakebot.physics import record
 
@@ -64,12 +64,20 @@ def test_outputs(smoke_adapt):
     (level,) = summary["levels"]
     assert level["damage"] == 2 and level["segments"] == [3, 10]
     assert set(level["arms"]) == {"G", "G*"}
-    assert 0 <= level["p_value"] <= 1
-    assert summary["fh"] > 0
+    assert 0 <= level["p_final"] <= 1 and 0 <= level["a12_final"] <= 1
+    assert summary["fh"] > 0 and summary["purpose"] == "test"
     for arm in level["arms"].values():
-        assert arm["runs"] == 2
-        low, high = arm["final_fd_fh_ci95"]
-        assert low <= arm["final_fd_fh_mean"] <= high
+        assert arm["runs"] == 2 and len(arm["final"]) == 2
+        low, high = arm["final_ci95"]
+        assert low <= arm["final_mean"] <= high and low >= 0
+        assert len(arm["curve_mean"]) == level["generations"] + 1
+        assert all(
+            lo <= m <= hi
+            for lo, m, hi in zip(
+                arm["curve_low"], arm["curve_mean"], arm["curve_high"], strict=True
+            )
+        )
+    assert level["sentence"].startswith("2 segments damaged: G* recovered to")
     markdown = (out / "recovery.md").read_text()
     assert "94%" in markdown or "0.94" in markdown
 
@@ -146,7 +154,7 @@ def test_report_on_adapt_directory(smoke_adapt):
 
 def test_bad_input(smoke_evolve, tmp_path):
     cases = [
-        (["--damaged", "15"], "cannot damage 15"),
+        (["--damaged", "15"], "adaptation.damage_levels"),
         (["--damaged", "2,x"], "integer"),
         (["--damaged", "1,2", "--segments", "3,7"], "--segments"),
         (["--segments", "3,14"], "out of range"),
@@ -176,5 +184,5 @@ def test_bad_input(smoke_evolve, tmp_path):
         tmp_path / "y",
         "--quiet",
     )
-    assert result.exit_code == 2 and "learn-grammar" in result.output
+    assert result.exit_code == 2 and "no such healthy experiment" in result.output
     assert not (tmp_path / "y").exists()

@@ -9,12 +9,12 @@ import time
 
 import distributed
 import pytest
-from conftest import SMOKE, invoke, store_rows
+from evolution_helpers import SMOKE, invoke, store_rows
 
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.errors import ExecutionError
-from snakebot.evolution.evolve import run_evolve
 from snakebot.execution import DaskExecutor
+from snakebot.experiments.evolve import run_evolve
 
 
 def test_dask_local_cluster_gives_the_local_results(smoke_evolve, tmp_path):

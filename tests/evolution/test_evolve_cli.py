@@ -10,7 +10,7 @@ import sys
 import time
 
 import yaml
-from conftest import SMOKE, invoke, store_rows
+from evolution_helpers import SMOKE, invoke, store_rows
 
 from snakebot.gp import load_genotype
 
@@ -183,7 +183,7 @@ def test_sigkill_mid_generation_then_resume_is_identical(tmp_path):
     cmd = [
         sys.executable,
         "-m",
-        "cli.main",
+        "snakegp.main",
         "evolve",
         "--config",
         str(path),

@@ -15,13 +15,10 @@ from snakebot.gp import (
     mutate,
     random_genotype,
 )
-from snakebot.grammar import Grammar, default_rules
-from snakebot.grammar.learned import (
-    LearnedGrammar,
-    compare,
-    context_key,
-    distance_from_uniform,
-)
+from snakebot.grammar import Grammar, default_rules, load_learned_grammar, save_grammar
+from snakebot.grammar.compare import compare
+from snakebot.grammar.files import to_csv, to_json
+from snakebot.grammar.learned import LearnedGrammar, context_key, distance_from_uniform
 
 # In context "9.1" (just after the constant 3.1416) the STM alternatives 2.1-2.5
 # are applied 19, 0, 4, 24 and 9 times: Fig. 7's example.
@@ -228,11 +225,11 @@ def test_generation_uses_gstar():
 def test_save_load_reproducible(tmp_path):
     a = LearnedGrammar.learn(FIG7, reward="fitness", smoothing=0.5, source="exp")
     b = LearnedGrammar.learn(FIG7, reward="fitness", smoothing=0.5, source="exp")
-    assert a.to_json() == b.to_json() and a.to_csv() == b.to_csv()
-    a.save(tmp_path / "g.json", tmp_path / "g.csv")
-    loaded = LearnedGrammar.load(tmp_path / "g.json")
-    assert loaded.to_json() == (tmp_path / "g.json").read_text()
-    assert loaded.to_csv() == (tmp_path / "g.csv").read_text()
+    assert to_json(a) == to_json(b) and to_csv(a) == to_csv(b)
+    save_grammar(a, tmp_path / "g.json", tmp_path / "g.csv")
+    loaded = load_learned_grammar(tmp_path / "g.json")
+    assert to_json(loaded) == (tmp_path / "g.json").read_text()
+    assert to_csv(loaded) == (tmp_path / "g.csv").read_text()
     data = json.loads((tmp_path / "g.json").read_text())
     assert data["context_depth"] == 1 and data["reward"] == "fitness"
     assert data["smoothing"] == 0.5 and data["source"] == "exp" and data["version"] == 1
@@ -254,19 +251,19 @@ def test_save_load_reproducible(tmp_path):
 
 def test_load_errors(tmp_path):
     with pytest.raises(ConfigError, match="no such learned grammar file"):
-        LearnedGrammar.load(tmp_path / "none.json")
+        load_learned_grammar(tmp_path / "none.json")
     bad = tmp_path / "bad.json"
     bad.write_text("{")
     with pytest.raises(ConfigError, match="not JSON"):
-        LearnedGrammar.load(bad)
+        load_learned_grammar(bad)
     bad.write_text('{"format": "other"}')
     with pytest.raises(ConfigError, match="not a learned grammar"):
-        LearnedGrammar.load(bad)
-    data = json.loads(LearnedGrammar.learn(FIG7).to_json())
+        load_learned_grammar(bad)
+    data = json.loads(to_json(LearnedGrammar.learn(FIG7)))
     data["entries"][0]["rule"] = "4.1"
     bad.write_text(json.dumps(data))
     with pytest.raises(ConfigError, match="not an alternative of STM"):
-        LearnedGrammar.load(bad)
+        load_learned_grammar(bad)
 
 
 def test_most_biased_and_compare():

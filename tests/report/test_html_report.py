@@ -9,7 +9,7 @@ from pathlib import Path
 
 from headless import invoke, render
 
-from snakebot.html_report import _SCRIPT, embedded_figures, figures_by_run
+from snakebot.report.html import _SCRIPT, embedded_figures, figures_by_run
 
 
 def figure_stems(directory: Path) -> set[Path]:
@@ -67,9 +67,10 @@ def test_adapt_page_has_the_recovery_tables(adapt_report):
     assert rendered.body_attribute("data-rendered") == "ok"
     assert rendered.body_attribute("data-images") == str(len(figure_stems(out)))
     assert rendered.console == []
-    assert "Paper G final" in rendered.dom  # recovery.md, with the paper's values
-    assert "<td>0.94</td>" in rendered.dom and "<td>0.96</td>" in rendered.dom
-    assert "Per damage level" in rendered.dom and "Mann-Whitney p" in rendered.dom
+    assert "<th>paper G final</th>" in rendered.dom  # the recovery table, with the paper's
+    assert ">0.94</td>" in rendered.dom and ">0.96</td>" in rendered.dom
+    assert "<th>p final</th>" in rendered.dom and "<th>A12 final</th>" in rendered.dom
+    assert "Not results" in rendered.dom  # the smoke config is purpose: test
     for arm in ("G", "Gstar"):
         assert f'id="d2-{arm}-run-00"' in rendered.dom
 
@@ -125,20 +126,20 @@ def test_user_errors_are_one_line(tmp_path):
 def test_adapt_animations_only_for_the_best_run_of_each_arm(adapt_report, tmp_path):
     import shutil
 
-    from snakebot.best_of_run import finished_runs, showcase_runs
-    from snakebot.experiment import ExperimentDir
-    from snakebot.report import ANIMATIONS_DIR, ensure_media
+    from snakebot.experiments.best_of_run import showcase_runs
+    from snakebot.report.media import ANIMATIONS_DIR, ensure_media
+    from snakebot.store.directory import ExperimentDir
 
     copy = tmp_path / "adapt"
     shutil.copytree(adapt_report["dir"], copy)
     exp = ExperimentDir.open(copy)
-    runs = finished_runs(exp)
+    runs = exp.store.finished_runs()
     chosen = showcase_runs(exp)
-    groups = {(len(r["spec"]["damaged"]), r["spec"]["grammar"]) for r in runs}
+    groups = {(len(r.damaged), r.grammar) for r in runs}
     assert len(runs) > len(chosen) == len(groups)
     for run in chosen:
-        group = [r for r in runs if r["spec"]["grammar"] == run["spec"]["grammar"]]
-        assert run["best_fitness"] == max(r["best_fitness"] for r in group)
+        group = [r for r in runs if r.grammar == run.grammar]
+        assert run.best_fitness == max(r.best_fitness for r in group)
     assert ensure_media(exp) == []
     gifs = sorted(p.stem for p in (copy / ANIMATIONS_DIR).glob("*.gif"))
-    assert gifs == sorted(r["run_key"] for r in chosen)
+    assert gifs == sorted(r.key for r in chosen)

@@ -1,0 +1,89 @@
+"""`snakegp adapt`: adaptation of the damaged Snakebot with G against G* (paper §3.3)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from snakebot.errors import DamageError
+from snakebot.experiments.adapt import chosen_damage, evenly_damaged, run_adapt
+from snakebot.report import build_report
+from snakebot.report.adapt import recovery_table, sweep_stats
+from snakebot.store.directory import default_out
+from snakegp.options import (
+    check_resume_flags,
+    experiment_options,
+    overrides,
+    parse_int_list,
+    resolve_config,
+    run_with_progress,
+)
+from snakegp.render import print_adapt_summary
+
+
+@click.command()
+@click.option(
+    "--from",
+    "healthy",
+    required=True,
+    type=click.Path(path_type=Path),
+    help="The healthy evolve experiment directory.",
+)
+@click.option(
+    "--damaged",
+    metavar="N,N,...",
+    help="Damage levels: numbers of damaged segments (adaptation.damage_levels).",
+)
+@click.option(
+    "--segments", metavar="S,S,...", help="Choose the damaged segments by hand (one damage level)."
+)
+@click.option(
+    "--grammar",
+    "grammar_path",
+    type=click.Path(dir_okay=False, path_type=Path),
+    help="Learned grammar G* (default: grammar.json in the --from directory).",
+)
+@experiment_options
+@click.option("--runs", type=int, help="Runs per damage level and grammar (adaptation.runs).")
+@click.option("--population", type=int, help="Population size (evolution.population).")
+@click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
+def adapt(
+    healthy, damaged, segments, grammar_path, config_path, out, seed, workers, resume, force,
+    quiet, parallel_runs, dask, runs, population, generations,
+) -> None:  # fmt: skip
+    """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*."""
+    check_resume_flags(resume, force, out)
+    levels = parse_int_list(damaged, "--damaged", distinct=True)
+    extra = overrides(
+        seed=seed, workers=workers, parallel_runs=parallel_runs,
+        **{"evolution.population": population, "adaptation.runs": runs,
+           "adaptation.max_generations": generations,
+           "adaptation.damage_levels": list(levels) or None},
+    )  # fmt: skip
+    config = resolve_config(config_path, out, resume, extra)
+    if segments is not None:
+        chosen = parse_int_list(segments, "--segments", distinct=True)
+        if len(config.adaptation.damage_levels) != 1 or (levels and levels[0] != len(chosen)):
+            raise DamageError(
+                "--segments chooses the segments of one damage level: give "
+                f"--damaged {len(chosen)} or leave --damaged out"
+            )
+        damage = {len(chosen): chosen_damage(chosen, config.physics)}
+    else:
+        damage = {n: evenly_damaged(n, config.physics) for n in config.adaptation.damage_levels}
+    for level, chosen_segments in damage.items():
+        click.echo(f"damage {level}: segments {', '.join(map(str, chosen_segments))}")
+    out = out or default_out("adapt")
+    total_runs = len(damage) * 2 * config.adaptation.runs
+    exp = run_with_progress(
+        config.workers, dask, total_runs, config.adaptation.max_generations, quiet,
+        lambda executor, on_generation: run_adapt(
+            config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
+            on_generation=on_generation,
+        ),
+    )  # fmt: skip
+    with exp:
+        summary = build_report(exp)
+        fh, stats = sweep_stats(exp)
+        print_adapt_summary(recovery_table(stats, fh), summary, out)

@@ -1,0 +1,147 @@
+"""`snakegp analyze`: the paper's Fig. 3 (central-segment loop, contact tracks) of gaits."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+from typing import Any
+
+import click
+from rich import box
+from rich.console import Console
+from rich.table import Table
+
+from snakegp.options import (
+    genotype_from,
+    genotype_given,
+    genotype_options,
+    parse_int_list,
+    trial_options,
+)
+
+#: The columns of the printed table: (heading, key in the metrics, format).
+_COLUMNS = [
+    ("fitness", "fitness", "{:.2f}"),
+    ("gait", "gait", "{}"),
+    ("dir °", "direction_deg", "{:.1f}"),
+    ("loop r", "loop_radius_m", "{:.3f}"),
+    ("turns", "loop_turns", "{:.1f}"),
+    ("tracks", "tracks", "{}"),
+    ("angle °", "track_angle_deg", "{:.1f}"),
+]
+
+
+@click.command()
+@genotype_options
+@click.option(
+    "--from",
+    "from_dir",
+    type=click.Path(file_okay=False, path_type=Path),
+    metavar="DIR",
+    help="An experiment directory: analyse every best-of-run (figures and JSON go into DIR).",
+)
+@trial_options
+@click.option(
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
+    metavar="DIR",
+    help="Where the figures and gait-analysis.json of a genotype go  [default: ./analysis]",
+)
+@click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
+def analyze(program, horizontal, vertical, from_dir, damaged, config_path, out, as_json) -> None:
+    """Measure gaits as the paper's Figure 3 does: the central segment's loop around the
+    centre of mass, the ground-contact tracks and their angle to the direction of travel.
+
+    Give a genotype (figures and gait-analysis.json go into --out) or an experiment
+    directory with --from (every best-of-run; the results go into DIR)."""
+    if genotype_given(program, horizontal, vertical) == (from_dir is not None):
+        raise click.UsageError("give one of --program, --horizontal/--vertical, --from DIR")
+    if from_dir is not None:
+        if damaged is not None or config_path is not None or out is not None:
+            raise click.UsageError(
+                "--from analyses with the experiment's own config and damage, into DIR: "
+                "drop --damaged, --config and --out"
+            )
+        from snakebot.report.gait import analyze_experiment
+        from snakebot.store.directory import ExperimentDir
+
+        analysis = analyze_experiment(ExperimentDir.open(from_dir))
+        where = from_dir
+        rows = {run["run"]: run for run in analysis["runs"]}
+    else:
+        analysis = _analyze_genotype(program, horizontal, vertical, damaged, config_path, out)
+        where = out or Path("analysis")
+        rows = {analysis["name"]: analysis}
+    if as_json:
+        click.echo(json.dumps(analysis, indent=2))
+        return
+    _print_table(rows, "run" if from_dir is not None else "name")
+    if from_dir is not None:
+        click.echo(analysis["summary"])
+    click.echo(f"results: {where}  (gait-analysis.json, figures: {_figure_dir(where, from_dir)})")
+
+
+def _analyze_genotype(program, horizontal, vertical, damaged, config_path, out) -> dict[str, Any]:
+    from snakebot.analysis.gait import analyze_trial
+    from snakebot.config import ExperimentConfig, load_config
+    from snakebot.errors import StoreError
+    from snakebot.gp import angle_tables
+    from snakebot.physics import check_damaged, physics_settings, record
+    from snakebot.report.gait import ANALYSIS_NAME
+    from snakebot.store.files import dump_json, write_atomic
+
+    physics = load_config(ExperimentConfig, config_path).physics
+    genotype = genotype_from(program, horizontal, vertical)
+    segments = check_damaged(parse_int_list(damaged, "--damaged"), physics)
+    pitch, yaw = angle_tables(genotype, physics)
+    out_dir = out or Path("analysis")
+    try:
+        out_dir.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise StoreError(f"cannot create {out_dir}: {exc.strerror}") from None
+    rec = record(pitch, yaw, physics, segments)
+    name = Path(program).stem if program is not None else "gait"
+    metrics = analyze_trial(rec, physics=physics, out_dir=out_dir, name=name, damaged=segments)
+    analysis = {
+        **metrics,
+        "valid": rec.result.valid,
+        "source": {
+            "horizontal": genotype.horizontal_sexpr(),
+            "vertical": genotype.vertical_sexpr(),
+        },
+        "physics": physics_settings(physics),
+    }
+    write_atomic(out_dir / ANALYSIS_NAME, dump_json(analysis))
+    return analysis
+
+
+def _print_table(rows: dict[str, dict[str, Any]], first: str) -> None:
+    table = Table(
+        title="Gait analysis (paper Fig. 3)",
+        box=box.SIMPLE_HEAD,
+        padding=(0, 1),
+        collapse_padding=True,
+        pad_edge=False,
+    )
+    table.add_column(first, no_wrap=True)
+    for heading, _key, _fmt in _COLUMNS:
+        if heading == "gait":
+            table.add_column(heading, no_wrap=True, min_width=len("sidewinding"))
+        else:
+            table.add_column(heading, justify="right")
+    for label, metrics in rows.items():
+        cells = [label]
+        for _heading, key, fmt in _COLUMNS:
+            value = metrics.get(key)
+            cells.append("-" if value is None else fmt.format(value))
+        table.add_row(*cells)
+    console = Console()
+    console.print(table)
+    console.print(
+        "dir: direction of travel from the body axis; loop r: radius (m) of the central "
+        "segment's loop around the centre of mass; angle: contact tracks to the travel"
+    )
+
+
+def _figure_dir(where: Path, from_dir: Path | None) -> Path:
+    return where / "figures" / "gait" if from_dir is not None else where

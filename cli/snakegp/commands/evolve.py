@@ -1,0 +1,51 @@
+"""`snakegp evolve`: the healthy-Snakebot experiment (paper §2.3)."""
+
+from __future__ import annotations
+
+import click
+
+from snakebot.experiments.evolve import run_evolve
+from snakebot.report import build_report
+from snakebot.report.evolve import runs_table
+from snakebot.store.directory import default_out
+from snakegp.options import (
+    check_resume_flags,
+    experiment_options,
+    overrides,
+    resolve_config,
+    run_with_progress,
+)
+from snakegp.render import print_evolve_summary
+
+
+@click.command()
+@experiment_options
+@click.option("--runs", type=int, help="Independent runs (config key runs).")
+@click.option(
+    "--first-run",
+    type=int,
+    help="Number of the first run (first_run): --first-run 3 --runs 1 repeats run 3 of a sweep "
+    "alone.",
+)
+@click.option("--population", type=int, help="Population size (evolution.population).")
+@click.option("--generations", type=int, help="Maximum generations (evolution.max_generations).")
+def evolve(
+    config_path, out, seed, workers, resume, force, quiet, parallel_runs, dask, runs, first_run,
+    population, generations,
+) -> None:  # fmt: skip
+    """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
+    check_resume_flags(resume, force, out)
+    extra = overrides(
+        runs=runs, first_run=first_run, seed=seed, workers=workers, parallel_runs=parallel_runs,
+        **{"evolution.population": population, "evolution.max_generations": generations},
+    )  # fmt: skip
+    config = resolve_config(config_path, out, resume, extra)
+    out = out or default_out("evolve")
+    exp = run_with_progress(
+        config.workers, dask, config.runs, config.evolution.max_generations, quiet,
+        lambda executor, on_generation: run_evolve(
+            config, out, executor, resume=resume, force=force, on_generation=on_generation
+        ),
+    )  # fmt: skip
+    with exp:
+        print_evolve_summary(runs_table(exp), build_report(exp), out)

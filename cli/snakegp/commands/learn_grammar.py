@@ -1,0 +1,90 @@
+"""`snakegp learn-grammar`: learn G* from the best-of-run programs of an experiment."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from snakebot.experiments.healthy import learn_from_experiment
+from snakebot.grammar import save_grammar
+from snakebot.grammar.learned import MAX_CONTEXT_DEPTH, MAX_SMOOTHING
+from snakebot.report.grammar import describe, grammar_table
+from snakegp.options import parse_float, parse_int
+from snakegp.render import console, print_table
+
+
+def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, Path]:
+    """Where learn-grammar writes: DIR/grammar.{json,csv}, or FILE.json and FILE.csv."""
+    base = Path(directory) / "grammar" if out is None else Path(out)
+    if base.suffix.lower() in (".json", ".csv"):
+        base = base.with_suffix("")
+    return base.with_name(base.name + ".json"), base.with_name(base.name + ".csv")
+
+
+@click.command("learn-grammar")
+@click.option(
+    "--from",
+    "directory",
+    required=True,
+    metavar="DIR",
+    help="Evolve experiment directory (its summary.json lists the best-of-run programs).",
+)
+@click.option(
+    "--context-depth",
+    "context_depth",
+    default="1",
+    show_default=True,
+    metavar="K",
+    help="Number of previous rule ids forming the context (0: context-free).",
+)
+@click.option(
+    "--reward",
+    type=click.Choice(["count", "fitness"]),
+    default="count",
+    show_default=True,
+    help="Reward per rule application: 1 or the fitness.",
+)
+@click.option(
+    "--smoothing",
+    default="0",
+    show_default=True,
+    metavar="A",
+    help="Pseudo-count added to every alternative.",
+)
+@click.option(
+    "--out",
+    type=click.Path(dir_okay=False),
+    metavar="FILE",
+    help="Write FILE.json and FILE.csv instead of DIR/grammar.json and DIR/grammar.csv.",
+)
+@click.option("--table", "show_table", is_flag=True, help="Print the whole table.")
+@click.option("--quiet", "-q", is_flag=True, help="Print only where the files went.")
+def learn_grammar(
+    directory: str,
+    context_depth: str,
+    reward: str,
+    smoothing: str,
+    out: str | None,
+    show_table: bool,
+    quiet: bool,
+) -> None:
+    """Learn the probability distribution table of G* (paper Section 3.2, Fig. 7).
+
+    Prints the ten contexts furthest from uniform (all of them with --table;
+    `snakegp show-grammar` prints any part later)."""
+    depth = parse_int(context_depth, "--context-depth", 0, MAX_CONTEXT_DEPTH)
+    pseudo = parse_float(smoothing, "--smoothing", MAX_SMOOTHING)
+    grammar = learn_from_experiment(directory, context_depth=depth, reward=reward, smoothing=pseudo)
+    json_path, csv_path = output_paths(directory, out)
+    save_grammar(grammar, json_path, csv_path)
+    if quiet:
+        console().print(describe(grammar))
+    elif show_table:
+        print_table(grammar_table(grammar), group_columns=3)
+    else:
+        ranked = grammar.most_biased(10)
+        table = grammar_table(grammar, [k for k, _ in ranked], dict(ranked))
+        table.title += f"; the {len(ranked)} contexts furthest from uniform (all: --table)"
+        print_table(table, group_columns=3)
+    console().print(f"wrote {json_path} and {csv_path}")

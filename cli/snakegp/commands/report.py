@@ -1,0 +1,56 @@
+"""`snakegp report DIR`: rebuild every figure and table of an experiment from its store."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from snakebot.report import build_report
+from snakebot.report.adapt import recovery_table, sweep_stats
+from snakebot.report.evolve import runs_table
+from snakebot.store.directory import ExperimentDir
+from snakegp.render import print_adapt_summary, print_evolve_summary
+
+
+@click.command()
+@click.argument("directory", type=click.Path(path_type=Path))
+@click.option(
+    "--html",
+    is_flag=True,
+    help="Also write DIR/report.html: one self-contained page (figures, tables, programs, "
+    "animations) that opens from disk.",
+)
+@click.option(
+    "--animations/--no-animations",
+    default=True,
+    show_default=True,
+    help="With --html: first render the missing DIR/animations/RUN.gif and gait analysis.",
+)
+def report(directory: Path, html: bool, animations: bool) -> None:
+    """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
+    exp = ExperimentDir.open(directory)
+    summary = build_report(exp)
+    if exp.kind == "evolve":
+        print_evolve_summary(runs_table(exp), summary, directory)
+    else:
+        fh, levels = sweep_stats(exp)
+        print_adapt_summary(recovery_table(levels, fh), summary, directory)
+    try:
+        from snakebot.report.programs import best_programs, write_programs
+    except ImportError as exc:  # sympy comes with the [viz] extra
+        click.echo(f"programs.md not written: {exc} (pip install 'snakegp[viz]')", err=True)
+        return
+    programs = best_programs(exp)
+    click.echo(f"programs: {write_programs(exp, programs)}")
+    if not html:
+        return
+    if animations:
+        from snakebot.report.media import ensure_media
+
+        for note in ensure_media(exp, echo=click.echo):
+            click.echo(note, err=True)
+    from snakebot.report.html import write_html_report
+
+    path = write_html_report(exp, summary, programs)
+    click.echo(f"html report: {path} ({path.stat().st_size / 1e6:.1f} MB)")

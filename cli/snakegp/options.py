@@ -1,0 +1,248 @@
+"""What the commands share: option groups, option parsers, config resolution, executors.
+
+Every parser turns bad input into a one-line :class:`~snakebot.errors.SnakegpError`
+(exit code 2, no traceback) naming the option.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Callable, Sequence
+from pathlib import Path
+from typing import Any, TypeVar
+
+import click
+
+from snakebot.config import ExperimentConfig, load_config, load_experiment_config
+from snakebot.errors import ConfigError, DamageError
+from snakebot.evolution.loop import OnGeneration
+from snakebot.execution import Executor, make_executor
+from snakebot.gp import Genotype
+from snakebot.store.database import DB_NAME
+
+F = TypeVar("F", bound=Callable[..., Any])
+
+
+# -- parsers ----------------------------------------------------------------------------
+
+
+def parse_int(text: str, option: str, low: int, high: int) -> int:
+    """An integer option in [low, high], or a one-line ConfigError."""
+    try:
+        value = int(text)
+    except ValueError:
+        raise ConfigError(f"{option} must be an integer in {low}..{high}, got {text!r}") from None
+    if not low <= value <= high:
+        raise ConfigError(f"{option} must be an integer in {low}..{high}, got {value}")
+    return value
+
+
+def parse_float(text: str, option: str, high: float = math.inf) -> float:
+    """A finite number in [0, high], or a one-line ConfigError."""
+    try:
+        value = float(text)
+    except ValueError:
+        raise ConfigError(f"{option} must be a number >= 0, got {text!r}") from None
+    if not (math.isfinite(value) and 0 <= value <= high):
+        bound = f" and <= {high:g}" if math.isfinite(high) else ""
+        raise ConfigError(f"{option} must be a finite number >= 0{bound}, got {text}")
+    return value
+
+
+def parse_int_list(text: str | None, what: str, distinct: bool = False) -> tuple[int, ...]:
+    """'3,7,11' -> (3, 7, 11); a clear DamageError for anything else (with ``distinct``,
+    also for a repeated number)."""
+    if text is None or text.strip() == "":
+        return ()
+    out = []
+    for part in text.split(","):
+        part = part.strip()
+        try:
+            out.append(int(part))
+        except ValueError:
+            raise DamageError(
+                f"{what}: '{part}' is not an integer (expected e.g. 3,7,11)"
+            ) from None
+    if distinct and len(set(out)) != len(out):
+        twice = next(v for v in out if out.count(v) > 1)
+        raise DamageError(f"{what}: {twice} appears twice (each segment is damaged once)")
+    return tuple(out)
+
+
+def parse_floats(text: str, count: int, what: str) -> tuple[float, ...]:
+    """``count`` comma-separated finite numbers."""
+    parts = [p.strip() for p in text.split(",")]
+    if len(parts) != count:
+        raise ConfigError(f"{what}: expected {count} comma-separated numbers, got {len(parts)}")
+    try:
+        values = tuple(float(p) for p in parts)
+    except ValueError:
+        raise ConfigError(f"{what}: '{text}' has a value that is not a number") from None
+    for part, value in zip(parts, values, strict=True):
+        if not math.isfinite(value) or abs(value) > 1e6:
+            raise ConfigError(f"{what}: {part} is not a finite number of at most 1e6 in size")
+    return values
+
+
+# -- a gait to run: a genotype file or two expressions, a damage, a config ---------------
+
+_GENOTYPE_OPTIONS = [
+    click.option(
+        "--program",
+        type=click.Path(dir_okay=False),
+        metavar="FILE",
+        help="A genotype file (.xml or .sexp).",
+    ),
+    click.option("--horizontal", metavar="SEXPR", help="Horizontal actuator (pitch) expression."),
+    click.option("--vertical", metavar="SEXPR", help="Vertical actuator (yaw) expression."),
+]
+
+_TRIAL_OPTIONS = [
+    click.option("--damaged", metavar="S,S,...", help="Damaged segments (their joints go limp)."),
+    click.option(
+        "--config",
+        "config_path",
+        type=click.Path(dir_okay=False),
+        metavar="YAML",
+        help="Take the physics settings from this experiment config.",
+    ),
+]
+
+
+def _apply(options: Sequence[Callable[[Any], Any]], command: F) -> F:
+    for option in reversed(options):  # the first listed comes first in --help
+        command = option(command)
+    return command
+
+
+def genotype_options(command: F) -> F:
+    """--program FILE, --horizontal SEXPR, --vertical SEXPR (see :func:`genotype_from`)."""
+    return _apply(_GENOTYPE_OPTIONS, command)
+
+
+def trial_options(command: F) -> F:
+    """--damaged S,S,... and --config YAML."""
+    return _apply(_TRIAL_OPTIONS, command)
+
+
+def genotype_given(program: str | None, horizontal: str | None, vertical: str | None) -> bool:
+    return program is not None or horizontal is not None or vertical is not None
+
+
+def genotype_from(program: str | None, horizontal: str | None, vertical: str | None) -> Genotype:
+    """The genotype of --program, or of --horizontal and --vertical (both needed)."""
+    from snakebot.gp import genotype_from_sexprs, load_genotype
+
+    if program is not None:
+        if horizontal is not None or vertical is not None:
+            raise click.UsageError("give --program or --horizontal/--vertical, not both")
+        return load_genotype(program)
+    if horizontal is None or vertical is None:
+        raise click.UsageError("--horizontal and --vertical go together")
+    return genotype_from_sexprs(horizontal, vertical)
+
+
+# -- experiments: evolve and adapt ------------------------------------------------------
+
+
+def experiment_options(command: F) -> F:
+    """The options every experiment command takes (its config, directory, resume/force,
+    seed, workers, progress and execution)."""
+    return _apply(
+        [
+            click.option(
+                "--config", "config_path", type=click.Path(dir_okay=False), metavar="YAML",
+                help="Experiment config (default: the built-in paper settings).",
+            ),
+            click.option(
+                "--out", type=click.Path(file_okay=False, path_type=Path),
+                help="Experiment directory (default: runs/<command>-<timestamp>).",
+            ),
+            click.option("--seed", type=int, help="Experiment seed (seed)."),
+            click.option(
+                "--workers", type=int, help="Worker processes, 0 = one per core (workers)."
+            ),
+            click.option("--resume", is_flag=True, help="Continue the experiment in --out."),
+            click.option("--force", is_flag=True, help="Replace the experiment in --out."),
+            click.option("--quiet", is_flag=True, help="No progress display."),
+            *_EXECUTION_OPTIONS,
+        ],
+        command,
+    )  # fmt: skip
+
+
+_EXECUTION_OPTIONS = [
+    click.option(
+        "--parallel-runs",
+        type=int,
+        help="Runs evolved side by side, 0 = one more than the workers (parallel_runs).",
+    ),
+    click.option(
+        "--dask",
+        metavar="ADDRESS|local",
+        help="Evaluate on a Dask cluster: a scheduler address (tcp://HOST:8786), or 'local' "
+        "for a LocalCluster with one single-threaded worker per core (or --workers).",
+    ),
+]
+
+
+def overrides(**options: Any) -> dict[str, Any]:
+    """Config overrides from options (None: not given). Keys are config keys; a dotted
+    key (``evolution.population``) goes into its section."""
+    out: dict[str, Any] = {}
+    for key, value in options.items():
+        if value is None:
+            continue
+        section, _, name = key.rpartition(".")
+        (out.setdefault(section, {}) if section else out)[name] = value
+    return out
+
+
+def check_resume_flags(resume: bool, force: bool, out: object) -> None:
+    """The usage rules that --resume and --force share in every experiment command."""
+    if resume and force:
+        raise click.UsageError("--resume and --force exclude each other")
+    if resume and out is None:
+        raise click.UsageError("--resume needs --out DIR")
+
+
+def resolve_config(
+    config_path: str | Path | None, out: Path | None, resume: bool, extra: dict[str, Any]
+) -> ExperimentConfig:
+    """The config: from --config, or on --resume from the experiment directory itself.
+
+    An experiment directory's own config.yaml (given to --config, or found on
+    --resume) is read as what it meant when it was written."""
+    if resume and config_path is None and out is not None and (out / "config.yaml").is_file():
+        config_path = out / "config.yaml"
+    if config_path is not None and is_experiment_config(Path(config_path)):
+        from snakebot.config import merge, to_mapping
+
+        base = to_mapping(load_experiment_config(config_path))
+        return load_config(ExperimentConfig, None, merge(base, extra))
+    return load_config(ExperimentConfig, config_path, extra)
+
+
+def is_experiment_config(path: Path) -> bool:
+    """Whether ``path`` is the config.yaml of an experiment directory."""
+    return path.name == "config.yaml" and (path.parent / DB_NAME).is_file()
+
+
+def run_with_progress(
+    workers: int,
+    dask: str | None,
+    total_runs: int,
+    generations_per_run: int,
+    quiet: bool,
+    job: Callable[[Executor, OnGeneration], Any],
+) -> Any:
+    """Run ``job(executor, on_generation)`` on the executor of --workers/--dask, with a
+    live progress display; the executor is closed however the job ends."""
+    from snakegp.render import Progress
+
+    progress = Progress(total_runs, total_runs * (generations_per_run + 1), quiet)
+    try:
+        with make_executor(workers, dask) as executor:
+            return job(executor, progress.on_generation)
+    finally:
+        progress.close()

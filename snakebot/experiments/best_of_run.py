@@ -1,0 +1,146 @@
+"""The best-of-run trials of an experiment: written when a run ends, read by replays.
+
+Every finished run leaves ``best/RUN.xml`` and ``best/RUN.sexp`` (its best
+genotype) and ``best/RUN.npz`` (the recorded trial of that genotype, with the
+run's damage, at heading 0 of the experiment's physics). Replays and the gait
+analysis read the recording; when it is missing (an older directory, a deleted
+file) the genotype is simulated again with the experiment's own physics and
+the run's damage, which gives the same trial (a trial depends on nothing else).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass
+
+import numpy as np
+
+from snakebot.config import ExperimentConfig, PhysicsConfig
+from snakebot.errors import StoreError
+from snakebot.evolution.loop import RunOutcome, RunSpec
+from snakebot.gp import Genotype, angle_tables, genotype_file_text, load_genotype
+from snakebot.physics import Recording, gait_class, record
+from snakebot.store.directory import ExperimentDir
+from snakebot.store.records import RunRecord
+
+
+def record_best(
+    exp: ExperimentDir, run_key: str, genotype: Genotype, physics: PhysicsConfig,
+    damaged: tuple[int, ...],
+) -> Recording:  # fmt: skip
+    """Write a run's best-of-run genotype files and its recorded trial."""
+    rec = record(*angle_tables(genotype, physics), physics, damaged)
+    exp.write_best_files(
+        run_key,
+        {kind: genotype_file_text(genotype, f".{kind}") for kind in ("xml", "sexp")},
+        {"trajectory": rec.trajectory, "ground_contacts": rec.ground_contacts,
+         "joint_angles": rec.joint_angles, "damaged": np.array(damaged, int)},
+    )  # fmt: skip
+    return rec
+
+
+def finish_run(
+    exp: ExperimentDir, spec: RunSpec, outcome: RunOutcome, config: ExperimentConfig
+) -> None:
+    """Best-of-run files and the run's row; the run is 'finished' only after both."""
+    record_best(exp, spec.key, Genotype.from_xml(outcome.best_xml), config.physics, spec.damaged)
+    paths = exp.best_paths(spec.key)
+    exp.store.finish_run(
+        spec.key, outcome.termination, outcome.best_fitness, outcome.best_generation,
+        outcome.best_index, outcome.generations,
+        {"best_xml": exp.relative(paths["xml"]), "best_sexp": exp.relative(paths["sexp"]),
+         "direction_deg": outcome.direction_deg, "displacement_m": outcome.displacement_m,
+         "gait": gait_class(outcome.direction_deg, outcome.displacement_m)},
+    )  # fmt: skip
+
+
+@dataclass(frozen=True)
+class BestOfRun:
+    """One finished run's best trial: the motion and what the store says of it."""
+
+    key: str
+    trajectory: np.ndarray  # (control_steps + 1, segments, 3), metres
+    ground_contacts: np.ndarray  # (control_steps + 1, segments), bool
+    damaged: tuple[int, ...]
+    fitness: float
+    displacement_m: float
+    direction_deg: float
+    re_recorded: bool  # True when the .npz was missing and the trial was simulated again
+
+    @property
+    def gait(self) -> str:
+        return gait_class(self.direction_deg, self.displacement_m)
+
+
+def best_genotype(exp: ExperimentDir, run: RunRecord) -> Genotype:
+    """A finished run's best individual: index ``best_index`` of its last generation
+    in the store (``best_generation`` is when that fitness was first reached; elites
+    carry it to the end), or best/RUN.xml if the store lacks it."""
+    for _gen, ind in exp.store.individuals(run.key, run.generations):
+        if ind.idx == run.best_index and ind.fitness == run.best_fitness:
+            return Genotype.from_xml(ind.genotype_xml, label=f"{run.key} best-of-run")
+    path = exp.best_paths(run.key)["xml"]
+    if not path.is_file():
+        raise StoreError(
+            f"{exp.path}: neither the store nor best/{path.name} holds the best-of-run of {run.key}"
+        )
+    return load_genotype(path)
+
+
+def showcase_runs(exp: ExperimentDir) -> list[RunRecord]:
+    """The runs worth an animation: every run of an evolve experiment; for an
+    adaptation sweep (up to 160 runs) the best run of each damage level and grammar."""
+    runs = exp.store.finished_runs()
+    if exp.kind != "adapt":
+        return runs
+    best: dict[tuple[int, str], RunRecord] = {}
+    for run in runs:
+        group = (len(run.damaged), run.grammar)
+        if group not in best or (run.best_fitness or 0) > (best[group].best_fitness or 0):
+            best[group] = run
+    return [r for r in runs if r in best.values()]
+
+
+def load_best_of_run(exp: ExperimentDir, run_key: str, physics: PhysicsConfig) -> BestOfRun:
+    """The best trial of one finished run; StoreError naming the runs if there is none."""
+    runs = {r.key: r for r in exp.store.runs()}
+    run = runs.get(run_key)
+    if run is None:
+        known = ", ".join(runs) or "none"
+        raise StoreError(f"{exp.path} has no run '{run_key}' (its runs: {known})")
+    if not run.finished:
+        raise StoreError(f"run '{run_key}' of {exp.path} is not finished: it has no best-of-run")
+    return _best_of(exp, run, physics)
+
+
+def load_bests_of_runs(exp: ExperimentDir, physics: PhysicsConfig) -> list[BestOfRun]:
+    """The best trial of every finished run, in run order."""
+    return [_best_of(exp, run, physics) for run in exp.store.finished_runs()]
+
+
+def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> BestOfRun:
+    saved = exp.load_recording(run.key)
+    if saved is not None:
+        return BestOfRun(
+            key=run.key,
+            trajectory=saved["trajectory"],
+            ground_contacts=saved["ground_contacts"].astype(bool),
+            damaged=tuple(int(s) for s in saved["damaged"]),
+            fitness=float(run.best_fitness or 0.0),
+            displacement_m=float(run.result.get("displacement_m", np.nan)),
+            direction_deg=float(run.result.get("direction_deg", np.nan)),
+            re_recorded=False,
+        )
+    xml = exp.best_paths(run.key)["xml"]
+    if not xml.is_file():
+        raise StoreError(f"run '{run.key}' of {exp.path} has neither a recording nor {xml.name}")
+    rec = record(*angle_tables(load_genotype(xml), physics), physics, run.damaged)
+    return BestOfRun(
+        key=run.key,
+        trajectory=rec.trajectory,
+        ground_contacts=rec.ground_contacts,
+        damaged=run.damaged,
+        fitness=rec.result.fitness,
+        displacement_m=rec.result.displacement_m,
+        direction_deg=rec.result.direction_deg,
+        re_recorded=True,
+    )

@@ -1,0 +1,45 @@
+"""The healthy-Snakebot experiment (paper §2.3): independent GP runs from the grammar G."""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from pathlib import Path
+
+from snakebot.config import ExperimentConfig, dump_yaml
+from snakebot.evolution.loop import OnGeneration, Operators, RunOutcome, RunSpec
+from snakebot.execution import Executor
+from snakebot.experiments.runner import run_experiment
+from snakebot.grammar import context_free_grammar
+from snakebot.store.directory import ExperimentDir
+
+#: spawn_key branch of the experiment seed used by healthy runs: run k uses (0, k).
+EVOLVE_BRANCH = 0
+
+
+def run_key(k: int) -> str:
+    return f"run-{k:02d}"
+
+
+def evolve_specs(config: ExperimentConfig) -> list[RunSpec]:
+    return [
+        RunSpec(key=run_key(k), ordinal=k, seed=config.seed, spawn_key=(EVOLVE_BRANCH, k))
+        for k in range(config.first_run, config.first_run + config.runs)
+    ]
+
+
+def run_evolve(
+    config: ExperimentConfig,
+    out: Path,
+    executor: Executor,
+    resume: bool = False,
+    force: bool = False,
+    on_generation: OnGeneration | None = None,
+    on_run: Callable[[RunSpec, RunOutcome], None] | None = None,
+) -> ExperimentDir:
+    """Run (or resume) the experiment into ``out``; its report is
+    :func:`snakebot.report.build_report` of the returned directory."""
+    exp = ExperimentDir.create(out, "evolve", dump_yaml(config), resume, force)
+    ops = Operators(context_free_grammar(), config.evolution, config.gp)
+    run_experiment(exp, config, evolve_specs(config), executor, lambda _spec: ops,
+                   on_generation, on_run)  # fmt: skip
+    return exp

@@ -1,0 +1,108 @@
+"""The best-of-run programs of a healthy (evolve) experiment directory.
+
+The one reader of another experiment's ``summary.json``: ``learn-grammar``
+learns G* from these programs, ``adapt`` seeds its runs with them. Each run
+of the summary names its best-of-run genotype file (``best_xml`` or
+``best_sexp``, relative to the directory) and its fitness.
+"""
+
+from __future__ import annotations
+
+import json
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from snakebot.errors import StoreError
+from snakebot.gp import Genotype, load_genotype
+from snakebot.grammar import LearnedGrammar, SourceProgram
+from snakebot.grammar.cfg import RuleSet
+from snakebot.grammar.learned import check_options
+
+SUMMARY_NAME = "summary.json"
+
+
+@dataclass(frozen=True)
+class ListedProgram:
+    """One run's best-of-run genotype as the summary lists it."""
+
+    run: int  # the run's number
+    key: str | None  # its run key ("run-03"), when the summary gives one
+    fitness: float
+    file: str  # relative to the experiment directory
+    genotype: Genotype
+
+
+def best_programs(
+    directory: str | Path, rules: RuleSet | None = None, kind: str | None = None
+) -> list[ListedProgram]:
+    """The best-of-run programs listed in ``DIR/summary.json``, in its order; with
+    ``kind``, the summary must say it is of that kind of experiment."""
+    directory = Path(directory)
+    summary_path = directory / SUMMARY_NAME
+    runs = _summary_runs(directory, summary_path, kind)
+    programs: list[ListedProgram] = []
+    for index, run in enumerate(runs):
+        if not isinstance(run, dict):
+            raise StoreError(f"{summary_path}: runs[{index}] is not an object")
+        if run.get("status") == "unfinished":
+            continue
+        fitness = run.get("best_fitness")
+        if isinstance(fitness, bool) or not isinstance(fitness, int | float):
+            raise StoreError(
+                f"{summary_path}: runs[{index}] has no best fitness (is that run finished?)"
+            )
+        relative = run.get("best_xml") or run.get("best_sexp")
+        if not isinstance(relative, str):
+            raise StoreError(f"{summary_path}: runs[{index}] names no best_xml or best_sexp file")
+        run_id = run.get("run", index)
+        key = run.get("key")
+        programs.append(ListedProgram(
+            run_id if isinstance(run_id, int) and not isinstance(run_id, bool) else index,
+            key if isinstance(key, str) else None, float(fitness), relative,
+            load_genotype(directory / relative, rules),
+        ))  # fmt: skip
+    if not programs:
+        raise StoreError(f"{directory} has no finished run with a best-of-run genotype")
+    return programs
+
+
+def _summary_runs(directory: Path, summary_path: Path, kind: str | None) -> list[Any]:
+    if not directory.exists():
+        raise StoreError(f"{directory}: no such experiment directory")
+    if not directory.is_dir():
+        raise StoreError(f"{directory}: not a directory")
+    if not summary_path.is_file():
+        raise StoreError(
+            f"{directory}: no {SUMMARY_NAME} (is it a finished evolve experiment directory?)"
+        )
+    try:
+        summary = json.loads(summary_path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        raise StoreError(f"{summary_path}: cannot read it as JSON ({exc})") from None
+    if kind is not None and isinstance(summary, dict) and summary.get("kind") != kind:
+        raise StoreError(f"{directory} is not an {kind} experiment")
+    runs = summary.get("runs") if isinstance(summary, dict) else None
+    if not isinstance(runs, list) or not runs:
+        raise StoreError(f'{summary_path}: no "runs" list of best-of-run programs')
+    return runs
+
+
+def learn_from_experiment(
+    directory: str | Path,
+    *,
+    context_depth: int = 1,
+    reward: str = "count",
+    smoothing: float = 0.0,
+    rules: RuleSet | None = None,
+) -> LearnedGrammar:
+    """G* learned from the best-of-run programs of an evolve experiment directory."""
+    check_options(context_depth, reward, smoothing)
+    programs = [
+        SourceProgram.of(p.genotype, p.fitness, p.run, p.file)
+        for p in best_programs(directory, rules)
+    ]
+    return LearnedGrammar.learn(
+        programs, context_depth=context_depth, reward=reward, smoothing=smoothing,
+        rules=rules, source=str(directory),
+    )  # fmt: skip

@@ -1,0 +1,160 @@
+"""The files of a learned grammar: grammar.json (loadable) and grammar.csv (the table)."""
+
+from __future__ import annotations
+
+import csv
+import io
+import json
+from pathlib import Path
+from typing import Any
+
+from snakebot.errors import ConfigError, SnakegpError
+from snakebot.grammar.cfg import RuleSet, default_rules
+from snakebot.grammar.learned import START, Key, LearnedGrammar, SourceProgram, check_options
+
+FORMAT = "snakegp-learned-grammar"
+VERSION = 1
+
+
+def to_dict(grammar: LearnedGrammar) -> dict[str, Any]:
+    return {
+        "format": FORMAT,
+        "version": VERSION,
+        "context_depth": grammar.context_depth,
+        "reward": grammar.reward,
+        "smoothing": grammar.smoothing,
+        "start_marker": START,
+        "source": grammar.source,
+        "programs": [
+            {
+                "run": p.run,
+                "file": p.file,
+                "fitness": p.fitness,
+                "horizontal": p.horizontal,
+                "vertical": p.vertical,
+            }
+            for p in grammar.programs
+        ],  # fmt: skip
+        "entries": [
+            {
+                "expression": e.expression,
+                "context": list(e.context),
+                "lhs": e.lhs,
+                "rule": e.rule_id,
+                "rhs": " ".join(e.rhs),
+                "arv": _number(e.arv),
+                "pd": round(e.pd, 6),
+            }
+            for e in grammar.entries()
+        ],  # fmt: skip
+    }
+
+
+def to_json(grammar: LearnedGrammar) -> str:
+    return json.dumps(to_dict(grammar), indent=1, sort_keys=True) + "\n"
+
+
+def to_csv(grammar: LearnedGrammar) -> str:
+    buffer = io.StringIO()
+    writer = csv.writer(buffer, lineterminator="\n")
+    writer.writerow(["expression", "context", "lhs", "rule", "rhs", "arv", "pd"])
+    for e in grammar.entries():
+        writer.writerow(
+            [e.expression, " ".join(e.context), e.lhs, e.rule_id, " ".join(e.rhs),
+             _number(e.arv), f"{e.pd:.6f}"]
+        )  # fmt: skip
+    return buffer.getvalue()
+
+
+def save_grammar(
+    grammar: LearnedGrammar, json_path: str | Path, csv_path: str | Path | None = None
+) -> None:
+    """Write grammar.json (loadable) and, unless ``csv_path`` is None, the CSV table;
+    each atomically (written aside, then renamed)."""
+    outputs = [(Path(json_path), to_json(grammar))]
+    if csv_path is not None:
+        outputs.append((Path(csv_path), to_csv(grammar)))
+    for path, text in outputs:
+        tmp = path.with_name(f".{path.name}.tmp")
+        try:
+            path.parent.mkdir(parents=True, exist_ok=True)
+            tmp.write_text(text, encoding="utf-8")
+            tmp.replace(path)
+        except OSError as exc:
+            tmp.unlink(missing_ok=True)
+            raise ConfigError(f"{path}: cannot write ({exc.strerror})") from None
+
+
+def from_dict(data: Any, rules: RuleSet | None = None, label: str = "grammar") -> LearnedGrammar:
+    if not isinstance(data, dict) or data.get("format") != FORMAT:
+        raise ConfigError(f'{label}: not a learned grammar (no "format": "{FORMAT}")')
+    if data.get("version") != VERSION:
+        raise ConfigError(
+            f"{label}: learned grammar version {data.get('version')!r} is not supported "
+            f"(expected {VERSION})"
+        )
+    try:
+        depth, reward, smoothing = data["context_depth"], data["reward"], data["smoothing"]
+        entries = data["entries"]
+        raw_programs = data.get("programs", [])
+    except KeyError as exc:
+        raise ConfigError(f"{label}: missing key {exc.args[0]!r}") from None
+    try:
+        check_options(depth, reward, smoothing)
+    except ConfigError as exc:
+        raise ConfigError(f"{label}: {exc}") from None
+    arv: dict[Key, dict[str, float]] = {}
+    try:
+        for e in entries:
+            key = (e["expression"], tuple(e["context"]), e["lhs"])
+            value = e["arv"]
+            if isinstance(value, bool) or not isinstance(value, int | float):
+                raise ConfigError(f"arv must be a number, got {value!r}")
+            arv.setdefault(key, {})[e["rule"]] = float(value)
+        programs = [
+            SourceProgram(
+                str(p["horizontal"]),
+                str(p["vertical"]),
+                float(p["fitness"]),
+                p.get("run"),
+                p.get("file"),
+            )  # fmt: skip
+            for p in raw_programs
+        ]
+        return LearnedGrammar(
+            arv, context_depth=depth, reward=reward, smoothing=smoothing,
+            rules=rules if rules is not None else default_rules(), source=data.get("source"),
+            programs=programs,
+        )  # fmt: skip
+    except (KeyError, TypeError, ValueError) as exc:
+        if isinstance(exc, SnakegpError):
+            raise ConfigError(f"{label}: {exc}") from None
+        raise ConfigError(f"{label}: malformed entry ({exc})") from None
+
+
+def load_learned_grammar(path: str | Path, rules: RuleSet | None = None) -> LearnedGrammar:
+    """Read a grammar.json written by :func:`save_grammar`."""
+    path = Path(path)
+    try:
+        text = path.read_text(encoding="utf-8")
+    except FileNotFoundError:
+        raise ConfigError(f"{path}: no such learned grammar file") from None
+    except IsADirectoryError:
+        raise ConfigError(f"{path}: is a directory, not a learned grammar file") from None
+    except UnicodeDecodeError:
+        raise ConfigError(f"{path}: not UTF-8 text (a grammar.json is UTF-8 JSON)") from None
+    except OSError as exc:
+        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    try:
+        data = json.loads(text)
+    except json.JSONDecodeError as exc:
+        raise ConfigError(
+            f"{path}: not JSON (line {exc.lineno}, column {exc.colno}: {exc.msg})"
+        ) from None
+    except RecursionError:
+        raise ConfigError(f"{path}: JSON nested too deeply") from None
+    return from_dict(data, rules, label=str(path))
+
+
+def _number(value: float) -> int | float:
+    return int(value) if float(value).is_integer() and abs(value) < 2**53 else value

@@ -1,0 +1,329 @@
+"""The report of an adaptation sweep, rebuilt from its store alone.
+
+Per damage level and grammar, from every finished run's Fd/Fh curve (the best
+fitness of each generation on the damaged body over Fh, the best healthy
+fitness):
+
+- the mean curve with a 95% percentile-bootstrap band (a band of means of
+  ratios >= 0, so never below 0), and n;
+- generations to reach 100% and 90% of Fh, per run; a run that never gets there
+  is censored at the last generation, not dropped: the median is over all runs
+  (None when at least half never get there) with the share that got there;
+- the final Fd/Fh and the area under the recovery curve (its mean over the
+  generations), each compared G* against G with the two-sided Mann-Whitney U
+  test and Vargha and Delaney's A12 (the probability that a G* run beats a G
+  run; 0.5 is no effect);
+- the paper's numbers beside ours, and one plain sentence per damage level.
+
+Writes summary.json, recovery.md, recovery.csv and Fig. 8.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from dataclasses import asdict, dataclass
+from typing import Any, NamedTuple
+
+import numpy as np
+
+from snakebot.analysis.stats import (
+    bootstrap_ci,
+    carry_forward,
+    censored_median,
+    curve_band,
+    first_reaching,
+    mann_whitney,
+    vargha_delaney_a12,
+)
+from snakebot.report.tables import Column, Table, to_csv, to_markdown
+from snakebot.store.directory import ExperimentDir
+
+ARMS = ("G", "G*")
+#: Seeds of the bootstrap: a report is the same bytes every time it is built.
+BOOTSTRAP_SEED = 20070
+RESAMPLES = 2000
+
+
+class PaperRecovery(NamedTuple):
+    """What the paper reports for one grammar at one damage level."""
+
+    final: float  # Fd/Fh at the end of adaptation (0.94 = "94% of its previous velocity")
+    generations: int | None  # generations to full recovery (Fd/Fh = 1); None: not reached
+
+
+#: Paper §3.3 / Fig. 8, keyed by the number of damaged segments (out of 15).
+PAPER_RECOVERY: dict[int, dict[str, PaperRecovery]] = {
+    1: {"G": PaperRecovery(1.00, 25), "G*": PaperRecovery(1.00, 11)},
+    2: {"G": PaperRecovery(0.94, None), "G*": PaperRecovery(0.96, None)},
+    4: {"G": PaperRecovery(0.77, None), "G*": PaperRecovery(0.80, None)},
+    8: {"G": PaperRecovery(0.64, None), "G*": PaperRecovery(0.75, None)},
+}
+
+
+@dataclass(frozen=True)
+class ArmStats:
+    """One grammar at one damage level."""
+
+    grammar: str
+    runs: int
+    curve_mean: list[float]
+    curve_low: list[float]
+    curve_high: list[float]
+    final: list[float]  # per run
+    final_mean: float
+    final_ci95: tuple[float, float]
+    auc: list[float]  # per run: mean Fd/Fh over the generations
+    auc_mean: float
+    reach_100: list[int | None]  # per run: first generation with Fd/Fh >= 1 (None: never)
+    reach_90: list[int | None]
+    median_reach_100: float | None
+    median_reach_90: float | None
+
+    @property
+    def share_reach_100(self) -> float:
+        return sum(t is not None for t in self.reach_100) / self.runs
+
+    @property
+    def share_reach_90(self) -> float:
+        return sum(t is not None for t in self.reach_90) / self.runs
+
+
+@dataclass(frozen=True)
+class LevelStats:
+    damage: int
+    segments: tuple[int, ...]
+    generations: int  # the last generation of the curves
+    arms: dict[str, ArmStats]
+    p_final: float
+    a12_final: float  # A12 of G* over G
+    p_auc: float
+    a12_auc: float
+
+    def sentence(self) -> str:
+        g, gs = self.arms["G"], self.arms["G*"]
+        paper = PAPER_RECOVERY.get(self.damage)
+        said = (
+            f"; the paper reports {paper['G*'].final:.2f} and {paper['G'].final:.2f}"
+            if paper
+            else "; the paper reports no such damage level"
+        )
+        return (
+            f"{_plural(self.damage)} damaged: G* recovered to {gs.final_mean:.2f} of Fh against "
+            f"{g.final_mean:.2f} for G after {self.generations} generations (n = {gs.runs} and "
+            f"{g.runs}; Mann-Whitney p = {self.p_final:.2g}, A12 = {self.a12_final:.2f}){said}."
+        )
+
+
+def arm_stats(grammar: str, curves: np.ndarray, rng: np.random.Generator) -> ArmStats:
+    mean, low, high = curve_band(curves, method="bootstrap", rng=rng)
+    final = curves[:, -1]
+    final_mean, final_low, final_high = bootstrap_ci(final, rng, resamples=RESAMPLES)
+    auc = curves.mean(axis=1)
+    reach_100 = [first_reaching(c, 1.0) for c in curves]
+    reach_90 = [first_reaching(c, 0.9) for c in curves]
+    return ArmStats(
+        grammar, int(curves.shape[0]), mean.tolist(), low.tolist(), high.tolist(),
+        final.tolist(), final_mean, (final_low, final_high), auc.tolist(), float(auc.mean()),
+        reach_100, reach_90, censored_median(reach_100), censored_median(reach_90),
+    )  # fmt: skip
+
+
+def level_stats(
+    damage: int, segments: tuple[int, ...], curves: dict[str, list[list[float]]]
+) -> LevelStats | None:
+    """The statistics of one damage level; None until both grammars have a finished run."""
+    if any(not curves.get(arm) for arm in ARMS):
+        return None
+    arrays = {arm: carry_forward(curves[arm]) for arm in ARMS}
+    length = min(a.shape[1] for a in arrays.values())
+    arrays = {arm: a[:, :length] for arm, a in arrays.items()}
+    rng = np.random.default_rng(np.random.SeedSequence(BOOTSTRAP_SEED, spawn_key=(damage,)))
+    arms = {arm: arm_stats(arm, arrays[arm], rng) for arm in ARMS}
+    g, gs = arms["G"], arms["G*"]
+    return LevelStats(
+        damage, segments, length - 1, arms,
+        mann_whitney(gs.final, g.final), vargha_delaney_a12(gs.final, g.final),
+        mann_whitney(gs.auc, g.auc), vargha_delaney_a12(gs.auc, g.auc),
+    )  # fmt: skip
+
+
+def sweep_stats(exp: ExperimentDir) -> tuple[float, list[LevelStats]]:
+    """Fh and the statistics of every damage level with finished runs of both grammars."""
+    fh = float(exp.store.meta("fh") or "nan")
+    damage = {int(k): tuple(v) for k, v in json.loads(exp.store.meta("damage") or "{}").items()}
+    curves: dict[int, dict[str, list[list[float]]]] = {}
+    for run in exp.store.finished_runs():
+        series = [g.extra.get("fd_fh", g.best / fh) for g in exp.store.generations(run.key)]
+        curves.setdefault(len(run.damaged), {}).setdefault(run.grammar, []).append(series)
+    levels = []
+    for level, segments in sorted(damage.items()):
+        stats = level_stats(level, segments, curves.get(level, {}))
+        if stats is not None:
+            levels.append(stats)
+    return fh, levels
+
+
+def recovery_table(levels: list[LevelStats], fh: float) -> Table:
+    """One row per damage level, G and G* side by side, the paper's numbers last."""
+    table = Table(
+        f"Recovery Fd/Fh (Fh = {fh:.2f}): ours beside the paper's",
+        [Column("damage", "damage"), Column("segments", "segments"),
+         Column("n G / G*", "runs"),
+         Column("G final [95% CI]", "g_final"), Column("G* final [95% CI]", "gstar_final"),
+         Column("G AUC", "g_auc"), Column("G* AUC", "gstar_auc"),
+         Column("G gens to 100% (reached)", "g_reach_100"),
+         Column("G* gens to 100% (reached)", "gstar_reach_100"),
+         Column("p final", "p_final", 3), Column("A12 final", "a12_final"),
+         Column("paper G final", "paper_g_final"), Column("paper G* final", "paper_gstar_final"),
+         Column("paper G gens", "paper_g_gens"), Column("paper G* gens", "paper_gstar_gens")],
+    )  # fmt: skip
+    for lv in levels:
+        g, gs = lv.arms["G"], lv.arms["G*"]
+        paper = PAPER_RECOVERY.get(lv.damage, {})
+        table.add(
+            lv.damage, " ".join(map(str, lv.segments)), f"{g.runs} / {gs.runs}",
+            _interval(g), _interval(gs), g.auc_mean, gs.auc_mean,
+            _reach(g.median_reach_100, g.share_reach_100),
+            _reach(gs.median_reach_100, gs.share_reach_100),
+            lv.p_final, lv.a12_final,
+            paper["G"].final if paper else None, paper["G*"].final if paper else None,
+            _paper_gens(paper.get("G")), _paper_gens(paper.get("G*")),
+        )  # fmt: skip
+    table.notes = [lv.sentence() for lv in levels]
+    return table
+
+
+def recovery_rows(levels: list[LevelStats]) -> Table:
+    """Tidy: one row per damage level and grammar, every number in a column of its own
+    (empty where there is none), for recovery.csv."""
+    table = Table("recovery", [
+        Column("damage", "damage"), Column("segments", "segments"), Column("grammar", "grammar"),
+        Column("runs", "runs"), Column("final mean", "final_mean"),
+        Column("final low", "final_low"), Column("final high", "final_high"),
+        Column("AUC mean", "auc_mean"),
+        Column("median generations to 100%", "median_generations_to_100"),
+        Column("share reaching 100%", "share_reaching_100"),
+        Column("median generations to 90%", "median_generations_to_90"),
+        Column("share reaching 90%", "share_reaching_90"),
+        Column("p final (G* vs G)", "mann_whitney_p_final"),
+        Column("A12 final (G* vs G)", "a12_final"),
+        Column("p AUC (G* vs G)", "mann_whitney_p_auc"), Column("A12 AUC", "a12_auc"),
+        Column("paper final", "paper_final"),
+        Column("paper generations to 100%", "paper_generations_to_100"),
+    ])  # fmt: skip
+    for lv in levels:
+        for arm in ARMS:
+            a = lv.arms[arm]
+            paper = PAPER_RECOVERY.get(lv.damage, {}).get(arm)
+            table.add(
+                lv.damage, ";".join(map(str, lv.segments)), arm, a.runs, a.final_mean,
+                *a.final_ci95, a.auc_mean, a.median_reach_100, a.share_reach_100,
+                a.median_reach_90, a.share_reach_90, lv.p_final, lv.a12_final, lv.p_auc,
+                lv.a12_auc, paper.final if paper else None, paper.generations if paper else None,
+            )  # fmt: skip
+    return table
+
+
+def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
+    """summary.json, the recovery table (CSV, Markdown) and Fig. 8, from the store."""
+    from snakebot.analysis.figures import Panel, adaptation_figure
+
+    fh, levels = sweep_stats(exp)
+    figures: list[str] = []
+    tables: list[str] = []
+    if levels:
+        panels = [
+            Panel(
+                label=_plural(lv.damage),
+                generations=np.arange(lv.generations + 1),
+                arms={arm: _curves(exp, lv.damage, arm, lv.generations + 1) for arm in ARMS},
+            )
+            for lv in levels
+        ]
+        figures = [
+            exp.relative(p) for p in adaptation_figure(panels, exp.path / "figures" / "adaptation")
+        ]
+        exp.write_text("recovery.md", banner(exp) + to_markdown(recovery_table(levels, fh)))
+        exp.write_text("recovery.csv", to_csv(recovery_rows(levels)))
+        tables = ["recovery.csv", "recovery.md"]
+    requested, simulated = exp.store.counts()
+    summary = {
+        "kind": "adapt",
+        "purpose": exp.config().purpose,
+        "fh": fh,
+        "healthy": exp.store.meta("healthy"),
+        "levels": [_level_json(lv) for lv in levels],
+        "figures": figures,
+        "tables": tables,
+        "evaluations_requested": requested,
+        "evaluations_simulated": simulated,
+    }
+    exp.write_summary(summary)
+    return summary
+
+
+def banner(exp: ExperimentDir) -> str:
+    """The warning every report of a test-sized experiment opens with (else empty)."""
+    if exp.config().purpose == "results":
+        return ""
+    return (
+        "> **Not results.** This experiment's config says `purpose: test` (shortened trials, "
+        "tiny populations): its numbers only show that the pipeline runs.\n\n"
+    )
+
+
+def _curves(exp: ExperimentDir, damage: int, arm: str, length: int) -> np.ndarray:
+    fh = float(exp.store.meta("fh") or "nan")
+    runs = [
+        [g.extra.get("fd_fh", g.best / fh) for g in exp.store.generations(run.key)]
+        for run in exp.store.finished_runs()
+        if len(run.damaged) == damage and run.grammar == arm
+    ]
+    return carry_forward(runs, length)
+
+
+def _level_json(lv: LevelStats) -> dict[str, Any]:
+    out = asdict(lv)
+    out["segments"] = list(lv.segments)
+    out["sentence"] = lv.sentence()
+    for arm, a in lv.arms.items():
+        out["arms"][arm]["share_reach_100"] = a.share_reach_100
+        out["arms"][arm]["share_reach_90"] = a.share_reach_90
+        out["arms"][arm]["final_ci95"] = list(a.final_ci95)
+        paper = PAPER_RECOVERY.get(lv.damage, {}).get(arm)
+        out["arms"][arm]["paper"] = paper._asdict() if paper else None
+    return _finite(out)
+
+
+def _finite(value: Any) -> Any:
+    """NaN as null: JSON has no NaN."""
+    if isinstance(value, float) and not math.isfinite(value):
+        return None
+    if isinstance(value, dict):
+        return {k: _finite(v) for k, v in value.items()}
+    if isinstance(value, list | tuple):
+        return [_finite(v) for v in value]
+    return value
+
+
+def _interval(a: ArmStats) -> str:
+    low, high = a.final_ci95
+    if math.isnan(low):
+        return f"{a.final_mean:.2f} (n = 1)"
+    return f"{a.final_mean:.2f} [{low:.2f}, {high:.2f}]"
+
+
+def _reach(median: float | None, share: float) -> str:
+    text = "not reached" if median is None else f"{median:g}"
+    return f"{text} ({share:.0%})"
+
+
+def _paper_gens(paper: PaperRecovery | None) -> str | None:
+    if paper is None:
+        return None
+    return "not reached" if paper.generations is None else str(paper.generations)
+
+
+def _plural(n: int) -> str:
+    return f"{n} segment" if n == 1 else f"{n} segments"

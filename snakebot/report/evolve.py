@@ -1,0 +1,87 @@
+"""The report of an evolve experiment, rebuilt from its store alone: summary.json,
+the runs table and the figures (Fig. 2a convergence, Fig. 2b/c gait top views)."""
+
+from __future__ import annotations
+
+from typing import Any
+
+from snakebot.report.tables import Column, Table
+from snakebot.store.directory import ExperimentDir
+from snakebot.store.records import RunRecord
+
+
+def runs_table(exp: ExperimentDir) -> Table:
+    """One row per run: its seed, best fitness, generations, termination and gait."""
+    table = Table(
+        f"{exp.config().name}: best of each run",
+        [Column("run", "run"), Column("key", "key"), Column("seed", "seed"),
+         Column("best fitness", "best_fitness"), Column("generations", "generations"),
+         Column("termination", "termination"), Column("gait", "gait"),
+         Column("direction (deg)", "direction_deg", 1)],
+    )  # fmt: skip
+    for run in exp.store.runs():
+        seed = f"{run.spec.get('seed')} / {run.spec.get('spawn_key')}"
+        if not run.finished:
+            generations = len(exp.store.generations(run.key)) - 1
+            table.add(run.ordinal, run.key, seed, None, generations, "unfinished", None, None)
+            continue
+        table.add(
+            run.ordinal, run.key, seed, run.best_fitness, run.generations, run.termination,
+            run.result.get("gait"), run.result.get("direction_deg"),
+        )  # fmt: skip
+    return table
+
+
+def summary_run(exp: ExperimentDir, run: RunRecord) -> dict[str, Any]:
+    if not run.finished:
+        return {"run": run.ordinal, "key": run.key, "status": "unfinished",
+                "generations": len(exp.store.generations(run.key)) - 1}  # fmt: skip
+    result = run.result
+    return {
+        "run": run.ordinal, "key": run.key,
+        "seed": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
+        "best_fitness": run.best_fitness, "generations": run.generations,
+        "termination": run.termination, "gait": result["gait"],
+        "direction_deg": result["direction_deg"], "best_xml": result["best_xml"],
+        "best_sexp": result["best_sexp"],
+    }  # fmt: skip
+
+
+def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
+    """Write summary.json and the figures of an evolve experiment; no simulation."""
+    from snakebot.analysis.figures import convergence_figure, gait_top_view
+
+    config = exp.config()
+    runs = exp.store.runs()
+    figures: list[str] = []
+    curves = {run.key: [g.best for g in exp.store.generations(run.key)] for run in runs}
+    for run in runs:
+        recording = exp.load_recording(run.key) if run.finished else None
+        if recording is not None:
+            paths = gait_top_view(
+                recording["trajectory"], config.physics.radius,
+                exp.path / "figures" / f"gait-{run.key}",
+                every=10, damaged=tuple(int(d) for d in recording["damaged"]),
+                title=f"{run.key}: fitness {run.best_fitness:.1f}, {run.result['gait']}",
+            )  # fmt: skip
+            figures += [exp.relative(p) for p in paths]
+    if curves:
+        paths = convergence_figure(
+            curves, exp.path / "figures" / "convergence",
+            title=f"Fitness convergence of {len(curves)} runs",
+            target=config.evolution.target_fitness,
+        )  # fmt: skip
+        figures = [exp.relative(p) for p in paths] + figures
+    summary_runs = [summary_run(exp, run) for run in runs]
+    finished = [r for r in summary_runs if "gait" in r]
+    sidewinding = sum(r["gait"] == "sidewinding" for r in finished)
+    requested, simulated = exp.store.counts()
+    summary = {
+        "kind": "evolve", "experiment": config.name, "seed": config.seed,
+        "runs": summary_runs, "sidewinding_runs": sidewinding, "finished_runs": len(finished),
+        "summary": f"sidewinding emerged in {sidewinding} of {len(finished)} runs",
+        "evaluations_requested": requested, "evaluations_simulated": simulated,
+        "figures": figures,
+    }  # fmt: skip
+    exp.write_summary(summary)
+    return summary

@@ -1,0 +1,57 @@
+"""Fig. 3 of every best-of-run of an experiment directory, and gait-analysis.json."""
+
+from __future__ import annotations
+
+from pathlib import Path
+from typing import Any
+
+from snakebot.analysis.gait import analyze_recording
+from snakebot.errors import StoreError
+from snakebot.experiments.best_of_run import load_bests_of_runs
+from snakebot.store.directory import ExperimentDir
+from snakebot.store.files import dump_json, write_atomic
+
+#: The experiment's analysis, beside its summary.json.
+ANALYSIS_NAME = "gait-analysis.json"
+
+
+def analyze_experiment(exp: ExperimentDir) -> dict[str, Any]:
+    """Fig. 3 of every finished best-of-run of an evolve or adapt experiment directory.
+
+    Reads the recorded trials (re-simulating one only if its recording is missing), writes
+    ``DIR/figures/gait/<run>-loop`` and ``<run>-contacts`` (PNG, SVG) and
+    ``DIR/gait-analysis.json``, and returns what that file holds.
+    """
+    config = exp.config()
+    physics = config.physics
+    if not exp.store.finished_runs():
+        raise StoreError(f"{exp.path} has no finished run: nothing to analyse")
+    out_dir = exp.path / "figures" / "gait"
+    runs = []
+    for best in load_bests_of_runs(exp, physics):
+        metrics = analyze_recording(
+            best.trajectory,
+            best.ground_contacts,
+            physics=physics,
+            fitness=best.fitness,
+            displacement_m=best.displacement_m,
+            direction_deg=best.direction_deg,
+            out_dir=out_dir,
+            name=best.key,
+            damaged=best.damaged,
+            title=f"{best.key} (fitness {best.fitness:.1f}, {best.gait})",
+        )
+        metrics["figures"] = [exp.relative(Path(p)) for p in metrics["figures"]]
+        del metrics["name"]  # the run key says it
+        runs.append({"run": best.key, "re_recorded": best.re_recorded, **metrics})
+    unfinished = [r.key for r in exp.store.runs() if not r.finished]
+    with_tracks = sum(r["gait"] == "sidewinding" and r["tracks"] > 0 for r in runs)
+    analysis = {
+        "kind": exp.kind,
+        "experiment": config.name,
+        "runs": runs,
+        "unfinished_runs": unfinished,
+        "summary": f"sidewinding with contact tracks in {with_tracks} of {len(runs)} runs",
+    }
+    write_atomic(exp.path / ANALYSIS_NAME, dump_json(analysis))
+    return analysis

@@ -1,0 +1,465 @@
+"""The results store of an experiment directory: one SQLite file in WAL mode.
+
+Every generation of every run is written in one transaction (its statistics
+and all its individuals), so an interrupted experiment resumes from the last
+committed generation. The store knows records only: no GP, no physics.
+Runs of a sweep proceed concurrently in threads of one process, so every
+access goes through one lock.
+"""
+
+from __future__ import annotations
+
+import json
+import sqlite3
+import threading
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
+from dataclasses import asdict
+from pathlib import Path
+from typing import Any
+
+from snakebot.errors import StoreError
+from snakebot.store.records import (
+    GenerationRecord,
+    IndividualRecord,
+    RunRecord,
+    TreeShape,
+    TrialRecord,
+)
+
+SCHEMA_VERSION = 2
+DB_NAME = "store.sqlite"
+
+SCHEMA = """
+CREATE TABLE IF NOT EXISTS meta (key TEXT PRIMARY KEY, value TEXT NOT NULL);
+CREATE TABLE IF NOT EXISTS runs (
+    run_key TEXT PRIMARY KEY,
+    ordinal INTEGER NOT NULL,
+    spec TEXT NOT NULL,
+    status TEXT NOT NULL DEFAULT 'running',
+    termination TEXT,
+    best_fitness REAL,
+    best_generation INTEGER,
+    best_index INTEGER,
+    generations INTEGER,
+    result TEXT
+);
+CREATE TABLE IF NOT EXISTS generations (
+    run_key TEXT NOT NULL,
+    generation INTEGER NOT NULL,
+    best REAL NOT NULL,
+    mean REAL NOT NULL,
+    median REAL NOT NULL,
+    worst REAL NOT NULL,
+    diversity REAL NOT NULL,
+    requested INTEGER NOT NULL,
+    simulated INTEGER NOT NULL,
+    invalid INTEGER NOT NULL,
+    wall_s REAL NOT NULL,
+    rng_state TEXT NOT NULL,
+    extra TEXT NOT NULL DEFAULT '{}',
+    PRIMARY KEY (run_key, generation)
+);
+CREATE TABLE IF NOT EXISTS individuals (
+    run_key TEXT NOT NULL,
+    generation INTEGER NOT NULL,
+    idx INTEGER NOT NULL,
+    origin TEXT NOT NULL,
+    genotype_xml TEXT NOT NULL,
+    tables_hash TEXT NOT NULL,
+    fitness REAL NOT NULL,
+    valid INTEGER NOT NULL,
+    reason TEXT NOT NULL,
+    direction_deg REAL NOT NULL,
+    displacement_m REAL NOT NULL,
+    PRIMARY KEY (run_key, generation, idx)
+);
+"""
+
+#: Added by schema 2 to the tables of schema 1 (a store of schema 1 is migrated
+#: when it is resumed, and read as it is otherwise): the logbook's spread and
+#: tree sizes, each individual's fidelity, parents and sizes, and every
+#: measured fitness (the evaluation cache) in ``trials``.
+ADDED_COLUMNS = {
+    "generations": [
+        ("std", "REAL"), ("cpu_s", "REAL NOT NULL DEFAULT 0"),
+        ("size_h_mean", "REAL"), ("size_h_max", "INTEGER"),
+        ("depth_h_mean", "REAL"), ("depth_h_max", "INTEGER"),
+        ("size_v_mean", "REAL"), ("size_v_max", "INTEGER"),
+        ("depth_v_mean", "REAL"), ("depth_v_max", "INTEGER"),
+    ],
+    "individuals": [
+        ("fidelity", "TEXT NOT NULL DEFAULT 'full'"),
+        ("parent_a", "INTEGER"), ("parent_b", "INTEGER"),
+        ("size_h", "INTEGER"), ("depth_h", "INTEGER"),
+        ("size_v", "INTEGER"), ("depth_v", "INTEGER"),
+    ],
+}  # fmt: skip
+TRIALS_SCHEMA = """
+CREATE TABLE IF NOT EXISTS trials (
+    run_key TEXT NOT NULL,
+    fidelity TEXT NOT NULL,
+    tables_hash TEXT NOT NULL,
+    generation INTEGER NOT NULL,
+    fitness REAL NOT NULL,
+    valid INTEGER NOT NULL,
+    reason TEXT NOT NULL,
+    direction_deg REAL NOT NULL,
+    displacement_m REAL NOT NULL,
+    cpu_s REAL NOT NULL,
+    PRIMARY KEY (run_key, fidelity, tables_hash)
+);
+"""
+
+
+SIZE_COLUMNS = tuple(name for name, _ in ADDED_COLUMNS["generations"][2:])
+
+
+class Store:
+    """An experiment's SQLite database; ``readonly`` for commands that only read."""
+
+    def __init__(self, path: Path, readonly: bool = False) -> None:
+        self.path = path
+        self.readonly = readonly
+        self._lock = threading.RLock()
+        try:
+            if readonly:
+                self._db = _connect_readonly(path)
+            else:
+                self._db = sqlite3.connect(path, isolation_level=None, check_same_thread=False)
+                self._db.execute("PRAGMA journal_mode=WAL")
+                # a committed generation survives power loss
+                self._db.execute("PRAGMA synchronous=FULL")
+                self._db.executescript(SCHEMA)
+                self._read_columns()
+                self._add_missing_columns()
+            self._read_columns()
+        except sqlite3.Error as exc:
+            raise StoreError(f"cannot open the results store {path}: {exc}") from None
+
+    def _read_columns(self) -> None:
+        self._columns = {
+            table: {row[1] for row in self._db.execute(f"PRAGMA table_info({table})")}
+            for table in ("generations", "individuals", "trials")
+        }
+
+    def _add_missing_columns(self) -> None:
+        """Give the tables every column of this schema (a no-op on a current store)."""
+        with self._transaction():
+            for table, columns in ADDED_COLUMNS.items():
+                for name, decl in columns:
+                    if name not in self._columns[table]:
+                        self._db.execute(f"ALTER TABLE {table} ADD COLUMN {name} {decl}")
+            self._db.execute(TRIALS_SCHEMA)
+
+    @classmethod
+    def open(cls, directory: Path, readonly: bool = False, check: bool = False) -> Store:
+        """The store of an experiment directory; nothing is written unless ``readonly`` is
+        False, and never before the file has proved to be a store of a known schema.
+        ``check`` also runs SQLite's integrity check (before resuming, say)."""
+        path = directory / DB_NAME
+        if not path.is_file():
+            raise StoreError(f"{directory} holds no experiment (no {DB_NAME})")
+        probe = cls(path, readonly=True)
+        try:
+            version = probe.schema_version()
+            if check and (problem := probe.integrity_problem()) is not None:
+                raise StoreError(
+                    f"the results store {path} is damaged (integrity check: {problem}); "
+                    "restore it from a backup or start the experiment again"
+                )
+        except BaseException:
+            probe.close()
+            raise
+        if readonly:
+            return probe
+        probe.close()
+        store = cls(path)
+        if version != SCHEMA_VERSION:
+            # Opening for writing added the new columns (nothing is lost); say so.
+            store.set_meta({"schema_version": str(SCHEMA_VERSION), "migrated_from": str(version)})
+        return store
+
+    def schema_version(self) -> int:
+        """The schema of this store; StoreError for a file that is no snakegp store."""
+        tables = {r[0] for r in self._fetch("SELECT name FROM sqlite_master WHERE type='table'")}
+        if "meta" not in tables or "runs" not in tables:
+            raise StoreError(f"{self.path} is not a snakegp results store (no meta or runs table)")
+        version = self.meta("schema_version")
+        if version not in {str(v) for v in range(1, SCHEMA_VERSION + 1)}:
+            raise StoreError(
+                f"{self.path}: store schema {version!r}, this snakegp reads 1..{SCHEMA_VERSION}"
+            )
+        return int(version)
+
+    def close(self) -> None:
+        with self._lock:
+            self._db.close()
+
+    # -- meta -------------------------------------------------------------------------
+    def set_meta(self, items: dict[str, str]) -> None:
+        with self._transaction():
+            self._db.executemany(
+                "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", items.items()
+            )
+
+    def meta(self, key: str) -> str | None:
+        rows = self._fetch("SELECT value FROM meta WHERE key = ?", (key,))
+        return rows[0][0] if rows else None
+
+    # -- runs -------------------------------------------------------------------------
+    def ensure_run(self, run_key: str, ordinal: int, spec: dict[str, Any]) -> None:
+        with self._transaction():
+            self._db.execute(
+                "INSERT OR IGNORE INTO runs (run_key, ordinal, spec) VALUES (?, ?, ?)",
+                (run_key, ordinal, json.dumps(spec, sort_keys=True)),
+            )
+
+    def finish_run(
+        self,
+        run_key: str,
+        termination: str,
+        best_fitness: float,
+        best_generation: int,
+        best_index: int,
+        generations: int,
+        result: dict[str, Any],
+    ) -> None:
+        with self._transaction():
+            self._db.execute(
+                "UPDATE runs SET status = 'finished', termination = ?, best_fitness = ?, "
+                "best_generation = ?, best_index = ?, generations = ?, result = ? "
+                "WHERE run_key = ?",
+                (
+                    termination,
+                    best_fitness,
+                    best_generation,
+                    best_index,
+                    generations,
+                    json.dumps(result, sort_keys=True),
+                    run_key,
+                ),
+            )
+
+    def runs(self) -> list[RunRecord]:
+        """Every run, in run order."""
+        rows = self._rows("SELECT * FROM runs ORDER BY ordinal")
+        return [
+            RunRecord(
+                key=r["run_key"],
+                ordinal=r["ordinal"],
+                spec=json.loads(r["spec"]),
+                status=r["status"],
+                termination=r["termination"],
+                best_fitness=r["best_fitness"],
+                best_generation=r["best_generation"],
+                best_index=r["best_index"],
+                generations=r["generations"],
+                result=json.loads(r["result"]) if r["result"] else {},
+            )  # fmt: skip
+            for r in rows
+        ]
+
+    def finished_runs(self) -> list[RunRecord]:
+        """The runs whose best-of-run files are written, in run order."""
+        return [r for r in self.runs() if r.finished]
+
+    # -- generations ------------------------------------------------------------------
+    def commit_generation(
+        self,
+        run_key: str,
+        record: GenerationRecord,
+        individuals: Sequence[IndividualRecord],
+        trials: Sequence[TrialRecord] = (),
+    ) -> None:
+        """Write one generation, all its individuals and the fitnesses it measured,
+        atomically."""
+        sizes = record.sizes or {}
+        gen_row = {
+            "run_key": run_key, "generation": record.generation, "best": record.best,
+            "mean": record.mean, "median": record.median, "worst": record.worst,
+            "diversity": record.diversity, "requested": record.requested,
+            "simulated": record.simulated, "invalid": record.invalid, "wall_s": record.wall_s,
+            "rng_state": json.dumps(record.rng_state, sort_keys=True),
+            "extra": json.dumps(record.extra, sort_keys=True), "std": record.std,
+            "cpu_s": record.cpu_s, **{k: sizes.get(k) for k in SIZE_COLUMNS},
+        }  # fmt: skip
+        ind_rows = [_individual_row(run_key, record.generation, i) for i in individuals]
+        with self._transaction():
+            _insert(self._db, "generations", [gen_row])
+            _insert(self._db, "individuals", ind_rows)
+            _insert(self._db, "trials", [{"run_key": run_key, **asdict(t)} for t in trials])
+
+    def generations(self, run_key: str) -> list[GenerationRecord]:
+        rows = self._rows(
+            "SELECT * FROM generations WHERE run_key = ? ORDER BY generation", (run_key,)
+        )
+        return [
+            GenerationRecord(
+                generation=r["generation"],
+                best=r["best"],
+                mean=r["mean"],
+                median=r["median"],
+                worst=r["worst"],
+                diversity=r["diversity"],
+                requested=r["requested"],
+                simulated=r["simulated"],
+                invalid=r["invalid"],
+                wall_s=r["wall_s"],
+                rng_state=json.loads(r["rng_state"]),
+                extra=json.loads(r["extra"]),
+                std=r.get("std"),
+                cpu_s=r.get("cpu_s") or 0.0,
+                sizes={k: r[k] for k in SIZE_COLUMNS if r.get(k) is not None} or None,
+            )  # fmt: skip
+            for r in rows
+        ]
+
+    def individuals(
+        self, run_key: str, generation: int | None = None
+    ) -> list[tuple[int, IndividualRecord]]:
+        """(generation, record) pairs of one run, or of one of its generations."""
+        query = "SELECT * FROM individuals WHERE run_key = ?"
+        args: tuple[Any, ...] = (run_key,)
+        if generation is not None:
+            query += " AND generation = ?"
+            args += (generation,)
+        rows = self._rows(query + " ORDER BY generation, idx", args)
+        return [(r["generation"], _individual(r)) for r in rows]
+
+    def trials(self, run_key: str) -> list[TrialRecord]:
+        """Every fitness measured for a run (empty for a store of schema 1)."""
+        if not self._columns["trials"]:
+            return []
+        rows = self._rows(
+            "SELECT * FROM trials WHERE run_key = ? ORDER BY generation, fidelity, tables_hash",
+            (run_key,),
+        )
+        return [
+            TrialRecord(
+                fidelity=r["fidelity"],
+                tables_hash=r["tables_hash"],
+                generation=r["generation"],
+                fitness=r["fitness"],
+                valid=bool(r["valid"]),
+                reason=r["reason"],
+                direction_deg=r["direction_deg"],
+                displacement_m=r["displacement_m"],
+                cpu_s=r["cpu_s"],
+            )  # fmt: skip
+            for r in rows
+        ]
+
+    def counts(self) -> tuple[int, int]:
+        """Evaluations requested and simulated over the whole experiment."""
+        (row,) = self._fetch(
+            "SELECT COALESCE(SUM(requested), 0), COALESCE(SUM(simulated), 0) FROM generations"
+        )
+        return int(row[0]), int(row[1])
+
+    def integrity_problem(self) -> str | None:
+        """None if SQLite's integrity check passes, else its first complaint."""
+        rows = self._fetch("PRAGMA integrity_check(1)")
+        first = rows[0][0] if rows else "no answer"
+        return None if first == "ok" else str(first)
+
+    # -- helpers ----------------------------------------------------------------------
+    def _fetch(self, query: str, args: tuple[Any, ...] = ()) -> list[tuple[Any, ...]]:
+        with self._lock, self._sqlite_errors():
+            return self._db.execute(query, args).fetchall()
+
+    def _rows(self, query: str, args: tuple[Any, ...] = ()) -> list[dict[str, Any]]:
+        """Rows as dicts by column name (a store of schema 1 lacks the newer columns)."""
+        with self._lock, self._sqlite_errors():
+            cursor = self._db.execute(query, args)
+            names = [d[0] for d in cursor.description]
+            return [dict(zip(names, row, strict=True)) for row in cursor.fetchall()]
+
+    @contextmanager
+    def _transaction(self) -> Iterator[None]:
+        """BEGIN IMMEDIATE ... COMMIT (ROLLBACK on error), holding the store's lock."""
+        with self._lock, self._sqlite_errors():
+            self._db.execute("BEGIN IMMEDIATE")
+            try:
+                yield
+            except BaseException:
+                self._db.execute("ROLLBACK")
+                raise
+            self._db.execute("COMMIT")
+
+    @contextmanager
+    def _sqlite_errors(self) -> Iterator[None]:
+        """SQLite's errors as one line naming the store (a damaged file, a full disk)."""
+        try:
+            yield
+        except sqlite3.Error as exc:
+            raise StoreError(sqlite_error_text(exc, self.path)) from None
+
+
+def _connect_readonly(path: Path) -> sqlite3.Connection:
+    """A connection that cannot write; on a read-only medium, one that assumes the file
+    does not change (SQLite cannot create its WAL index there)."""
+    uri = path.resolve().as_uri()
+    try:
+        db = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None,
+                             check_same_thread=False)  # fmt: skip
+        db.execute("SELECT count(*) FROM sqlite_master").fetchall()
+        return db
+    except sqlite3.OperationalError:
+        db = sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None,
+                             check_same_thread=False)  # fmt: skip
+        db.execute("SELECT count(*) FROM sqlite_master").fetchall()
+        return db
+
+
+def sqlite_error_text(exc: sqlite3.Error, path: Path) -> str:
+    text = str(exc)
+    if "disk is full" in text or "SQLITE_FULL" in text:
+        from snakebot.store.files import os_error_text
+
+        return os_error_text(OSError(28, "No space left on device"), path)
+    if isinstance(exc, sqlite3.DatabaseError) and (
+        "malformed" in text or "not a database" in text or "disk I/O" in text
+    ):
+        return f"the results store {path} is damaged ({text})"
+    if "readonly" in text or "read-only" in text:
+        return f"the results store {path} is read-only ({text})"
+    return f"the results store {path}: {text}"
+
+
+def _insert(db: sqlite3.Connection, table: str, rows: Sequence[dict[str, Any]]) -> None:
+    if not rows:
+        return
+    names = list(rows[0])
+    db.executemany(
+        f"INSERT INTO {table} ({', '.join(names)}) VALUES ({', '.join('?' * len(names))})",
+        [tuple(row[n] for n in names) for row in rows],
+    )
+
+
+def _individual_row(run_key: str, generation: int, i: IndividualRecord) -> dict[str, Any]:
+    shape = i.shape
+    parents = list(i.parents) + [None, None]
+    return {
+        "run_key": run_key, "generation": generation, "idx": i.idx, "origin": i.origin,
+        "genotype_xml": i.genotype_xml, "tables_hash": i.tables_hash, "fitness": i.fitness,
+        "valid": int(i.valid), "reason": i.reason, "direction_deg": i.direction_deg,
+        "displacement_m": i.displacement_m, "fidelity": i.fidelity,
+        "parent_a": parents[0], "parent_b": parents[1],
+        "size_h": shape.size_h if shape else None, "depth_h": shape.depth_h if shape else None,
+        "size_v": shape.size_v if shape else None, "depth_v": shape.depth_v if shape else None,
+    }  # fmt: skip
+
+
+def _individual(r: dict[str, Any]) -> IndividualRecord:
+    shape = None
+    if r.get("size_h") is not None:
+        shape = TreeShape(r["size_h"], r["depth_h"], r["size_v"], r["depth_v"])
+    return IndividualRecord(
+        idx=r["idx"], origin=r["origin"], genotype_xml=r["genotype_xml"],
+        tables_hash=r["tables_hash"], fitness=r["fitness"], valid=bool(r["valid"]),
+        reason=r["reason"], direction_deg=r["direction_deg"],
+        displacement_m=r["displacement_m"], fidelity=r.get("fidelity") or "full",
+        parents=tuple(p for p in (r.get("parent_a"), r.get("parent_b")) if p is not None),
+        shape=shape,
+    )  # fmt: skip

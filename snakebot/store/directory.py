@@ -1,0 +1,384 @@
+"""An experiment directory: config, manifest, store, genotype files, summary, figures.
+
+DIR/config.yaml        the effective config
+DIR/manifest.json      versions, git commit, host, seeds, physics, times
+DIR/store.sqlite       runs, generations, individuals (snakebot.store)
+DIR/best/RUN.xml|.sexp best-of-run genotypes, RUN.npz their recorded trials
+DIR/figures/           PNG and SVG
+DIR/summary.json       for scripts
+"""
+
+from __future__ import annotations
+
+import datetime as dt
+import fcntl
+import json
+import os
+import platform
+import shutil
+import subprocess
+import sys
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import yaml
+
+import snakebot
+from snakebot.config import ExperimentConfig, load_experiment_config
+from snakebot.errors import StoreError
+from snakebot.physics import physics_settings
+from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
+from snakebot.store.files import dump_json, write_atomic, write_with
+
+CONFIG_NAME = "config.yaml"
+MANIFEST_NAME = "manifest.json"
+SUMMARY_NAME = "summary.json"
+LOCK_NAME = ".snakegp.lock"
+
+
+def default_out(command: str) -> Path:
+    return Path("runs") / f"{command}-{dt.datetime.now().strftime('%Y%m%d-%H%M%S')}"
+
+
+def git_commit() -> str:
+    """The commit of the source tree snakebot was built from, if it is a git checkout."""
+    source = Path(snakebot.__file__).resolve().parent.parent
+    try:
+        out = subprocess.run(
+            ["git", "-C", str(source), "rev-parse", "HEAD"],
+            check=True,
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+        dirty = subprocess.run(
+            ["git", "-C", str(source), "status", "--porcelain", "--untracked-files=no"],
+            capture_output=True,
+            text=True,
+            timeout=10,
+        ).stdout.strip()
+        return out + ("-dirty" if dirty else "")
+    except (OSError, subprocess.SubprocessError):
+        return "unknown"
+
+
+def now() -> str:
+    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
+
+
+#: What snakegp writes into an experiment directory; --force removes nothing else.
+OWN_NAMES = frozenset({
+    CONFIG_NAME, MANIFEST_NAME, SUMMARY_NAME, DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm",
+    f"{DB_NAME}-journal", LOCK_NAME, "best", "figures", "animations", "grammar.json",
+    "grammar.csv", "recovery.csv", "recovery.md", "programs.md", "report.html",
+    "gait-analysis.json", "export",
+})  # fmt: skip
+
+
+@dataclass
+class ExperimentDir:
+    """Opens or creates an experiment directory, refusing to mix two experiments.
+
+    A directory being written is locked (``.snakegp.lock``, an exclusive
+    ``flock`` held while this object lives), so two commands cannot write one
+    experiment at once.
+    """
+
+    path: Path
+    kind: str  # "evolve" | "adapt"
+    store: Store
+    resumed: bool = False
+    lock: DirectoryLock | None = None
+
+    @classmethod
+    def create(
+        cls, path: Path, kind: str, config_yaml: str, resume: bool, force: bool
+    ) -> ExperimentDir:
+        """A new experiment in ``path`` (with ``force``, in place of the one there), or
+        with ``resume`` the one there, after checking it is the same experiment.
+
+        Replacing builds the new directory aside and swaps it in, so a failure
+        leaves the old experiment whole."""
+        if (path / DB_NAME).exists():
+            if resume:
+                return cls._resume(path, kind, config_yaml)
+            if not force:
+                raise StoreError(
+                    f"{path} already holds an experiment: use --resume to continue it or "
+                    "--force to replace it"
+                )
+            return cls._replace(path, kind, config_yaml)
+        if resume:
+            raise StoreError(f"{path} holds no experiment to resume")
+        if path.exists() and not path.is_dir():
+            raise StoreError(f"{path} is a file, not an experiment directory")
+        if path.exists() and any(path.iterdir()):
+            raise StoreError(f"{path} is not empty and is not an experiment directory")
+        try:
+            path.mkdir(parents=True, exist_ok=True)
+        except OSError as exc:
+            raise StoreError(f"cannot create {path}: {exc.strerror}") from None
+        lock = DirectoryLock.take(path)
+        exp = cls._fill(path, kind, config_yaml)
+        exp.lock = lock
+        return exp
+
+    @classmethod
+    def _fill(cls, path: Path, kind: str, config_yaml: str) -> ExperimentDir:
+        write_atomic(path / CONFIG_NAME, config_yaml)
+        store = Store(path / DB_NAME)
+        store.set_meta({"kind": kind, "schema_version": str(SCHEMA_VERSION),
+                        "config": config_yaml})  # fmt: skip
+        return cls(path, kind, store)
+
+    @classmethod
+    def _resume(cls, path: Path, kind: str, config_yaml: str) -> ExperimentDir:
+        lock = DirectoryLock.take(path)
+        store = Store.open(path, check=True)
+        stored_kind = store.meta("kind")
+        if stored_kind != kind:
+            store.close()
+            raise StoreError(f"{path} holds a '{stored_kind}' experiment, not '{kind}'")
+        started = store.meta("config")
+        if started is None:  # a store of schema 1 kept its config in config.yaml only
+            started = _read_text(path / CONFIG_NAME)
+        difference = config_difference(started, config_yaml)
+        if difference is not None:
+            store.close()
+            raise StoreError(
+                f"{path}: {difference} differs from the config the experiment started with; "
+                "resume without --config and overrides (other than --workers, --batch-size, "
+                "--parallel-runs, --dask), or undo the edit of its config.yaml"
+            )
+        manifest_path = path / MANIFEST_NAME
+        if manifest_path.is_file():
+            manifest = _read_json(manifest_path)
+            manifest.setdefault("resumed_at", []).append(now())
+            write_atomic(manifest_path, dump_json(manifest))
+        return cls(path, kind, store, resumed=True, lock=lock)
+
+    @classmethod
+    def _replace(cls, path: Path, kind: str, config_yaml: str) -> ExperimentDir:
+        lock = DirectoryLock.take(path)
+        foreign = sorted(p.name for p in path.iterdir() if p.name not in OWN_NAMES)
+        if foreign:
+            lock.release()
+            raise StoreError(
+                f"--force would delete files snakegp did not write in {path}: "
+                f"{', '.join(foreign[:5])}{' ...' if len(foreign) > 5 else ''}; "
+                "move them away first"
+            )
+        aside = path.with_name(f".{path.name}.new-{os.getpid()}")
+        trash = path.with_name(f".{path.name}.old-{os.getpid()}")
+        shutil.rmtree(aside, ignore_errors=True)
+        try:
+            aside.mkdir()
+            new_lock = DirectoryLock.take(aside)
+            cls._fill(aside, kind, config_yaml).store.close()
+            path.rename(trash)
+            aside.rename(path)
+        except BaseException:
+            if trash.exists() and not path.exists():
+                trash.rename(path)
+            shutil.rmtree(aside, ignore_errors=True)
+            lock.release()
+            raise
+        lock.release()
+        shutil.rmtree(trash, ignore_errors=True)
+        new_lock.path = path / LOCK_NAME
+        return cls(path, kind, Store.open(path), lock=new_lock)
+
+    @classmethod
+    def open(cls, path: Path, readonly: bool = True) -> ExperimentDir:
+        """An existing experiment, read-only unless ``readonly`` is False (then locked)."""
+        if not path.is_dir():
+            raise StoreError(f"{path}: no such experiment directory")
+        lock = None if readonly else DirectoryLock.take(path)
+        store = Store.open(path, readonly=readonly)
+        return cls(path, store.meta("kind") or "evolve", store, lock=lock)
+
+    def config(self) -> ExperimentConfig:
+        """The config the experiment runs with (its own config.yaml)."""
+        return load_experiment_config(self.path / CONFIG_NAME)
+
+    def close(self) -> None:
+        """Close the store and release the directory's lock."""
+        self.store.close()
+        if self.lock is not None:
+            self.lock.release()
+
+    def __enter__(self) -> ExperimentDir:
+        return self
+
+    def __exit__(self, *exc: object) -> None:
+        self.close()
+
+    def write_text(self, name: str, text: str) -> Path:
+        path = self.path / name
+        write_atomic(path, text)
+        return path
+
+    def write_manifest(
+        self, config: ExperimentConfig, seeds: dict[str, Any], extra: dict[str, Any] | None = None
+    ) -> None:
+        path = self.path / MANIFEST_NAME
+        if path.exists():
+            return
+        manifest = {
+            "kind": self.kind,
+            "snakegp_version": snakebot.__version__,
+            "git_commit": git_commit(),
+            "ode_version": snakebot.ode_version(),
+            "python": sys.version.split()[0],
+            "numpy": np.__version__,
+            "host": platform.node(),
+            "platform": platform.platform(),
+            "command": sys.argv,
+            "seed": config.seed,
+            "seeds": seeds,
+            "physics": physics_settings(config.physics),
+            "started_at": now(),
+            **(extra or {}),
+        }
+        write_atomic(path, dump_json(manifest))
+
+    def note_execution(self, execution: dict[str, Any]) -> None:
+        """Append how this session computes (backend, workers) to the manifest."""
+        path = self.path / MANIFEST_NAME
+        manifest = _read_json(path)
+        manifest.setdefault("execution", []).append({**execution, "at": now()})
+        write_atomic(path, dump_json(manifest))
+
+    def finish_manifest(self) -> None:
+        path = self.path / MANIFEST_NAME
+        manifest = _read_json(path)
+        manifest["finished_at"] = now()
+        write_atomic(path, dump_json(manifest))
+
+    def manifest(self) -> dict[str, Any]:
+        """manifest.json ({} when it is missing or unreadable: it is informative only)."""
+        try:
+            return _read_json(self.path / MANIFEST_NAME)
+        except StoreError:
+            return {}
+
+    # -- best-of-run files ----------------------------------------------------------
+    def best_paths(self, run_key: str) -> dict[str, Path]:
+        best = self.path / "best"
+        return {
+            "xml": best / f"{run_key}.xml",
+            "sexp": best / f"{run_key}.sexp",
+            "recording": best / f"{run_key}.npz",
+        }
+
+    def write_best_files(
+        self, run_key: str, texts: dict[str, str], recording: dict[str, np.ndarray]
+    ) -> None:
+        """The best-of-run genotype files (``{"xml": ..., "sexp": ...}``) and its
+        recorded trial, each written whole."""
+        paths = self.best_paths(run_key)
+        paths["xml"].parent.mkdir(exist_ok=True)
+        for kind, text in texts.items():
+            write_atomic(paths[kind], text)
+        write_with(paths["recording"], lambda fh: np.savez_compressed(fh, **recording))  # type: ignore[arg-type]
+
+    def load_recording(self, run_key: str) -> dict[str, np.ndarray] | None:
+        """A best-of-run's recorded trial; None when it is missing or unreadable (the
+        caller can simulate it again)."""
+        path = self.best_paths(run_key)["recording"]
+        if not path.is_file():
+            return None
+        try:
+            with np.load(path) as data:
+                return {k: data[k] for k in data.files}
+        except (OSError, ValueError, EOFError):
+            return None
+
+    def relative(self, path: Path) -> str:
+        return str(path.relative_to(self.path))
+
+    def write_summary(self, summary: dict[str, Any]) -> Path:
+        path = self.path / SUMMARY_NAME
+        write_atomic(path, dump_json(summary))
+        return path
+
+
+#: Config keys that say how to compute, not what: they may change on --resume.
+EXECUTION_KEYS = ("workers", "batch_size", "parallel_runs")
+
+
+def config_difference(started: str, now_yaml: str) -> str | None:
+    """The first config key (dotted) whose value differs between two effective configs,
+    besides the execution keys; None if they describe the same experiment."""
+    a, b = _plain(started), _plain(now_yaml)
+    for key in EXECUTION_KEYS:
+        a.pop(key, None)
+        b.pop(key, None)
+    return _first_difference(a, b, "")
+
+
+def _plain(config_yaml: str) -> dict[str, Any]:
+    data = yaml.safe_load(config_yaml) or {}
+    return dict(data) if isinstance(data, dict) else {}
+
+
+def _first_difference(a: Any, b: Any, prefix: str) -> str | None:
+    if isinstance(a, dict) and isinstance(b, dict):
+        for key in sorted(set(a) | set(b), key=str):
+            found = _first_difference(a.get(key), b.get(key), f"{prefix}{key}.")
+            if found is not None:
+                return found
+        return None
+    return None if a == b else f"config key '{prefix.rstrip('.')}'"
+
+
+def _read_text(path: Path) -> str:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError) as exc:
+        raise StoreError(f"cannot read {path}: {exc}") from None
+
+
+def _read_json(path: Path) -> dict[str, Any]:
+    try:
+        data = json.loads(_read_text(path))
+    except json.JSONDecodeError as exc:
+        raise StoreError(f"{path} is not valid JSON ({exc.msg})") from None
+    if not isinstance(data, dict):
+        raise StoreError(f"{path} does not hold a JSON object")
+    return data
+
+
+class DirectoryLock:
+    """An exclusive lock on an experiment directory for the life of this process."""
+
+    def __init__(self, path: Path, fd: int) -> None:
+        self.path = path
+        self._fd: int | None = fd
+
+    @classmethod
+    def take(cls, directory: Path) -> DirectoryLock:
+        path = directory / LOCK_NAME
+        try:
+            fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
+        except OSError as exc:
+            raise StoreError(f"cannot lock {directory}: {exc.strerror}") from None
+        try:
+            fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
+        except BlockingIOError:
+            holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
+            os.close(fd)
+            raise StoreError(f"{directory} is in use by snakegp (pid {holder})") from None
+        os.ftruncate(fd, 0)
+        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        return cls(path, fd)
+
+    def release(self) -> None:
+        if self._fd is not None:
+            os.close(self._fd)
+            self._fd = None
+
+    def __del__(self) -> None:
+        self.release()

@@ -1,0 +1,76 @@
+"""Results recorded before the house was rebuilt: the same seeded smoke evolve and adapt
+must give these bytes (individuals, generations, runs) whatever the code's layout.
+
+The digests were taken with the code of the first layout (one sha256 over the
+repr of every row of the columns that layout's store had); a change here means
+a change of results, which needs a reason, not a new digest.
+"""
+
+from __future__ import annotations
+
+import hashlib
+import sqlite3
+from pathlib import Path
+
+from evolution_helpers import SMOKE, invoke
+
+RECORDED = {
+    "evolve": {
+        "individuals": "d591efe6471734deacdf83088519eee84e0b0508c7e0e13c7b5ef5b6ac396873",
+        "generations": "29e591839130a326cfb6dc84bce5b77bd3e10c11036903e0d942b4e7a0f46c0a",
+        "runs": [
+            ["run-00", "generations > 3", 11.704747701838764, 3, 2, 3],
+            ["run-01", "generations > 3", 26.22451670585779, 0, 0, 3],
+        ],
+    },
+    "adapt": {
+        "individuals": "1b8607df9daad85ff094eb22ccbe5b3a4ff4c270c0d23c2badebfbd2abcb18aa",
+        "generations": "6214d4b72e789b519911d01d7d621ce5fa8964ca4452675020a705c60d8f147a",
+        "runs": [
+            ["d2-G-run-00", "generations > 2", 17.38344890821907, 2, 6, 2],
+            ["d2-G-run-01", "generations > 2", 19.636496292148163, 0, 0, 2],
+            ["d2-Gstar-run-00", "generations > 2", 15.014278338987681, 1, 0, 2],
+            ["d2-Gstar-run-01", "generations > 2", 24.606622327651664, 1, 0, 2],
+        ],
+    },
+}
+
+
+def fingerprint(directory: Path) -> dict[str, object]:
+    db = sqlite3.connect(directory / "store.sqlite")
+    try:
+        individuals = hashlib.sha256()
+        for row in db.execute(
+            "SELECT run_key, generation, idx, origin, genotype_xml, tables_hash, fitness, valid, "
+            "reason, direction_deg, displacement_m FROM individuals "
+            "ORDER BY run_key, generation, idx"
+        ):
+            individuals.update(repr(row).encode())
+        generations = hashlib.sha256()
+        for row in db.execute(
+            "SELECT run_key, generation, best, mean, median, worst, diversity, requested, "
+            "simulated, invalid, rng_state FROM generations ORDER BY run_key, generation"
+        ):
+            generations.update(repr(row).encode())
+        runs = [
+            list(r)
+            for r in db.execute(
+                "SELECT run_key, termination, best_fitness, best_generation, best_index, "
+                "generations FROM runs ORDER BY ordinal"
+            )
+        ]
+    finally:
+        db.close()
+    return {"individuals": individuals.hexdigest(), "generations": generations.hexdigest(),
+            "runs": runs}  # fmt: skip
+
+
+def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
+    healthy, damaged = tmp_path / "h", tmp_path / "a"
+    common = ["--config", SMOKE, "--workers", "1", "--quiet"]
+    assert invoke("evolve", "--out", healthy, *common).exit_code == 0
+    assert invoke("learn-grammar", "--from", healthy, "-q").exit_code == 0
+    result = invoke("adapt", "--damaged", "2", "--from", healthy, "--out", damaged, *common)
+    assert result.exit_code == 0, result.output
+    assert fingerprint(healthy) == RECORDED["evolve"]
+    assert fingerprint(damaged) == RECORDED["adapt"]
