@@ -4,7 +4,7 @@ solver x step size x iterations against a reference (dWorldStep, dt = 2.5 ms).
     python benchmarks/solver_study.py --out benchmarks/results/solver_study.json
     python benchmarks/solver_study.py --programs 50   # add random GP programs from G
 
-Selection rule (issue 2): the default is the setting with the lowest mean cost
+Selection rule (of the first solver study): the default was the setting with the lowest mean cost
 whose mean absolute fitness error is at most 5% of the mean reference fitness.
 Trials run two at a time in separate processes (one trial per process at a
 time, as everywhere in snakegp); cost is wall time of the trial in its worker.

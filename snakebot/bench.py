@@ -34,7 +34,7 @@ from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables
 T = TypeVar("T")
 R = TypeVar("R")
 
-#: Targets of the scaling issue, checked (not asserted) by the benchmark.
+#: Targets of scaling, checked (not asserted) by the benchmark.
 TARGET_OUTSIDE_SHARE = 0.05
 TARGET_LOCAL_EFFICIENCY = 0.90
 TARGET_DASK_EFFICIENCY = 0.85

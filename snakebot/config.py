@@ -29,8 +29,8 @@ T = TypeVar("T")
 class PhysicsConfig:
     """The body, the contacts and the numerics of a trial (docs/physics.md).
 
-    Defaults: the paper's Snakebot as measured in shared/design/physics-notes.md,
-    and the solver setting chosen by the solver study in docs/physics.md.
+    Defaults: the paper's Snakebot (15 spheres of 5 cm, 0.1 kg, joints of +-pi/4),
+    and the numerics chosen by the fidelity study in docs/physics.md.
     """
 
     segments: int = 15
@@ -101,6 +101,12 @@ class PhysicsConfig:
         )
 
 
+#: The deepest tree a genotype file may hold (the S-expression and XML readers refuse
+#: deeper nesting, and tree limits stay below it): every recursive walk of a tree
+#: stays far from Python's recursion limit.
+MAX_TREE_DEPTH = 200
+
+
 @dataclass(frozen=True)
 class TreeLimits:
     """Limits that hold for every expression tree after every operator (config ``gp``).
@@ -137,12 +143,14 @@ class TreeLimits:
 
     def _check_shape(self, where: str) -> None:
         # The generator itself copes with any of these (a single terminal at worst).
-        for name in ("max_depth", "max_size", "init_min_depth", "init_max_depth"):
+        deepest = MAX_TREE_DEPTH
+        for name, high in (("max_depth", deepest), ("max_size", 100_000),
+                           ("init_min_depth", deepest), ("init_max_depth", deepest)):  # fmt: skip
             value = getattr(self, name)
             _require(
-                not isinstance(value, bool) and isinstance(value, int) and 1 <= value <= 10_000,
+                not isinstance(value, bool) and isinstance(value, int) and 1 <= value <= high,
                 f"{where}.{name}",
-                f"must be an integer in 1..10000, got {_show(value)}",
+                f"must be an integer in 1..{high}, got {_show(value)}",
             )
         _require(
             self.init_min_depth <= self.init_max_depth,

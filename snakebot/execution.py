@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import os
 import threading
+import time
 from collections.abc import Callable, Iterable, Sequence
 from concurrent.futures import Future, ProcessPoolExecutor
 from concurrent.futures.process import BrokenProcessPool
@@ -83,7 +84,7 @@ class ProcessExecutor:
     def __init__(self, workers: int) -> None:
         self.workers = workers
         self._lock = threading.Lock()
-        self._pool = ProcessPoolExecutor(max_workers=workers)
+        self._pool = _new_pool(workers)
         self._closed = False
         self.replaced_pools = 0
 
@@ -109,7 +110,7 @@ class ProcessExecutor:
     def _replace(self, broken: ProcessPoolExecutor) -> None:
         with self._lock:
             if self._pool is broken:  # other runs' threads may have replaced it already
-                self._pool = ProcessPoolExecutor(max_workers=self.workers)
+                self._pool = _new_pool(self.workers)
                 self.replaced_pools += 1
         broken.shutdown(wait=False, cancel_futures=True)
 
@@ -125,6 +126,24 @@ class ProcessExecutor:
 
     def __exit__(self, *exc: object) -> None:
         self.close()
+
+
+def _new_pool(workers: int) -> ProcessPoolExecutor:
+    return ProcessPoolExecutor(
+        max_workers=workers, initializer=exit_with_parent, initargs=(os.getpid(),)
+    )
+
+
+def exit_with_parent(parent: int, poll_s: float = 0.5) -> None:
+    """Worker initializer: end this worker when the process that started it is gone
+    (a driver killed with SIGKILL cannot shut its pool down)."""
+
+    def watch() -> None:
+        while os.getppid() == parent:
+            time.sleep(poll_s)
+        os._exit(1)
+
+    threading.Thread(target=watch, name="exit-with-parent", daemon=True).start()
 
 
 def default_workers() -> int:

@@ -1,28 +1,56 @@
 """Entry point of the ``snakegp`` command group.
 
-Each command lives in its own module under ``cli/commands`` and is registered
-here. User errors (:class:`snakebot.errors.SnakegpError`) become one line on
-stderr and exit code 2.
+Each command lives in its own module under ``snakegp/commands`` and is
+registered here. What goes wrong reaches the user as one line on stderr:
+
+- a user error (:class:`snakebot.errors.SnakegpError`) or a usage error (an
+  unknown option, a missing argument): ``Error: ...``, exit code 2;
+- Ctrl-C (SIGINT): what is kept and the command that continues, exit code 130
+  (128 + SIGINT).
 """
 
 from __future__ import annotations
 
 import sys
+from typing import Any
 
 import click
 
 from snakebot.errors import SnakegpError
+from snakegp.options import resume_hint
+
+#: The exit code of an interrupted command (the shell's 128 + SIGINT).
+INTERRUPTED = 130
 
 
 class SnakegpGroup(click.Group):
-    """A click group that reports user errors as one line and exit code 2."""
+    """A click group whose every failure is one line on stderr."""
 
-    def invoke(self, ctx: click.Context):  # noqa: D401
+    def invoke(self, ctx: click.Context) -> Any:
         try:
             return super().invoke(ctx)
         except SnakegpError as exc:
             click.echo(f"Error: {exc}", err=True)
             ctx.exit(2)
+
+    def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:  # type: ignore[override]
+        try:
+            code = super().main(*args, standalone_mode=False, **kwargs)
+        except click.UsageError as exc:
+            where = f" (see `{exc.ctx.command_path} --help`)" if exc.ctx else ""
+            click.echo(f"Error: {exc.format_message()}{where}", err=True)
+            code = 2
+        except click.ClickException as exc:
+            click.echo(f"Error: {exc.format_message()}", err=True)
+            code = exc.exit_code
+        except (click.Abort, KeyboardInterrupt):
+            hint = resume_hint()
+            more = f"; continue with: {hint}" if hint else ""
+            click.echo(f"Interrupted: every committed generation is kept{more}", err=True)
+            code = INTERRUPTED
+        if not standalone_mode:
+            return code
+        sys.exit(code if isinstance(code, int) else 0)
 
 
 @click.group(cls=SnakegpGroup, context_settings={"help_option_names": ["-h", "--help"]})
@@ -32,26 +60,24 @@ def main() -> None:
 
 
 def _register() -> None:
-    from snakegp.commands import adapt, evolve, report, simulate
+    from snakegp.commands import (
+        adapt,
+        analyze,
+        bench,
+        evolve,
+        learn_grammar,
+        replay,
+        report,
+        show_grammar,
+        simulate,
+    )
 
-    main.add_command(simulate.simulate)
-    main.add_command(evolve.evolve)
-    main.add_command(adapt.adapt)
-    main.add_command(report.report)
-
-    from snakegp.commands import learn_grammar, show_grammar
-
-    main.add_command(learn_grammar.learn_grammar)
-    main.add_command(show_grammar.show_grammar)
-
-    from snakegp.commands import analyze, replay
-
-    main.add_command(replay.replay)
-    main.add_command(analyze.analyze)
-
-    from snakegp.commands import bench
-
-    main.add_command(bench.bench)
+    for command in (
+        simulate.simulate, evolve.evolve, learn_grammar.learn_grammar,
+        show_grammar.show_grammar, adapt.adapt, report.report, replay.replay, analyze.analyze,
+        bench.bench,
+    ):  # fmt: skip
+        main.add_command(command)
 
 
 _register()

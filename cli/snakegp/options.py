@@ -84,6 +84,42 @@ def parse_floats(text: str, count: int, what: str) -> tuple[float, ...]:
     return values
 
 
+# -- output files -----------------------------------------------------------------------
+
+
+def check_output(path: Path, force: bool, ours: Callable[[Path], bool], what: str) -> None:
+    """Refuse to overwrite an existing file that does not look like this command's own
+    output (``ours(path)``), unless ``force``: a mistyped --out must not replace an
+    experiment's manifest or summary."""
+    if force or not path.exists():
+        return
+    if path.is_dir():
+        raise ConfigError(f"{path} is a directory, not {what}")
+    if not ours(path):
+        raise ConfigError(
+            f"{path} exists and is not {what}: choose another --out, or give --force to replace it"
+        )
+
+
+def json_with(path: Path, key: str, value: object = None) -> bool:
+    """Whether ``path`` is a JSON object with ``key`` (equal to ``value`` if given)."""
+    import json
+
+    try:
+        data = json.loads(path.read_text(encoding="utf-8"))
+    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        return False
+    return isinstance(data, dict) and key in data and (value is None or data[key] == value)
+
+
+def first_line_is(path: Path, line: str) -> bool:
+    try:
+        with path.open(encoding="utf-8") as fh:
+            return fh.readline().rstrip("\n") == line
+    except (OSError, UnicodeDecodeError):
+        return False
+
+
 # -- a gait to run: a genotype file or two expressions, a damage, a config ---------------
 
 _GENOTYPE_OPTIONS = [
@@ -226,6 +262,26 @@ def resolve_config(
 def is_experiment_config(path: Path) -> bool:
     """Whether ``path`` is the config.yaml of an experiment directory."""
     return path.name == "config.yaml" and (path.parent / DB_NAME).is_file()
+
+
+_RESUME_HINT: list[str] = []
+
+
+def set_resume_hint(command: str) -> None:
+    """The command that continues what is running, for the message Ctrl-C prints."""
+    _RESUME_HINT[:] = [command]
+
+
+def resume_hint() -> str | None:
+    return _RESUME_HINT[0] if _RESUME_HINT else None
+
+
+def resume_command(command: str, out: Path, *extra: str) -> str:
+    """``snakegp COMMAND ... --out DIR --resume``, quoted for a shell."""
+    import shlex
+
+    words = ["snakegp", command, *extra, "--out", str(out), "--resume"]
+    return " ".join(shlex.quote(w) for w in words)
 
 
 def run_with_progress(

@@ -86,6 +86,23 @@ def best_genotype(exp: ExperimentDir, run: RunRecord) -> Genotype:
     return load_genotype(path)
 
 
+def restore_best_files(exp: ExperimentDir) -> list[str]:
+    """Write again every finished run's best-of-run genotype file that is missing (the
+    store holds the genotype); returns the files restored. The recording (.npz) is
+    not restored here: that takes a simulation, which readers do when they need it."""
+    restored = []
+    for run in exp.store.finished_runs():
+        paths = exp.best_paths(run.key)
+        missing = [kind for kind in ("xml", "sexp") if not paths[kind].is_file()]
+        if missing:
+            genotype = best_genotype(exp, run)
+            exp.write_best_files(
+                run.key, {kind: genotype_file_text(genotype, f".{kind}") for kind in missing}, None
+            )
+            restored += [exp.relative(paths[kind]) for kind in missing]
+    return restored
+
+
 def showcase_runs(exp: ExperimentDir) -> list[RunRecord]:
     """The runs worth an animation: every run of an evolve experiment; for an
     adaptation sweep (up to 160 runs) the best run of each damage level and grammar."""

@@ -18,6 +18,7 @@ from snakebot.gp import Genotype, load_genotype
 from snakebot.grammar import LearnedGrammar, SourceProgram
 from snakebot.grammar.cfg import RuleSet
 from snakebot.grammar.learned import check_options
+from snakebot.store.database import DB_NAME, Store
 
 SUMMARY_NAME = "summary.json"
 
@@ -41,6 +42,8 @@ def best_programs(
     directory = Path(directory)
     summary_path = directory / SUMMARY_NAME
     runs = _summary_runs(directory, summary_path, kind)
+    if (directory / DB_NAME).is_file():  # the programs came from there: it must be sound
+        Store.open(directory, readonly=True, check=True).close()
     programs: list[ListedProgram] = []
     for index, run in enumerate(runs):
         if not isinstance(run, dict):

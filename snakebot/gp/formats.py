@@ -20,6 +20,7 @@ from decimal import Decimal, InvalidOperation
 from functools import lru_cache
 from xml.sax.saxutils import escape
 
+from snakebot.config import MAX_TREE_DEPTH
 from snakebot.errors import ConfigError, GenotypeError
 from snakebot.gp.tree import INT_SCALE, Node, format_k
 from snakebot.grammar.cfg import HORIZONTAL, VERTICAL, Alternative, RuleSet, default_rules
@@ -28,7 +29,6 @@ from snakebot.grammar.cfg import HORIZONTAL, VERTICAL, Alternative, RuleSet, def
 ALIASES = {("neg", 1): "-"}
 
 _TOKEN = re.compile(r"\(|\)|[^\s()]+")
-_MAX_NESTING = 500
 
 
 class Codec:
@@ -148,8 +148,8 @@ class _Parser:
         self.i += 1
         if token != "(":
             return self.leaf(token, pos)
-        if nesting > _MAX_NESTING:
-            raise self.fail("expression nested too deeply", pos)
+        if nesting >= MAX_TREE_DEPTH:
+            raise self.fail(f"expression nested more than {MAX_TREE_DEPTH} deep", pos)
         if self.i >= len(self.tokens) or self.tokens[self.i][0] in "()":
             raise self.fail(
                 f"expected a function name after '(', found {self.found()}; "
@@ -309,14 +309,23 @@ def _xml(node: Node, out: list[str], indent: str | None, level: int) -> None:
         out.append(f"{escape(text)}</{tag}>")
 
 
+#: An S-expression level is three XML elements (STM, its X, the operator's node).
+_MAX_XML_DEPTH = 3 * MAX_TREE_DEPTH + 2
+
+
 def tree_from_element(
     element: ET.Element, expression: str, rules: RuleSet | None = None, label: str = "XML"
 ) -> Node:
     """Rebuild a tree from its XML element, checking it against the grammar."""
     rules = rules if rules is not None else default_rules()
 
-    def build(el: ET.Element, path: str) -> Node:
+    def build(el: ET.Element, path: str, depth: int = 0) -> Node:
         here = f"{path}/{el.tag}"
+        if depth > _MAX_XML_DEPTH:
+            raise GenotypeError(
+                f"{label}: elements nested more than {_MAX_XML_DEPTH} deep (a tree deeper "
+                f"than {MAX_TREE_DEPTH})"
+            )
         rule_id = el.get("rule")
         if rule_id is None:
             raise GenotypeError(f"{label}: element {here} has no 'rule' attribute")
@@ -359,7 +368,7 @@ def tree_from_element(
                 raise GenotypeError(
                     f"{label}: {here} (rule {rule_id}) holds {text!r}, expected {expected!r}"
                 )
-        return Node(alt, tuple(build(c, here) for c in kids), k)
+        return Node(alt, tuple(build(c, here, depth + 1) for c in kids), k)
 
     if element.tag != rules.start:
         raise GenotypeError(

@@ -201,7 +201,9 @@ def load_genotype(path: str | Path, rules: RuleSet | None = None) -> Genotype:
     except IsADirectoryError:
         raise GenotypeError(f"{path}: is a directory, not a genotype file") from None
     except UnicodeDecodeError:
-        raise GenotypeError(f"{path}: not a text file") from None
+        raw = path.read_bytes()[:2]
+        found = "UTF-16 text" if raw in (b"\xff\xfe", b"\xfe\xff") else "not UTF-8 text"
+        raise GenotypeError(f"{path}: {found}; genotype files are UTF-8") from None
     except OSError as exc:
         raise GenotypeError(f"{path}: cannot read ({exc.strerror})") from None
     suffix = path.suffix.lower()

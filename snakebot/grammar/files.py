@@ -14,6 +14,8 @@ from snakebot.grammar.learned import START, Key, LearnedGrammar, SourceProgram, 
 
 FORMAT = "snakegp-learned-grammar"
 VERSION = 1
+CSV_COLUMNS = ("expression", "context", "lhs", "rule", "rhs", "arv", "pd")
+CSV_HEADER = ",".join(CSV_COLUMNS)
 
 
 def to_dict(grammar: LearnedGrammar) -> dict[str, Any]:
@@ -57,7 +59,7 @@ def to_json(grammar: LearnedGrammar) -> str:
 def to_csv(grammar: LearnedGrammar) -> str:
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
-    writer.writerow(["expression", "context", "lhs", "rule", "rhs", "arv", "pd"])
+    writer.writerow(CSV_COLUMNS)
     for e in grammar.entries():
         writer.writerow(
             [e.expression, " ".join(e.context), e.lhs, e.rule_id, " ".join(e.rhs),

@@ -13,13 +13,16 @@ from __future__ import annotations
 
 from typing import Any
 
+from snakebot.experiments.best_of_run import restore_best_files
 from snakebot.report.adapt import build_adapt_report
 from snakebot.report.evolve import build_evolve_report
 from snakebot.store.directory import ExperimentDir
 
 
 def build_report(exp: ExperimentDir) -> dict[str, Any]:
-    """Write summary.json and the figures and tables of an evolve or adapt experiment."""
+    """Write summary.json and the figures and tables of an evolve or adapt experiment
+    (restoring any best-of-run genotype file that was deleted, from the store)."""
+    restore_best_files(exp)
     if exp.kind == "adapt":
         return build_adapt_report(exp)
     return build_evolve_report(exp)

@@ -191,12 +191,13 @@ class ExperimentDir:
         return cls(path, kind, Store.open(path), lock=new_lock)
 
     @classmethod
-    def open(cls, path: Path, readonly: bool = True) -> ExperimentDir:
-        """An existing experiment, read-only unless ``readonly`` is False (then locked)."""
+    def open(cls, path: Path, readonly: bool = True, check: bool = False) -> ExperimentDir:
+        """An existing experiment, read-only unless ``readonly`` is False (then locked);
+        ``check`` runs SQLite's integrity check first."""
         if not path.is_dir():
             raise StoreError(f"{path}: no such experiment directory")
         lock = None if readonly else DirectoryLock.take(path)
-        store = Store.open(path, readonly=readonly)
+        store = Store.open(path, readonly=readonly, check=check)
         return cls(path, store.meta("kind") or "evolve", store, lock=lock)
 
     def config(self) -> ExperimentConfig:
@@ -274,15 +275,17 @@ class ExperimentDir:
         }
 
     def write_best_files(
-        self, run_key: str, texts: dict[str, str], recording: dict[str, np.ndarray]
+        self, run_key: str, texts: dict[str, str], recording: dict[str, np.ndarray] | None
     ) -> None:
-        """The best-of-run genotype files (``{"xml": ..., "sexp": ...}``) and its
-        recorded trial, each written whole."""
+        """The best-of-run genotype files (``{"xml": ..., "sexp": ...}``) and (unless
+        None) its recorded trial, each written whole."""
         paths = self.best_paths(run_key)
         paths["xml"].parent.mkdir(exist_ok=True)
         for kind, text in texts.items():
             write_atomic(paths[kind], text)
-        write_with(paths["recording"], lambda fh: np.savez_compressed(fh, **recording))  # type: ignore[arg-type]
+        if recording is not None:
+            arrays = recording
+            write_with(paths["recording"], lambda fh: np.savez_compressed(fh, **arrays))  # type: ignore[arg-type]
 
     def load_recording(self, run_key: str) -> dict[str, np.ndarray] | None:
         """A best-of-run's recorded trial; None when it is missing or unreadable (the

@@ -248,7 +248,7 @@ def test_mutation_context_is_the_derivation_prefix():
 def test_limits_validation():
     with pytest.raises(ConfigError, match="init_max_depth"):
         TreeLimits(max_depth=4, init_max_depth=6)
-    with pytest.raises(ConfigError, match="'gp.max_size' must be an integer in 1..10000"):
+    with pytest.raises(ConfigError, match="'gp.max_size' must be an integer in 1..100000"):
         TreeLimits(max_size=0)
     assert TreeLimits() == TreeLimits(8, 60, 2, 6)
     # constructible (the generator copes), but not a config: no tree of depth 2 has 1 symbol

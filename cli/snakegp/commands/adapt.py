@@ -17,7 +17,9 @@ from snakegp.options import (
     overrides,
     parse_int_list,
     resolve_config,
+    resume_command,
     run_with_progress,
+    set_resume_hint,
 )
 from snakegp.render import print_adapt_summary
 
@@ -75,6 +77,7 @@ def adapt(
     for level, chosen_segments in damage.items():
         click.echo(f"damage {level}: segments {', '.join(map(str, chosen_segments))}")
     out = out or default_out("adapt")
+    set_resume_hint(resume_command("adapt", out, "--from", str(healthy)))
     total_runs = len(damage) * 2 * config.adaptation.runs
     exp = run_with_progress(
         config.workers, dask, total_runs, config.adaptation.max_generations, quiet,

@@ -12,10 +12,13 @@ from rich.console import Console
 from rich.table import Table
 
 from snakegp.options import (
+    check_output,
     genotype_from,
     genotype_given,
     genotype_options,
+    json_with,
     parse_int_list,
+    resolve_config,
     trial_options,
 )
 
@@ -48,7 +51,12 @@ _COLUMNS = [
     help="Where the figures and gait-analysis.json of a genotype go  [default: ./analysis]",
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the analysis as JSON.")
-def analyze(program, horizontal, vertical, from_dir, damaged, config_path, out, as_json) -> None:
+@click.option(
+    "--force", is_flag=True, help="Replace an --out gait-analysis.json of something else."
+)
+def analyze(
+    program, horizontal, vertical, from_dir, damaged, config_path, out, as_json, force
+) -> None:
     """Measure gaits as the paper's Figure 3 does: the central segment's loop around the
     centre of mass, the ground-contact tracks and their angle to the direction of travel.
 
@@ -69,7 +77,9 @@ def analyze(program, horizontal, vertical, from_dir, damaged, config_path, out, 
         where = from_dir
         rows = {run["run"]: run for run in analysis["runs"]}
     else:
-        analysis = _analyze_genotype(program, horizontal, vertical, damaged, config_path, out)
+        analysis = _analyze_genotype(
+            program, horizontal, vertical, damaged, config_path, out, force
+        )
         where = out or Path("analysis")
         rows = {analysis["name"]: analysis}
     if as_json:
@@ -81,20 +91,30 @@ def analyze(program, horizontal, vertical, from_dir, damaged, config_path, out, 
     click.echo(f"results: {where}  (gait-analysis.json, figures: {_figure_dir(where, from_dir)})")
 
 
-def _analyze_genotype(program, horizontal, vertical, damaged, config_path, out) -> dict[str, Any]:
+def _analyze_genotype(
+    program, horizontal, vertical, damaged, config_path, out, force
+) -> dict[str, Any]:
     from snakebot.analysis.gait import analyze_trial
-    from snakebot.config import ExperimentConfig, load_config
-    from snakebot.errors import StoreError
+    from snakebot.errors import ConfigError, StoreError
     from snakebot.gp import angle_tables
     from snakebot.physics import check_damaged, physics_settings, record
     from snakebot.report.gait import ANALYSIS_NAME
+    from snakebot.store.database import DB_NAME
     from snakebot.store.files import dump_json, write_atomic
 
-    physics = load_config(ExperimentConfig, config_path).physics
-    genotype = genotype_from(program, horizontal, vertical)
-    segments = check_damaged(parse_int_list(damaged, "--damaged"), physics)
-    pitch, yaw = angle_tables(genotype, physics)
     out_dir = out or Path("analysis")
+    if (out_dir / DB_NAME).exists():
+        raise ConfigError(
+            f"{out_dir} is an experiment directory: analyse its runs with --from {out_dir}, or "
+            "give the genotype's analysis another --out"
+        )
+    # A genotype's analysis names its source; an experiment's (or anything else) does not.
+    check_output(out_dir / ANALYSIS_NAME, force, lambda p: json_with(p, "source"),
+                 "the gait analysis of a genotype")  # fmt: skip
+    physics = resolve_config(config_path, None, False, {}).physics
+    genotype = genotype_from(program, horizontal, vertical)
+    segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
+    pitch, yaw = angle_tables(genotype, physics)
     try:
         out_dir.mkdir(parents=True, exist_ok=True)
     except OSError as exc:

@@ -12,7 +12,7 @@ from snakebot.config import ExperimentConfig, load_config
 from snakebot.errors import ConfigError
 from snakebot.execution import default_workers
 from snakebot.store.files import dump_json, write_atomic
-from snakegp.options import parse_int_list
+from snakegp.options import check_output, json_with, parse_int_list
 
 
 @click.command()
@@ -70,6 +70,7 @@ from snakegp.options import parse_int_list
     type=click.Path(dir_okay=False, path_type=Path),
     help="Also write the JSON results to this file.",
 )
+@click.option("--force", is_flag=True, help="Replace an --out file that is no bench result.")
 def bench(
     config_path,
     programs,
@@ -80,11 +81,14 @@ def bench(
     repeat,
     as_json,
     out,
+    force,
 ) -> None:
     """Time the fixed benchmark population: trials/s, microseconds per physics step,
     the share of time outside the physics, the cache hit rate of an evolve run, and
     the speed-up with 1..N local workers and on Dask."""
     config = load_config(ExperimentConfig, config_path)
+    if out is not None:
+        check_output(out, force, lambda p: json_with(p, "population"), "a bench result")
     if programs < 1:
         raise ConfigError("--programs must be >= 1")
     if evolve_population < 0 or evolve_generations < 0:

@@ -13,7 +13,9 @@ from snakegp.options import (
     experiment_options,
     overrides,
     resolve_config,
+    resume_command,
     run_with_progress,
+    set_resume_hint,
 )
 from snakegp.render import print_evolve_summary
 
@@ -41,6 +43,7 @@ def evolve(
     )  # fmt: skip
     config = resolve_config(config_path, out, resume, extra)
     out = out or default_out("evolve")
+    set_resume_hint(resume_command("evolve", out))
     exp = run_with_progress(
         config.workers, dask, config.runs, config.evolution.max_generations, quiet,
         lambda executor, on_generation: run_evolve(

@@ -8,9 +8,10 @@ import click
 
 from snakebot.experiments.healthy import learn_from_experiment
 from snakebot.grammar import save_grammar
+from snakebot.grammar.files import CSV_HEADER, FORMAT
 from snakebot.grammar.learned import MAX_CONTEXT_DEPTH, MAX_SMOOTHING
 from snakebot.report.grammar import describe, grammar_table
-from snakegp.options import parse_float, parse_int
+from snakegp.options import check_output, first_line_is, json_with, parse_float, parse_int
 from snakegp.render import console, print_table
 
 
@@ -59,6 +60,7 @@ def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, P
     help="Write FILE.json and FILE.csv instead of DIR/grammar.json and DIR/grammar.csv.",
 )
 @click.option("--table", "show_table", is_flag=True, help="Print the whole table.")
+@click.option("--force", is_flag=True, help="Replace --out files that are not learned grammars.")
 @click.option("--quiet", "-q", is_flag=True, help="Print only where the files went.")
 def learn_grammar(
     directory: str,
@@ -67,6 +69,7 @@ def learn_grammar(
     smoothing: str,
     out: str | None,
     show_table: bool,
+    force: bool,
     quiet: bool,
 ) -> None:
     """Learn the probability distribution table of G* (paper Section 3.2, Fig. 7).
@@ -75,8 +78,10 @@ def learn_grammar(
     `snakegp show-grammar` prints any part later)."""
     depth = parse_int(context_depth, "--context-depth", 0, MAX_CONTEXT_DEPTH)
     pseudo = parse_float(smoothing, "--smoothing", MAX_SMOOTHING)
-    grammar = learn_from_experiment(directory, context_depth=depth, reward=reward, smoothing=pseudo)
     json_path, csv_path = output_paths(directory, out)
+    check_output(json_path, force, lambda p: json_with(p, "format", FORMAT), "a learned grammar")
+    check_output(csv_path, force, lambda p: first_line_is(p, CSV_HEADER), "a grammar table")
+    grammar = learn_from_experiment(directory, context_depth=depth, reward=reward, smoothing=pseudo)
     save_grammar(grammar, json_path, csv_path)
     if quiet:
         console().print(describe(grammar))

@@ -7,13 +7,13 @@ from pathlib import Path
 import click
 
 from snakebot.analysis.animation import check_animation_path, render_animation
-from snakebot.config import ExperimentConfig, load_config
 from snakebot.physics import check_damaged
 from snakegp.options import (
     genotype_from,
     genotype_given,
     genotype_options,
     parse_int_list,
+    resolve_config,
     trial_options,
 )
 
@@ -81,9 +81,9 @@ def replay(
         from snakebot.gp import angle_tables
         from snakebot.physics import record
 
-        physics = load_config(ExperimentConfig, config_path).physics
+        physics = resolve_config(config_path, None, False, {}).physics
         genotype = genotype_from(program, horizontal, vertical)
-        segments = check_damaged(parse_int_list(damaged, "--damaged"), physics)
+        segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
         pitch, yaw = angle_tables(genotype, physics)
         rec = record(pitch, yaw, physics, segments)
         trajectory, contacts = rec.trajectory, rec.ground_contacts

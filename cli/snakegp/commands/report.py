@@ -29,7 +29,7 @@ from snakegp.render import print_adapt_summary, print_evolve_summary
 )
 def report(directory: Path, html: bool, animations: bool) -> None:
     """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
-    exp = ExperimentDir.open(directory)
+    exp = ExperimentDir.open(directory, check=True)
     summary = build_report(exp)
     if exp.kind == "evolve":
         print_evolve_summary(runs_table(exp), summary, directory)

@@ -2,18 +2,19 @@
 
 from __future__ import annotations
 
+import dataclasses
 import json
 
 import click
 
-from snakebot.config import ExperimentConfig, load_config
-from snakebot.physics import physics_settings, serpenoid_tables
-from snakebot.physics import simulate as run_trial
+from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity
+from snakebot.physics import check_damaged, physics_settings, serpenoid_tables
 from snakegp.options import (
     genotype_from,
     genotype_options,
     parse_floats,
     parse_int_list,
+    resolve_config,
     trial_options,
 )
 
@@ -26,10 +27,22 @@ from snakegp.options import (
 )
 @genotype_options
 @trial_options
+@click.option(
+    "--check-fidelity",
+    is_flag=True,
+    help="Also measure the fitness at the reference (dWorldStep at 1.25 ms, the mean of four "
+    "headings): a fitness that keeps less than 80% there is an artefact of the simulator.",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
-def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_json) -> None:
-    """Simulate one trial and print fitness, displacement, direction and gait class."""
-    config = load_config(ExperimentConfig, config_path)
+def simulate(
+    serpenoid, horizontal, vertical, program, damaged, config_path, check_fidelity, as_json
+) -> None:
+    """Simulate a gait and print fitness, displacement, direction and gait class.
+
+    The fitness is measured as an experiment with the config measures it (its
+    physics, and the mean of its ``fidelity.trials`` headings), so the config.yaml
+    of an experiment recomputes a recorded fitness exactly."""
+    config = resolve_config(config_path, None, False, {})
     physics = config.physics
     chosen = [
         serpenoid is not None,
@@ -52,10 +65,11 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         genotype = genotype_from(program, horizontal, vertical)
         pitch, yaw = angle_tables(genotype, physics)
         source = {"horizontal": genotype.horizontal_sexpr(), "vertical": genotype.vertical_sexpr()}
-    segments = parse_int_list(damaged, "--damaged")
-    result = run_trial(pitch, yaw, physics, segments)
+    segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
+    full = full_fidelity(config)
+    (result,) = measure(full, pitch[None], yaw[None], segments)
     settings = physics_settings(physics)
-    out = {
+    out: dict[str, object] = {
         "fitness": result.fitness,
         "displacement_m": result.displacement_m,
         "direction_deg": result.direction_deg,
@@ -65,7 +79,21 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         "damaged": list(segments),
         "source": source,
         "physics": settings,
+        "fidelity": full.describe(),
     }
+    if check_fidelity:
+        reference = reference_fidelity(physics)
+        trials = [
+            measure(dataclasses.replace(reference, headings_deg=(h,)), pitch[None], yaw[None],
+                    segments)[0]
+            for h in reference.headings_deg
+        ]  # fmt: skip
+        ref = combine(trials, reference.headings_deg, reference.aggregate)
+        out["reference"] = {
+            **reference.describe(), "fitness": ref.fitness, "valid": ref.valid,
+            "trials": [t.fitness for t in trials],
+            "keeps": ref.fitness / result.fitness if result.fitness > 0 else None,
+        }  # fmt: skip
     if as_json:
         click.echo(json.dumps(out, indent=2))
         return
@@ -79,6 +107,18 @@ def simulate(serpenoid, horizontal, vertical, program, damaged, config_path, as_
         click.echo(f"damaged        {', '.join(map(str, segments))}")
     click.echo(
         f"physics        {physics.solver}, {physics.substeps} substeps of "
-        f"{1000 * physics.control_dt / physics.substeps:g} ms, "
-        f"{physics.iterations} iterations, ODE {settings['ode_version']}"
+        f"{1000 * physics.control_dt / physics.substeps:g} ms, rolling {physics.rolling_model}, "
+        f"ODE {settings['ode_version']}"
     )
+    if full.trials > 1:
+        click.echo(f"fidelity       {full.aggregate} of {full.trials} trials at headings "
+                   f"{', '.join(f'{h:g}' for h in full.headings_deg)} deg")  # fmt: skip
+    if check_fidelity:
+        ref_out = out["reference"]
+        assert isinstance(ref_out, dict)
+        keeps = ref_out["keeps"]
+        verdict = "" if keeps is None else (
+            f", keeps {keeps:.0%}" + (" (an artefact: < 80%)" if keeps < 0.8 else "")
+        )  # fmt: skip
+        click.echo(f"reference      {ref_out['fitness']:.3f} (dWorldStep 1.25 ms, mean of "
+                   f"{', '.join(f'{f:.1f}' for f in ref_out['trials'])}){verdict}")  # fmt: skip
