@@ -8,6 +8,9 @@ bug and is allowed to show its traceback.
 
 from __future__ import annotations
 
+import errno
+from pathlib import Path
+
 
 class SnakegpError(Exception):
     """Base class of every user-facing error of snakegp."""
@@ -35,3 +38,24 @@ class ExecutionError(SnakegpError):
 
 class MediaError(SnakegpError):
     """An animation cannot be written: unknown file type, or no encoder (ffmpeg) for it."""
+
+
+class OutputError(SnakegpError):
+    """A file cannot be written: a full disk, a read-only medium, no permission."""
+
+    @classmethod
+    def of(cls, exc: OSError, path: Path) -> OutputError:
+        """One line for a failed write; a full disk says so and names the device."""
+        if exc.errno == errno.ENOSPC:
+            return cls(f"no space left on {_mount_point(path)} while writing {path}")
+        if exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
+            return cls(f"cannot write {path}: {exc.strerror} (read-only or not yours)")
+        return cls(f"cannot write {path}: {exc.strerror or exc}")
+
+
+def _mount_point(path: Path) -> str:
+    """The mount point holding ``path`` (the device a user would free space on)."""
+    here = Path(path).resolve().parent
+    while not here.is_mount() and here != here.parent:
+        here = here.parent
+    return str(here)

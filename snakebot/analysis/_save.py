@@ -15,6 +15,8 @@ matplotlib.use("Agg")  # no display, whatever the caller's environment says
 from matplotlib.backends.backend_agg import FigureCanvasAgg  # noqa: E402
 from matplotlib.figure import Figure  # noqa: E402
 
+from snakebot.errors import OutputError  # noqa: E402
+
 #: Every figure is written in these formats, in this order.
 FORMATS = ("png", "svg")
 #: Raster resolution of the PNG files.
@@ -71,8 +73,10 @@ def save_figure(fig: Figure, path_stem: Path | str) -> list[Path]:
                     fig.savefig(handle, format=fmt, dpi=DPI, metadata=_METADATA[fmt])
                 os.chmod(tmp_name, 0o644)  # mkstemp makes it private; a figure is not
                 os.replace(tmp_name, path)
-            except BaseException:
+            except BaseException as exc:
                 with contextlib.suppress(FileNotFoundError):
                     os.unlink(tmp_name)
+                if isinstance(exc, OSError):
+                    raise OutputError.of(exc, path) from None
                 raise
     return paths

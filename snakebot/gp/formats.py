@@ -313,19 +313,31 @@ def _xml(node: Node, out: list[str], indent: str | None, level: int) -> None:
 _MAX_XML_DEPTH = 3 * MAX_TREE_DEPTH + 2
 
 
+def _element_depth(root: ET.Element) -> int:
+    """How deep elements nest below ``root`` (without recursion)."""
+    deepest = 0
+    stack = [(root, 1)]
+    while stack:
+        el, depth = stack.pop()
+        deepest = max(deepest, depth)
+        stack.extend((child, depth + 1) for child in el)
+    return deepest
+
+
 def tree_from_element(
     element: ET.Element, expression: str, rules: RuleSet | None = None, label: str = "XML"
 ) -> Node:
     """Rebuild a tree from its XML element, checking it against the grammar."""
     rules = rules if rules is not None else default_rules()
 
-    def build(el: ET.Element, path: str, depth: int = 0) -> Node:
+    if _element_depth(element) > _MAX_XML_DEPTH:  # before the recursive walk below
+        raise GenotypeError(
+            f"{label}: elements nested more than {_MAX_XML_DEPTH} deep (a tree deeper "
+            f"than {MAX_TREE_DEPTH})"
+        )
+
+    def build(el: ET.Element, path: str) -> Node:
         here = f"{path}/{el.tag}"
-        if depth > _MAX_XML_DEPTH:
-            raise GenotypeError(
-                f"{label}: elements nested more than {_MAX_XML_DEPTH} deep (a tree deeper "
-                f"than {MAX_TREE_DEPTH})"
-            )
         rule_id = el.get("rule")
         if rule_id is None:
             raise GenotypeError(f"{label}: element {here} has no 'rule' attribute")
@@ -368,7 +380,7 @@ def tree_from_element(
                 raise GenotypeError(
                     f"{label}: {here} (rule {rule_id}) holds {text!r}, expected {expected!r}"
                 )
-        return Node(alt, tuple(build(c, here, depth + 1) for c in kids), k)
+        return Node(alt, tuple(build(c, here) for c in kids), k)
 
     if element.tag != rules.start:
         raise GenotypeError(

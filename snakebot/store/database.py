@@ -9,6 +9,7 @@ access goes through one lock.
 
 from __future__ import annotations
 
+import errno
 import json
 import sqlite3
 import threading
@@ -18,7 +19,7 @@ from dataclasses import asdict
 from pathlib import Path
 from typing import Any
 
-from snakebot.errors import StoreError
+from snakebot.errors import OutputError, StoreError
 from snakebot.store.records import (
     GenerationRecord,
     IndividualRecord,
@@ -415,9 +416,7 @@ def _connect_readonly(path: Path) -> sqlite3.Connection:
 def sqlite_error_text(exc: sqlite3.Error, path: Path) -> str:
     text = str(exc)
     if "disk is full" in text or "SQLITE_FULL" in text:
-        from snakebot.store.files import os_error_text
-
-        return os_error_text(OSError(28, "No space left on device"), path)
+        return str(OutputError.of(OSError(errno.ENOSPC, "No space left on device"), path))
     if isinstance(exc, sqlite3.DatabaseError) and (
         "malformed" in text or "not a database" in text or "disk I/O" in text
     ):

@@ -8,14 +8,13 @@ disk, a read-only medium) removes the aside file and raises a
 
 from __future__ import annotations
 
-import errno
 import json
 import os
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import IO, Any
 
-from snakebot.errors import StoreError
+from snakebot.errors import OutputError
 
 
 def write_atomic(path: Path, text: str) -> None:
@@ -34,24 +33,7 @@ def write_with(path: Path, write: Callable[[IO[bytes]], Any]) -> None:
         tmp.replace(path)
     except OSError as exc:
         tmp.unlink(missing_ok=True)
-        raise StoreError(os_error_text(exc, path)) from None
-
-
-def os_error_text(exc: OSError, path: Path) -> str:
-    """One line for a failed write: a full disk says so and names the device."""
-    if exc.errno == errno.ENOSPC:
-        return f"no space left on {_device(path)} while writing {path}"
-    if exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
-        return f"cannot write {path}: {exc.strerror} (read-only or not yours)"
-    return f"cannot write {path}: {exc.strerror or exc}"
-
-
-def _device(path: Path) -> str:
-    """The mount point holding ``path`` (the device a user would free space on)."""
-    here = path.resolve().parent
-    while not here.is_mount() and here != here.parent:
-        here = here.parent
-    return str(here)
+        raise OutputError.of(exc, path) from None
 
 
 def dump_json(data: Any) -> str:

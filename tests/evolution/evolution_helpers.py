@@ -2,11 +2,11 @@
 
 from __future__ import annotations
 
-import sqlite3
 from pathlib import Path
 
 from click.testing import CliRunner
 from snakegp.main import main
+from store_helpers import store_rows  # noqa: F401 (re-exported for the tests here)
 
 REPO = Path(__file__).resolve().parents[2]
 SMOKE = REPO / "experiments" / "smoke.yaml"
@@ -14,32 +14,3 @@ SMOKE = REPO / "experiments" / "smoke.yaml"
 
 def invoke(*args: str):
     return CliRunner().invoke(main, [str(a) for a in args], catch_exceptions=False)
-
-
-def store_rows(directory: Path) -> dict[str, list[tuple]]:
-    """Everything the store says about results (not wall or CPU times)."""
-    db = sqlite3.connect(directory / "store.sqlite")
-    try:
-        return {
-            "runs": db.execute(
-                "SELECT run_key, status, termination, best_fitness, "
-                "best_generation, best_index, generations, result FROM runs "
-                "ORDER BY ordinal"
-            ).fetchall(),
-            "generations": db.execute(
-                "SELECT run_key, generation, best, mean, median, worst, std, "
-                "diversity, requested, simulated, invalid, rng_state, extra, size_h_mean, "
-                "size_h_max, depth_h_mean, depth_h_max, size_v_mean, size_v_max, "
-                "depth_v_mean, depth_v_max FROM generations ORDER BY run_key, generation"
-            ).fetchall(),
-            "individuals": db.execute(
-                "SELECT * FROM individuals ORDER BY run_key, generation, idx"
-            ).fetchall(),
-            "trials": db.execute(
-                "SELECT run_key, fidelity, tables_hash, generation, fitness, valid, reason, "
-                "direction_deg, displacement_m FROM trials "
-                "ORDER BY run_key, fidelity, tables_hash"
-            ).fetchall(),
-        }
-    finally:
-        db.close()

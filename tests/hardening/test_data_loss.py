@@ -1,0 +1,147 @@
+"""Defects that lost or corrupted results (D1-D6), each as a user would meet it."""
+
+from __future__ import annotations
+
+import json
+import os
+import signal
+import subprocess
+import sys
+import time
+
+import yaml
+from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
+from store_helpers import store_rows
+
+from snakebot.store.directory import ExperimentDir
+
+
+def write_config(path, **changes):
+    data = yaml.safe_load(SMOKE.read_text())
+    for key, value in changes.items():
+        section, _, name = key.rpartition(".")
+        (data.setdefault(section, {}) if section else data)[name] = value
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+def test_d1_force_with_a_bad_config_keeps_the_old_experiment(healthy, tmp_path):
+    before = tree_snapshot(healthy)
+    bad = write_config(tmp_path / "bad.yaml", **{"physics.control_dt": 1.0e6})
+    one_line_error(run("evolve", "--config", bad, "--out", healthy, "--force", "--quiet"),
+                   "physics.control_dt")  # fmt: skip
+    one_line_error(run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet",
+                       "--first-run", "99999999999999999999"), "first_run")  # fmt: skip
+    assert tree_snapshot(healthy) == before
+    # A good --force replaces it, and leaves nothing aside.
+    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet",
+                 "--runs", "1", "--workers", "1")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert json.loads((healthy / "summary.json").read_text())["finished_runs"] == 1
+    assert sorted(p.name for p in healthy.parent.iterdir() if p.name.startswith(".")) == []
+
+
+def test_d2_repeated_segments_are_an_error(healthy, tmp_path):
+    for segments in ("3,3", "5,5"):
+        one_line_error(run("adapt", "--damaged", "2", "--segments", segments, "--from", healthy,
+                           "--config", SMOKE, "--out", tmp_path / "a", "--quiet"),
+                       "twice")  # fmt: skip
+        assert not (tmp_path / "a").exists()
+    one_line_error(run("adapt", "--damaged", "2,2", "--from", healthy, "--config", SMOKE,
+                       "--out", tmp_path / "a", "--quiet"), "twice")  # fmt: skip
+
+
+def _adapt_cmd(healthy, out, *extra):
+    return [sys.executable, "-m", "snakegp.main", "adapt", "--damaged", "2", "--from",
+            str(healthy), "--config", str(SMOKE), "--out", str(out), "--quiet", *extra]  # fmt: skip
+
+
+def _committed(directory) -> int:
+    import sqlite3
+
+    try:
+        db = sqlite3.connect(directory / "store.sqlite")
+        try:
+            return db.execute("SELECT count(*) FROM generations").fetchone()[0]
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
+
+
+def test_d3_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
+    reference = tmp_path / "reference"
+    assert run(*_adapt_cmd(healthy, reference, "--workers", "1")[3:]).exit_code == 0
+    killed = tmp_path / "killed"
+    proc = subprocess.Popen(_adapt_cmd(healthy, killed, "--workers", "1"),
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
+                            start_new_session=True)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None and _committed(killed) < 2:
+        time.sleep(0.02)
+    assert proc.poll() is None, "the sweep finished before it could be killed"
+    os.killpg(proc.pid, signal.SIGKILL)
+    proc.wait()
+    # Between the kill and the resume, the healthy experiment and G* are made again.
+    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--seed", "99",
+                 "--workers", "1", "--quiet")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    assert run("learn-grammar", "--from", healthy, "--smoothing", "1", "-q").exit_code == 0
+    result = run("adapt", "--from", healthy, "--out", killed, "--resume", "--workers", "1",
+                 "--quiet")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    same = ("individuals", "generations", "runs")
+    assert {k: store_rows(killed)[k] for k in same} == {k: store_rows(reference)[k] for k in same}
+
+
+def test_d3_an_old_sweep_without_a_snapshot_refuses_changed_sources(healthy, tmp_path):
+    out = tmp_path / "a"
+    assert run(*_adapt_cmd(healthy, out, "--workers", "1")[3:]).exit_code == 0
+    with ExperimentDir.open(out, readonly=False) as exp:  # make it a sweep of the first kind
+        exp.store._db.execute("DELETE FROM meta WHERE key IN ('healthy_seeds', 'grammar')")
+    assert run("learn-grammar", "--from", healthy, "--smoothing", "2", "-q").exit_code == 0
+    one_line_error(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet"),
+                   "changed since")  # fmt: skip
+
+
+def test_d4_outputs_do_not_overwrite_experiment_files(healthy, tmp_path):
+    before = tree_snapshot(healthy)
+    for name in ("manifest", "summary"):
+        one_line_error(run("learn-grammar", "--from", healthy, "--out", healthy / name, "-q"),
+                       f"{name}.json exists and is not a learned grammar")  # fmt: skip
+    one_line_error(run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config",
+                       SMOKE, "--out", healthy), "is an experiment directory")  # fmt: skip
+    one_line_error(run("bench", "--out", healthy / "summary.json", "--programs", "1"),
+                   "summary.json exists and is not a bench result")  # fmt: skip
+    assert tree_snapshot(healthy) == before
+    # A command's own earlier output is replaced without --force.
+    mine = tmp_path / "analysis"
+    for _ in range(2):
+        result = run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config",
+                     SMOKE, "--out", mine, "--json")  # fmt: skip
+        assert result.exit_code == 0, result.output
+    (mine / "gait-analysis.json").write_text('{"kind": "evolve", "runs": []}')
+    one_line_error(run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config",
+                       SMOKE, "--out", mine), "is not the gait analysis of a genotype")  # fmt: skip
+    result = run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config", SMOKE,
+                 "--out", mine, "--force")  # fmt: skip
+    assert result.exit_code == 0, result.output
+
+
+def test_d5_an_edited_config_is_refused_on_resume(healthy):
+    config = healthy / "config.yaml"
+    text = config.read_text()
+    config.write_text(text.replace("substeps: 5", "substeps: 7", 1))
+    one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"),
+                   "config key 'physics.substeps'")  # fmt: skip
+    config.write_text(text)
+    assert run("evolve", "--out", healthy, "--resume", "--quiet").exit_code == 0
+
+
+def test_d6_one_experiment_one_writer(healthy):
+    with ExperimentDir.open(healthy, readonly=False):  # another snakegp is writing it
+        one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"),
+                       "is in use by snakegp (pid ")  # fmt: skip
+        one_line_error(run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet"),
+                       "is in use by snakegp")  # fmt: skip
+    assert run("evolve", "--out", healthy, "--resume", "--quiet").exit_code == 0

@@ -1,0 +1,35 @@
+"""Helpers shared by test folders: what a store says about results."""
+
+from __future__ import annotations
+
+import sqlite3
+from pathlib import Path
+
+
+def store_rows(directory: Path) -> dict[str, list[tuple]]:
+    """Everything the store says about results (not wall or CPU times)."""
+    db = sqlite3.connect(directory / "store.sqlite")
+    try:
+        return {
+            "runs": db.execute(
+                "SELECT run_key, status, termination, best_fitness, "
+                "best_generation, best_index, generations, result FROM runs "
+                "ORDER BY ordinal"
+            ).fetchall(),
+            "generations": db.execute(
+                "SELECT run_key, generation, best, mean, median, worst, std, "
+                "diversity, requested, simulated, invalid, rng_state, extra, size_h_mean, "
+                "size_h_max, depth_h_mean, depth_h_max, size_v_mean, size_v_max, "
+                "depth_v_mean, depth_v_max FROM generations ORDER BY run_key, generation"
+            ).fetchall(),
+            "individuals": db.execute(
+                "SELECT * FROM individuals ORDER BY run_key, generation, idx"
+            ).fetchall(),
+            "trials": db.execute(
+                "SELECT run_key, fidelity, tables_hash, generation, fitness, valid, reason, "
+                "direction_deg, displacement_m FROM trials "
+                "ORDER BY run_key, fidelity, tables_hash"
+            ).fetchall(),
+        }
+    finally:
+        db.close()
