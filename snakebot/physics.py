@@ -17,8 +17,8 @@ from snakebot import _core
 from snakebot.config import PhysicsConfig
 from snakebot.errors import DamageError
 
-#: Motion within this many degrees of perpendicular to the mean body axis is sidewinding.
-SIDEWINDING_TOLERANCE_DEG = 30.0
+#: Motion within this many degrees of perpendicular to the mean body axis is lateral.
+LATERAL_TOLERANCE_DEG = 30.0
 #: Below this displacement (1% of the default body length) the direction means nothing.
 STATIONARY_DISPLACEMENT_M = 0.015
 
@@ -39,12 +39,12 @@ class TrialResult:
     cpu_seconds: float = field(default=0.0, compare=False)
 
     @property
-    def gait(self) -> str:
-        return gait_class(self.direction_deg, self.displacement_m)
+    def direction_class(self) -> str:
+        return direction_class(self.direction_deg, self.displacement_m)
 
     def as_dict(self) -> dict[str, object]:
         out: dict[str, object] = asdict(self)
-        out["gait"] = self.gait
+        out["direction_class"] = self.direction_class
         return out
 
 
@@ -58,13 +58,16 @@ class Recording:
     joint_angles: np.ndarray  # (control_steps + 1, joints, 2): actual (pitch, yaw), rad
 
 
-def gait_class(direction_deg: float, displacement_m: float) -> str:
-    """'sidewinding' when motion is within 30 degrees of perpendicular to the body axis."""
+def direction_class(direction_deg: float, displacement_m: float) -> str:
+    """Where a trial went against its mean body axis: 'lateral' within 30 degrees of
+    perpendicular, 'axial' within 30 degrees of the axis, else 'oblique'; 'stationary'
+    below 1.5 cm. Only the direction: whether a lateral gait is sidewinding is
+    :func:`snakebot.analysis.gait.classify_gait`'s question."""
     if displacement_m < STATIONARY_DISPLACEMENT_M:
         return "stationary"
-    if direction_deg >= 90.0 - SIDEWINDING_TOLERANCE_DEG:
-        return "sidewinding"
-    if direction_deg <= SIDEWINDING_TOLERANCE_DEG:
+    if direction_deg >= 90.0 - LATERAL_TOLERANCE_DEG:
+        return "lateral"
+    if direction_deg <= LATERAL_TOLERANCE_DEG:
         return "axial"
     return "oblique"
 

@@ -20,7 +20,7 @@ def test_zero_gait_stays_put(physics):
     assert result.valid
     assert result.fitness < 2
     assert result.displacement_m < 0.01
-    assert result.gait == "stationary"
+    assert result.direction_class == "stationary"
 
 
 def test_reference_gait_sidewinds(physics, reference_tables):
@@ -28,7 +28,7 @@ def test_reference_gait_sidewinds(physics, reference_tables):
     assert result.valid, result.reason
     assert result.fitness >= 60
     assert result.direction_deg >= 60, "motion must be predominantly perpendicular to the body"
-    assert result.gait == "sidewinding"
+    assert result.direction_class == "lateral"
 
 
 def test_flat_lateral_wave_without_lift_barely_moves(physics):

@@ -65,17 +65,19 @@ def _register() -> None:
         analyze,
         bench,
         evolve,
+        export,
         learn_grammar,
         replay,
         report,
         show_grammar,
         simulate,
+        top,
     )
 
     for command in (
         simulate.simulate, evolve.evolve, learn_grammar.learn_grammar,
-        show_grammar.show_grammar, adapt.adapt, report.report, replay.replay, analyze.analyze,
-        bench.bench,
+        show_grammar.show_grammar, adapt.adapt, report.report, export.export, top.top,
+        replay.replay, analyze.analyze, bench.bench,
     ):  # fmt: skip
         main.add_command(command)
 

@@ -20,9 +20,10 @@ import numpy as np
 
 from snakebot.analysis.central_loop import central_loop
 from snakebot.analysis.figures import central_segment_figure, contact_traces_figure
+from snakebot.analysis.gait_class import classify_gait
 from snakebot.analysis.tracks import contact_track_angle, contact_tracks
 from snakebot.config import PhysicsConfig
-from snakebot.physics import Recording, gait_class
+from snakebot.physics import Recording
 
 
 def analyze_recording(
@@ -38,8 +39,11 @@ def analyze_recording(
     damaged: Sequence[int] = (),
     title: str = "",
     min_footprints: int = 3,
+    varies_in_time: bool = True,
 ) -> dict[str, Any]:
-    """Write Fig. 3a and 3b of one trial and return its gait metrics.
+    """Write Fig. 3a and 3b of one trial and return its gait metrics (its gait class by
+    :func:`~snakebot.analysis.gait_class.classify_gait`; ``varies_in_time`` is
+    :func:`~snakebot.analysis.gait_class.time_varying` of its angle tables).
 
     ``trajectory`` and ``ground_contacts`` are those of
     :class:`snakebot.physics.Recording`; ``fitness``, ``displacement_m`` and
@@ -71,7 +75,9 @@ def analyze_recording(
         "fitness": fitness,
         "displacement_m": displacement_m,
         "direction_deg": direction_deg,
-        "gait": gait_class(direction_deg, displacement_m),
+        "gait": classify_gait(
+            trajectory, ground_contacts, direction_deg, displacement_m, varies_in_time
+        ),
         "damaged": sorted({int(s) for s in damaged}),
         **loop.metrics(),
         "tracks": len(tracks),
@@ -91,6 +97,7 @@ def analyze_trial(
     name: str,
     damaged: Sequence[int] = (),
     title: str = "",
+    varies_in_time: bool = True,
 ) -> dict[str, Any]:
     """:func:`analyze_recording` of a trial just recorded with :func:`snakebot.physics.record`."""
     result = recording.result
@@ -105,6 +112,7 @@ def analyze_trial(
         name=name,
         damaged=damaged,
         title=title,
+        varies_in_time=varies_in_time,
     )
 
 

@@ -14,11 +14,12 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from snakebot.analysis.gait_class import classify_gait, time_varying
 from snakebot.config import ExperimentConfig, PhysicsConfig
 from snakebot.errors import StoreError
 from snakebot.evolution.loop import RunOutcome, RunSpec
 from snakebot.gp import Genotype, angle_tables, genotype_file_text, load_genotype
-from snakebot.physics import Recording, gait_class, record
+from snakebot.physics import Recording, record
 from snakebot.store.directory import ExperimentDir
 from snakebot.store.records import RunRecord
 
@@ -38,18 +39,31 @@ def record_best(
     return rec
 
 
+def gait_of(
+    genotype: Genotype, trajectory: np.ndarray, ground_contacts: np.ndarray,
+    direction_deg: float, displacement_m: float, physics: PhysicsConfig,
+) -> str:  # fmt: skip
+    """The gait class of a recorded trial of ``genotype`` (its tables tell whether it is
+    a travelling wave; no simulation)."""
+    varies = time_varying(*angle_tables(genotype, physics))
+    return classify_gait(trajectory, ground_contacts, direction_deg, displacement_m, varies)
+
+
 def finish_run(
     exp: ExperimentDir, spec: RunSpec, outcome: RunOutcome, config: ExperimentConfig
 ) -> None:
     """Best-of-run files and the run's row; the run is 'finished' only after both."""
-    record_best(exp, spec.key, Genotype.from_xml(outcome.best_xml), config.physics, spec.damaged)
+    genotype = Genotype.from_xml(outcome.best_xml)
+    rec = record_best(exp, spec.key, genotype, config.physics, spec.damaged)
+    gait = gait_of(genotype, rec.trajectory, rec.ground_contacts, rec.result.direction_deg,
+                   rec.result.displacement_m, config.physics)  # fmt: skip
     paths = exp.best_paths(spec.key)
     exp.store.finish_run(
         spec.key, outcome.termination, outcome.best_fitness, outcome.best_generation,
         outcome.best_index, outcome.generations,
         {"best_xml": exp.relative(paths["xml"]), "best_sexp": exp.relative(paths["sexp"]),
          "direction_deg": outcome.direction_deg, "displacement_m": outcome.displacement_m,
-         "gait": gait_class(outcome.direction_deg, outcome.displacement_m)},
+         "gait": gait},
     )  # fmt: skip
 
 
@@ -65,10 +79,7 @@ class BestOfRun:
     displacement_m: float
     direction_deg: float
     re_recorded: bool  # True when the .npz was missing and the trial was simulated again
-
-    @property
-    def gait(self) -> str:
-        return gait_class(self.direction_deg, self.displacement_m)
+    gait: str  # classify_gait of the recorded trial
 
 
 def best_genotype(exp: ExperimentDir, run: RunRecord) -> Genotype:
@@ -103,6 +114,19 @@ def restore_best_files(exp: ExperimentDir) -> list[str]:
     return restored
 
 
+def recorded_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> str | None:
+    """The gait class of a finished run from its saved recording (no simulation); None
+    when the recording is missing."""
+    saved = exp.load_recording(run.key)
+    if saved is None:
+        return None
+    return gait_of(
+        best_genotype(exp, run), saved["trajectory"], saved["ground_contacts"].astype(bool),
+        float(run.result.get("direction_deg", np.nan)),
+        float(run.result.get("displacement_m", np.nan)), physics,
+    )  # fmt: skip
+
+
 def showcase_runs(exp: ExperimentDir) -> list[RunRecord]:
     """The runs worth an animation: every run of an evolve experiment; for an
     adaptation sweep (up to 160 runs) the best run of each damage level and grammar."""
@@ -135,29 +159,25 @@ def load_bests_of_runs(exp: ExperimentDir, physics: PhysicsConfig) -> list[BestO
 
 
 def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> BestOfRun:
+    genotype = best_genotype(exp, run)
     saved = exp.load_recording(run.key)
     if saved is not None:
+        trajectory, contacts = saved["trajectory"], saved["ground_contacts"].astype(bool)
+        direction = float(run.result.get("direction_deg", np.nan))
+        displacement = float(run.result.get("displacement_m", np.nan))
         return BestOfRun(
-            key=run.key,
-            trajectory=saved["trajectory"],
-            ground_contacts=saved["ground_contacts"].astype(bool),
+            key=run.key, trajectory=trajectory, ground_contacts=contacts,
             damaged=tuple(int(s) for s in saved["damaged"]),
-            fitness=float(run.best_fitness or 0.0),
-            displacement_m=float(run.result.get("displacement_m", np.nan)),
-            direction_deg=float(run.result.get("direction_deg", np.nan)),
-            re_recorded=False,
-        )
-    xml = exp.best_paths(run.key)["xml"]
-    if not xml.is_file():
-        raise StoreError(f"run '{run.key}' of {exp.path} has neither a recording nor {xml.name}")
-    rec = record(*angle_tables(load_genotype(xml), physics), physics, run.damaged)
+            fitness=float(run.best_fitness or 0.0), displacement_m=displacement,
+            direction_deg=direction, re_recorded=False,
+            gait=gait_of(genotype, trajectory, contacts, direction, displacement, physics),
+        )  # fmt: skip
+    rec = record(*angle_tables(genotype, physics), physics, run.damaged)
+    r = rec.result
     return BestOfRun(
-        key=run.key,
-        trajectory=rec.trajectory,
-        ground_contacts=rec.ground_contacts,
-        damaged=run.damaged,
-        fitness=rec.result.fitness,
-        displacement_m=rec.result.displacement_m,
-        direction_deg=rec.result.direction_deg,
-        re_recorded=True,
-    )
+        key=run.key, trajectory=rec.trajectory, ground_contacts=rec.ground_contacts,
+        damaged=run.damaged, fitness=r.fitness, displacement_m=r.displacement_m,
+        direction_deg=r.direction_deg, re_recorded=True,
+        gait=gait_of(genotype, rec.trajectory, rec.ground_contacts, r.direction_deg,
+                     r.displacement_m, physics),
+    )  # fmt: skip

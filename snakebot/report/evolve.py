@@ -5,13 +5,26 @@ from __future__ import annotations
 
 from typing import Any
 
+from snakebot.analysis.gait_class import GAIT_CLASSES
+from snakebot.experiments.best_of_run import recorded_gait
 from snakebot.report.tables import Column, Table
 from snakebot.store.directory import ExperimentDir
 from snakebot.store.records import RunRecord
 
 
+def run_gaits(exp: ExperimentDir) -> dict[str, str]:
+    """Each finished run's gait class, from its saved recording where there is one (a
+    store of an older version labelled gaits by direction alone), else as stored."""
+    physics = exp.config().physics
+    out = {}
+    for run in exp.store.finished_runs():
+        out[run.key] = recorded_gait(exp, run, physics) or str(run.result.get("gait"))
+    return out
+
+
 def runs_table(exp: ExperimentDir) -> Table:
     """One row per run: its seed, best fitness, generations, termination and gait."""
+    gaits = run_gaits(exp)
     table = Table(
         f"{exp.config().name}: best of each run",
         [Column("run", "run"), Column("key", "key"), Column("seed", "seed"),
@@ -27,12 +40,12 @@ def runs_table(exp: ExperimentDir) -> Table:
             continue
         table.add(
             run.ordinal, run.key, seed, run.best_fitness, run.generations, run.termination,
-            run.result.get("gait"), run.result.get("direction_deg"),
+            gaits.get(run.key), run.result.get("direction_deg"),
         )  # fmt: skip
     return table
 
 
-def summary_run(exp: ExperimentDir, run: RunRecord) -> dict[str, Any]:
+def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> dict[str, Any]:
     if not run.finished:
         return {"run": run.ordinal, "key": run.key, "status": "unfinished",
                 "generations": len(exp.store.generations(run.key)) - 1}  # fmt: skip
@@ -41,7 +54,7 @@ def summary_run(exp: ExperimentDir, run: RunRecord) -> dict[str, Any]:
         "run": run.ordinal, "key": run.key,
         "seed": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
         "best_fitness": run.best_fitness, "generations": run.generations,
-        "termination": run.termination, "gait": result["gait"],
+        "termination": run.termination, "gait": gait or result["gait"],
         "direction_deg": result["direction_deg"], "best_xml": result["best_xml"],
         "best_sexp": result["best_sexp"],
     }  # fmt: skip
@@ -72,7 +85,8 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
             target=config.evolution.target_fitness,
         )  # fmt: skip
         figures = [exp.relative(p) for p in paths] + figures
-    summary_runs = [summary_run(exp, run) for run in runs]
+    gaits = run_gaits(exp)
+    summary_runs = [summary_run(exp, run, gaits.get(run.key)) for run in runs]
     finished = [r for r in summary_runs if "gait" in r]
     sidewinding = sum(r["gait"] == "sidewinding" for r in finished)
     requested, simulated = exp.store.counts()
@@ -80,6 +94,7 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
         "kind": "evolve", "experiment": config.name, "seed": config.seed,
         "runs": summary_runs, "sidewinding_runs": sidewinding, "finished_runs": len(finished),
         "summary": f"sidewinding emerged in {sidewinding} of {len(finished)} runs",
+        "gaits": {c: sum(r["gait"] == c for r in finished) for c in GAIT_CLASSES},
         "evaluations_requested": requested, "evaluations_simulated": simulated,
         "figures": figures,
     }  # fmt: skip

@@ -41,17 +41,19 @@ def analyze_experiment(exp: ExperimentDir) -> dict[str, Any]:
             damaged=best.damaged,
             title=f"{best.key} (fitness {best.fitness:.1f}, {best.gait})",
         )
+        metrics["gait"] = best.gait  # the class with the genotype's time variation
         metrics["figures"] = [exp.relative(Path(p)) for p in metrics["figures"]]
         del metrics["name"]  # the run key says it
         runs.append({"run": best.key, "re_recorded": best.re_recorded, **metrics})
     unfinished = [r.key for r in exp.store.runs() if not r.finished]
-    with_tracks = sum(r["gait"] == "sidewinding" and r["tracks"] > 0 for r in runs)
+    sidewinding = sum(r["gait"] == "sidewinding" for r in runs)
     analysis = {
         "kind": exp.kind,
         "experiment": config.name,
         "runs": runs,
         "unfinished_runs": unfinished,
-        "summary": f"sidewinding with contact tracks in {with_tracks} of {len(runs)} runs",
+        "summary": f"sidewinding (lateral, travelling, parallel tracks) in {sidewinding} of "
+        f"{len(runs)} runs",
     }
     write_atomic(exp.path / ANALYSIS_NAME, dump_json(analysis))
     return analysis

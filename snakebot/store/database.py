@@ -115,6 +115,36 @@ CREATE TABLE IF NOT EXISTS trials (
 
 SIZE_COLUMNS = tuple(name for name, _ in ADDED_COLUMNS["generations"][2:])
 
+#: The store's tables with what JSON text holds as real columns (what
+#: ``sqlite3 store.sqlite 'SELECT * FROM v_generations'`` shows); the same columns as
+#: :mod:`snakebot.results`. Made with every store written by this version.
+VIEWS = (
+    """CREATE VIEW IF NOT EXISTS v_runs AS
+SELECT run_key, ordinal,
+       coalesce(json_extract(spec, '$.grammar'), 'G') AS grammar,
+       coalesce(json_array_length(json_extract(spec, '$.damaged')), 0) AS damage,
+       (SELECT group_concat(value, ';') FROM json_each(json_extract(spec, '$.damaged')))
+           AS segments,
+       json_extract(spec, '$.seed') AS seed, json_extract(spec, '$.fh') AS fh,
+       status, termination, best_fitness, best_generation, best_index, generations,
+       json_extract(result, '$.gait') AS gait,
+       json_extract(result, '$.direction_deg') AS direction_deg,
+       json_extract(result, '$.displacement_m') AS displacement_m
+FROM runs""",
+    """CREATE VIEW IF NOT EXISTS v_generations AS
+SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g.worst,
+       g.std, json_extract(g.extra, '$.fd_fh') AS fd_fh, g.diversity, g.requested,
+       g.simulated, json_extract(g.extra, '$.confirmed') AS confirmed, g.invalid,
+       g.size_h_mean, g.size_h_max, g.depth_h_mean, g.depth_h_max, g.size_v_mean,
+       g.size_v_max, g.depth_v_mean, g.depth_v_max, g.cpu_s, g.wall_s
+FROM generations g JOIN v_runs r USING (run_key)""",
+    """CREATE VIEW IF NOT EXISTS v_individuals AS
+SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a,
+       i.parent_b, i.fitness, i.fidelity, i.valid, i.reason, i.direction_deg,
+       i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v, i.genotype_xml
+FROM individuals i JOIN v_runs r USING (run_key)""",
+)
+
 
 class Store:
     """An experiment's SQLite database; ``readonly`` for commands that only read."""
@@ -152,6 +182,8 @@ class Store:
                     if name not in self._columns[table]:
                         self._db.execute(f"ALTER TABLE {table} ADD COLUMN {name} {decl}")
             self._db.execute(TRIALS_SCHEMA)
+            for view in VIEWS:
+                self._db.execute(view)
 
     @classmethod
     def open(cls, directory: Path, readonly: bool = False, check: bool = False) -> Store:
@@ -350,6 +382,18 @@ class Store:
             )  # fmt: skip
             for r in rows
         ]
+
+    def has_views(self) -> bool:
+        """Whether the store has the SQL views of this schema (:data:`VIEWS`)."""
+        rows = self._fetch("SELECT name FROM sqlite_master WHERE type = 'view'")
+        return {"v_runs", "v_generations", "v_individuals"} <= {r[0] for r in rows}
+
+    def population_sizes(self) -> dict[tuple[str, int], int]:
+        """How many individuals each (run, generation) holds."""
+        rows = self._fetch(
+            "SELECT run_key, generation, count(*) FROM individuals GROUP BY run_key, generation"
+        )
+        return {(r[0], int(r[1])): int(r[2]) for r in rows}
 
     def counts(self) -> tuple[int, int]:
         """Evaluations requested and simulated over the whole experiment."""

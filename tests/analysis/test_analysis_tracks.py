@@ -136,7 +136,7 @@ def test_reference_sidewinding_lays_parallel_diagonal_tracks(reference_recording
     period at most) and one gait period of travel apart.
     """
     rec = reference_recording
-    assert rec.result.gait == "sidewinding"
+    assert rec.result.direction_class == "lateral"
     tracks = contact_tracks(rec.trajectory, rec.ground_contacts)
     assert 8 <= len(tracks) <= 10
     full = [t for t in tracks if len(set(t.segments)) == physics.segments]

@@ -95,6 +95,7 @@ def _analyze_genotype(
     program, horizontal, vertical, damaged, config_path, out, force
 ) -> dict[str, Any]:
     from snakebot.analysis.gait import analyze_trial
+    from snakebot.analysis.gait_class import time_varying
     from snakebot.errors import ConfigError, StoreError
     from snakebot.gp import angle_tables
     from snakebot.physics import check_damaged, physics_settings, record
@@ -121,7 +122,8 @@ def _analyze_genotype(
         raise StoreError(f"cannot create {out_dir}: {exc.strerror}") from None
     rec = record(pitch, yaw, physics, segments)
     name = Path(program).stem if program is not None else "gait"
-    metrics = analyze_trial(rec, physics=physics, out_dir=out_dir, name=name, damaged=segments)
+    metrics = analyze_trial(rec, physics=physics, out_dir=out_dir, name=name, damaged=segments,
+                            varies_in_time=time_varying(pitch, yaw))  # fmt: skip
     analysis = {
         **metrics,
         "valid": rec.result.valid,

@@ -78,6 +78,7 @@ def replay(
     else:
         if run_key is not None:
             raise click.UsageError("--run goes with --from DIR")
+        from snakebot.analysis.gait_class import classify_gait, time_varying
         from snakebot.gp import angle_tables
         from snakebot.physics import record
 
@@ -87,7 +88,10 @@ def replay(
         pitch, yaw = angle_tables(genotype, physics)
         rec = record(pitch, yaw, physics, segments)
         trajectory, contacts = rec.trajectory, rec.ground_contacts
-        title = f"fitness {rec.result.fitness:.1f}, {rec.result.gait}"
+        r = rec.result
+        gait = classify_gait(trajectory, contacts, r.direction_deg, r.displacement_m,
+                             time_varying(pitch, yaw))  # fmt: skip
+        title = f"fitness {r.fitness:.1f}, {gait}"
     if segments:
         title += f", damaged {','.join(map(str, segments))}"
     info = render_animation(

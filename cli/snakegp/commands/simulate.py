@@ -7,8 +7,9 @@ import json
 
 import click
 
+from snakebot.analysis.gait_class import classify_gait, time_varying
 from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity
-from snakebot.physics import check_damaged, physics_settings, serpenoid_tables
+from snakebot.physics import check_damaged, physics_settings, record, serpenoid_tables
 from snakegp.options import (
     genotype_from,
     genotype_options,
@@ -68,12 +69,16 @@ def simulate(
     segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
     full = full_fidelity(config)
     (result,) = measure(full, pitch[None], yaw[None], segments)
+    trial = record(pitch, yaw, physics, segments)  # heading 0: what the gait class reads
+    gait = classify_gait(trial.trajectory, trial.ground_contacts, trial.result.direction_deg,
+                         trial.result.displacement_m, time_varying(pitch, yaw))  # fmt: skip
     settings = physics_settings(physics)
     out: dict[str, object] = {
         "fitness": result.fitness,
         "displacement_m": result.displacement_m,
         "direction_deg": result.direction_deg,
-        "gait": result.gait,
+        "gait": gait,
+        "direction_class": result.direction_class,
         "valid": result.valid,
         "reason": result.reason,
         "damaged": list(segments),
@@ -101,7 +106,7 @@ def simulate(
     click.echo(f"fitness        {result.fitness:.3f}")
     click.echo(f"displacement   {result.displacement_m:.4f} m")
     click.echo(f"direction      {result.direction_deg:.1f} deg from the body axis")
-    click.echo(f"gait           {result.gait}")
+    click.echo(f"gait           {gait} (moving {result.direction_class})")
     click.echo(f"trial          {status}")
     if segments:
         click.echo(f"damaged        {', '.join(map(str, segments))}")

@@ -1,0 +1,39 @@
+"""`snakegp top DIR`: the hall of fame of an experiment, from its store."""
+
+from __future__ import annotations
+
+import json
+from pathlib import Path
+
+import click
+
+from snakebot.report.tables import Column, Table
+from snakebot.results import hall_of_fame
+from snakegp.options import parse_int
+from snakegp.render import print_table
+
+
+@click.command()
+@click.argument("directory", type=click.Path(path_type=Path))
+@click.option("--run", "run_key", metavar="RUN_KEY", help="Only this run (default: all runs).")
+@click.option("-k", "count", default="10", show_default=True, metavar="K", help="How many.")
+@click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
+def top(directory: Path, run_key: str | None, count: str, as_json: bool) -> None:
+    """The K fittest distinct genotypes of a run (or of every run), with the generation
+    that first reached that fitness, their fidelity, origin, sizes and expressions."""
+    rows = hall_of_fame(directory, run_key, parse_int(count, "-k", 1, 100_000))
+    if as_json:
+        click.echo(json.dumps(rows, indent=1))
+        return
+    table = Table(
+        f"{directory}: the {len(rows)} fittest distinct genotypes",
+        [Column("#", "rank"), Column("run", "run_key"), Column("gen", "generation"),
+         Column("fitness", "fitness"), Column("fidelity", "fidelity"),
+         Column("origin", "origin"), Column("size h/v", "sizes"),
+         Column("horizontal", "horizontal"), Column("vertical", "vertical")],
+    )  # fmt: skip
+    for r in rows:
+        sizes = f"{r['size_h']}/{r['size_v']}"
+        table.add(r["rank"], r["run_key"], r["generation"], r["fitness"], r["fidelity"],
+                  r["origin"], sizes, r["horizontal"], r["vertical"])  # fmt: skip
+    print_table(table)

@@ -1,0 +1,178 @@
+"""An experiment's results as tidy tables: one row per run, per generation, per individual.
+
+Every value the store keeps inside JSON text (a run's grammar, damaged segments,
+seed and Fh; a generation's Fd/Fh) is a column of its own here, with a type:
+
+    from snakebot.results import load
+    results = load("runs/damage")          # pandas DataFrames (pip install 'snakegp[results]')
+    g = results.generations
+    g.groupby(["damage", "grammar", "generation"]).fd_fh.mean()
+
+:func:`tables` gives the same rows as plain lists of dicts (no pandas needed);
+``snakegp export`` writes them as CSV, JSON lines or Parquet. The store itself
+holds the same columns as SQL views (``v_runs``, ``v_generations``,
+``v_individuals``; :data:`snakebot.store.database.VIEWS`).
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass
+from pathlib import Path
+from typing import Any
+
+from snakebot.errors import ConfigError
+from snakebot.store.database import SIZE_COLUMNS
+from snakebot.store.directory import ExperimentDir
+from snakebot.store.records import RunRecord
+
+#: Columns of each table, in order, with their types (what pandas gets).
+RUN_COLUMNS: dict[str, str] = {
+    "run_key": "string", "ordinal": "int64", "kind": "string", "grammar": "string",
+    "damage": "int64", "segments": "string", "seed": "string", "spawn_key": "string",
+    "fh": "float64", "status": "string", "termination": "string",
+    "best_fitness": "float64", "best_generation": "Int64", "generations": "Int64",
+    "gait": "string", "direction_deg": "float64", "displacement_m": "float64",
+    "final_fd_fh": "float64",
+}  # fmt: skip
+GENERATION_COLUMNS: dict[str, str] = {
+    "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
+    "best": "float64", "mean": "float64", "median": "float64", "worst": "float64",
+    "std": "float64", "fd_fh": "float64", "diversity": "float64", "requested": "int64",
+    "simulated": "int64", "confirmed": "Int64", "invalid": "int64", "invalid_share": "float64",
+    "size_h_mean": "float64", "size_h_max": "Int64", "depth_h_mean": "float64",
+    "depth_h_max": "Int64", "size_v_mean": "float64", "size_v_max": "Int64",
+    "depth_v_mean": "float64", "depth_v_max": "Int64", "cpu_s": "float64", "wall_s": "float64",
+}  # fmt: skip
+INDIVIDUAL_COLUMNS: dict[str, str] = {
+    "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
+    "idx": "int64", "origin": "string", "parent_a": "Int64", "parent_b": "Int64",
+    "fitness": "float64", "fidelity": "string", "valid": "bool", "reason": "string",
+    "direction_deg": "float64", "displacement_m": "float64", "size_h": "Int64",
+    "depth_h": "Int64", "size_v": "Int64", "depth_v": "Int64", "genotype_xml": "string",
+}  # fmt: skip
+COLUMNS = {"runs": RUN_COLUMNS, "generations": GENERATION_COLUMNS,
+           "individuals": INDIVIDUAL_COLUMNS}  # fmt: skip
+
+
+def tables(directory: str | Path, individuals: bool = True) -> dict[str, list[dict[str, Any]]]:
+    """The tidy rows of an experiment directory: ``runs``, ``generations`` and (unless
+    ``individuals`` is False) ``individuals``, read-only from its store."""
+    with ExperimentDir.open(Path(directory)) as exp:
+        fh = _float(exp.store.meta("fh"))
+        runs = exp.store.runs()
+        sizes_of = exp.store.population_sizes()
+        out: dict[str, list[dict[str, Any]]] = {"runs": [], "generations": []}
+        for run in runs:
+            generations = exp.store.generations(run.key)
+            label = {"run_key": run.key, "grammar": run.grammar, "damage": len(run.damaged)}
+            fd_fh = [g.extra.get("fd_fh") for g in generations]
+            out["runs"].append(_run_row(exp.kind, run, fh, fd_fh[-1] if fd_fh else None))
+            for g in generations:
+                sizes = g.sizes or {}
+                out["generations"].append({
+                    **label, "generation": g.generation, "best": g.best, "mean": g.mean,
+                    "median": g.median, "worst": g.worst, "std": g.std,
+                    "fd_fh": g.extra.get("fd_fh"), "diversity": g.diversity,
+                    "requested": g.requested, "simulated": g.simulated,
+                    "confirmed": g.extra.get("confirmed"), "invalid": g.invalid,
+                    "invalid_share": g.invalid / max(1, sizes_of.get((run.key, g.generation), 0)),
+                    **{k: sizes.get(k) for k in SIZE_COLUMNS},
+                    "cpu_s": g.cpu_s, "wall_s": g.wall_s,
+                })  # fmt: skip
+        if individuals:
+            out["individuals"] = [
+                {"run_key": run.key, "grammar": run.grammar, "damage": len(run.damaged),
+                 "generation": gen, "idx": i.idx, "origin": i.origin,
+                 "parent_a": (i.parents + (None, None))[0],
+                 "parent_b": (i.parents + (None, None))[1], "fitness": i.fitness,
+                 "fidelity": i.fidelity, "valid": i.valid, "reason": i.reason,
+                 "direction_deg": i.direction_deg, "displacement_m": i.displacement_m,
+                 "size_h": i.shape.size_h if i.shape else None,
+                 "depth_h": i.shape.depth_h if i.shape else None,
+                 "size_v": i.shape.size_v if i.shape else None,
+                 "depth_v": i.shape.depth_v if i.shape else None,
+                 "genotype_xml": i.genotype_xml}
+                for run in runs for gen, i in exp.store.individuals(run.key)
+            ]  # fmt: skip
+    return out
+
+
+def _run_row(kind: str, run: RunRecord, fh: float | None, final: float | None) -> dict[str, Any]:
+    spec = run.spec
+    return {
+        "run_key": run.key, "ordinal": run.ordinal, "kind": kind, "grammar": run.grammar,
+        "damage": len(run.damaged), "segments": ";".join(map(str, run.damaged)),
+        "seed": str(spec.get("seed")), "spawn_key": ";".join(map(str, spec.get("spawn_key", []))),
+        "fh": spec.get("fh", fh if kind == "adapt" else None), "status": run.status,
+        "termination": run.termination, "best_fitness": run.best_fitness,
+        "best_generation": run.best_generation, "generations": run.generations,
+        "gait": run.result.get("gait"), "direction_deg": run.result.get("direction_deg"),
+        "displacement_m": run.result.get("displacement_m"), "final_fd_fh": final,
+    }  # fmt: skip
+
+
+def _float(text: str | None) -> float | None:
+    try:
+        value = float(text) if text is not None else None
+    except ValueError:
+        return None
+    return value if value is None or math.isfinite(value) else None
+
+
+@dataclass(frozen=True)
+class Results:
+    """The tidy tables of an experiment as pandas DataFrames."""
+
+    runs: Any
+    generations: Any
+    individuals: Any
+
+
+def load(directory: str | Path, individuals: bool = True) -> Results:
+    """:func:`tables` as pandas DataFrames with the column types of :data:`COLUMNS`."""
+    try:
+        import pandas as pd
+    except ImportError:
+        raise ConfigError(
+            "snakebot.results.load needs pandas: pip install 'snakegp[results]'"
+        ) from None
+    rows = tables(directory, individuals)
+    frames = {
+        name: pd.DataFrame(rows.get(name, []), columns=list(COLUMNS[name])).astype(COLUMNS[name])
+        for name in COLUMNS
+    }
+    return Results(frames["runs"], frames["generations"], frames["individuals"])
+
+
+def hall_of_fame(
+    directory: str | Path, run_key: str | None = None, k: int = 10
+) -> list[dict[str, Any]]:
+    """The ``k`` fittest distinct genotypes of one run (or of all), each with the
+    generation and position where it first reached that fitness."""
+    from snakebot.gp import Genotype
+
+    with ExperimentDir.open(Path(directory)) as exp:
+        keys = [r.key for r in exp.store.runs()]
+        if run_key is not None and run_key not in keys:
+            raise ConfigError(f"{directory} has no run {run_key!r} (its runs: {', '.join(keys)})")
+        best: dict[tuple[str, str], dict[str, Any]] = {}
+        for key in [run_key] if run_key else keys:
+            for gen, ind in exp.store.individuals(key):
+                seen = best.get((key, ind.genotype_xml))
+                if seen is None or ind.fitness > seen["fitness"]:
+                    best[(key, ind.genotype_xml)] = {
+                        "run_key": key, "generation": gen, "idx": ind.idx,
+                        "fitness": ind.fitness, "fidelity": ind.fidelity, "origin": ind.origin,
+                        "xml": ind.genotype_xml,
+                    }  # fmt: skip
+    ranked = sorted(best.values(), key=lambda r: (-r["fitness"], r["run_key"], r["generation"]))
+    out = []
+    for rank, row in enumerate(ranked[:k], start=1):
+        genotype = Genotype.from_xml(row.pop("xml"))
+        horizontal, vertical = genotype.sexprs()
+        sizes, depths = genotype.sizes(), genotype.depths()
+        out.append({"rank": rank, **row, "size_h": sizes[0], "depth_h": depths[0],
+                    "size_v": sizes[1], "depth_v": depths[1], "horizontal": horizontal,
+                    "vertical": vertical})  # fmt: skip
+    return out
