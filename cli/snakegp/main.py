@@ -69,6 +69,7 @@ def _register() -> None:
         learn_grammar,
         replay,
         report,
+        reproduce,
         show_grammar,
         simulate,
         top,
@@ -77,7 +78,7 @@ def _register() -> None:
     for command in (
         simulate.simulate, evolve.evolve, learn_grammar.learn_grammar,
         show_grammar.show_grammar, adapt.adapt, report.report, export.export, top.top,
-        replay.replay, analyze.analyze, bench.bench,
+        replay.replay, analyze.analyze, bench.bench, reproduce.reproduce_command,
     ):  # fmt: skip
         main.add_command(command)
 

@@ -291,12 +291,14 @@ def run_with_progress(
     generations_per_run: int,
     quiet: bool,
     job: Callable[[Executor, OnGeneration], Any],
+    total_generations: int | None = None,
 ) -> Any:
     """Run ``job(executor, on_generation)`` on the executor of --workers/--dask, with a
     live progress display; the executor is closed however the job ends."""
     from snakegp.render import Progress
 
-    progress = Progress(total_runs, total_runs * (generations_per_run + 1), quiet)
+    total = total_generations or total_runs * (generations_per_run + 1)
+    progress = Progress(total_runs, total, quiet)
     try:
         with make_executor(workers, dask) as executor:
             return job(executor, progress.on_generation)

@@ -11,12 +11,38 @@
 
 from __future__ import annotations
 
+from collections.abc import Callable
+from pathlib import Path
 from typing import Any
 
 from snakebot.experiments.best_of_run import restore_best_files
 from snakebot.report.adapt import build_adapt_report
 from snakebot.report.evolve import build_evolve_report
 from snakebot.store.directory import ExperimentDir
+
+
+def write_reports(
+    exp: ExperimentDir,
+    html: bool = False,
+    animations: bool = True,
+    echo: Callable[[str], None] = lambda _line: None,
+) -> tuple[dict[str, Any], list[Path]]:
+    """Everything ``snakegp report`` writes: summary.json, tables and figures, programs.md
+    and, with ``html``, report.html (first rendering the missing animations and gait
+    analysis, unless ``animations`` is False). Returns the summary and the files."""
+    from snakebot.report.html import write_html_report
+    from snakebot.report.media import ensure_media
+    from snakebot.report.programs import best_programs, write_programs
+
+    summary = build_report(exp)
+    programs = best_programs(exp)
+    written = [write_programs(exp, programs)]
+    if html:
+        if animations:
+            for note in ensure_media(exp, echo=echo):
+                echo(note)
+        written.append(write_html_report(exp, summary, programs))
+    return summary, written
 
 
 def build_report(exp: ExperimentDir) -> dict[str, Any]:

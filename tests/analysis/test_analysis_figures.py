@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import errno
 import os
 import xml.etree.ElementTree as ET
 from pathlib import Path
@@ -20,6 +21,7 @@ from snakebot.analysis.figures import (
     gait_top_view,
     panel_from_runs,
 )
+from snakebot.errors import OutputError
 
 PNG_SIGNATURE = b"\x89PNG\r\n\x1a\n"
 
@@ -182,10 +184,10 @@ def test_a_failed_write_leaves_the_old_file_and_no_temp_file(tmp_path, monkeypat
 
     def broken_savefig(self, fname, **kwargs):
         fname.write(b"half a fi")
-        raise OSError("disk full")
+        raise OSError(errno.ENOSPC, "No space left on device")
 
     monkeypatch.setattr(Figure, "savefig", broken_savefig)
-    with pytest.raises(OSError, match="disk full"):
+    with pytest.raises(OutputError, match="no space left on .* while writing .*fig.png"):
         convergence_figure({"run": [3.0, 4.0]}, stem)
     assert [p.read_bytes() for p in old] == before
     assert sorted(os.listdir(tmp_path)) == ["fig.png", "fig.svg"]

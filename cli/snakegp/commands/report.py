@@ -6,7 +6,7 @@ from pathlib import Path
 
 import click
 
-from snakebot.report import build_report
+from snakebot.report import write_reports
 from snakebot.report.adapt import recovery_table, sweep_stats
 from snakebot.report.evolve import runs_table
 from snakebot.store.directory import ExperimentDir
@@ -29,28 +29,12 @@ from snakegp.render import print_adapt_summary, print_evolve_summary
 )
 def report(directory: Path, html: bool, animations: bool) -> None:
     """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
-    exp = ExperimentDir.open(directory, check=True)
-    summary = build_report(exp)
-    if exp.kind == "evolve":
-        print_evolve_summary(runs_table(exp), summary, directory)
-    else:
-        fh, levels = sweep_stats(exp)
-        print_adapt_summary(recovery_table(levels, fh), summary, directory)
-    try:
-        from snakebot.report.programs import best_programs, write_programs
-    except ImportError as exc:  # sympy comes with the [viz] extra
-        click.echo(f"programs.md not written: {exc} (pip install 'snakegp[viz]')", err=True)
-        return
-    programs = best_programs(exp)
-    click.echo(f"programs: {write_programs(exp, programs)}")
-    if not html:
-        return
-    if animations:
-        from snakebot.report.media import ensure_media
-
-        for note in ensure_media(exp, echo=click.echo):
-            click.echo(note, err=True)
-    from snakebot.report.html import write_html_report
-
-    path = write_html_report(exp, summary, programs)
-    click.echo(f"html report: {path} ({path.stat().st_size / 1e6:.1f} MB)")
+    with ExperimentDir.open(directory, check=True) as exp:
+        summary, written = write_reports(exp, html, animations, echo=click.echo)
+        if exp.kind == "evolve":
+            print_evolve_summary(runs_table(exp), summary, directory)
+        else:
+            fh, levels = sweep_stats(exp)
+            print_adapt_summary(recovery_table(levels, fh), summary, directory)
+    for path in written:
+        click.echo(f"wrote {path} ({path.stat().st_size / 1e6:.1f} MB)")

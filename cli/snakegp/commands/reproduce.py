@@ -1,0 +1,49 @@
+"""`snakegp reproduce`: the paper end to end in one resumable command."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import click
+
+from snakebot.config import ExperimentConfig, load_config
+from snakebot.pipeline import STAGES, open_pipeline, reproduce
+from snakegp.options import run_with_progress, set_resume_hint
+
+
+@click.command("reproduce")
+@click.option(
+    "--config", "config_path", required=True, type=click.Path(dir_okay=False), metavar="YAML",
+    help="The experiment config (experiments/paper.yaml, experiments/replication.yaml).",
+)  # fmt: skip
+@click.option(
+    "--out", required=True, type=click.Path(file_okay=False, path_type=Path),
+    help="The directory of the whole pipeline (healthy/, adapt/, report.html).",
+)  # fmt: skip
+@click.option("--workers", type=int, help="Worker processes, 0 = one per core (workers).")
+@click.option(
+    "--dask", metavar="ADDRESS|local",
+    help="Evaluate on a Dask cluster (a scheduler address, or 'local').",
+)  # fmt: skip
+@click.option("--quiet", is_flag=True, help="No progress display.")
+def reproduce_command(config_path: str, out: Path, workers: int | None, dask: str | None,
+                      quiet: bool) -> None:  # fmt: skip
+    """Run the healthy experiment, learn G*, run the adaptation sweep at every damage
+    level of the config and write the reports, into OUT. Running the same command
+    again continues where it stopped (finished stages are kept)."""
+    extra = {} if workers is None else {"workers": workers}
+    config = load_config(ExperimentConfig, config_path, extra)
+    pipeline, lock = open_pipeline(config, out)
+    set_resume_hint(f"snakegp reproduce --config {config_path} --out {out}")
+    say = (lambda _text: None) if quiet else click.echo
+    try:
+        progress_total_runs = len(STAGES)
+        done = run_with_progress(
+            pipeline.config.workers, dask, progress_total_runs, 0, quiet,
+            lambda executor, on_generation: reproduce(pipeline, executor, on_generation, say),
+            total_generations=pipeline.total_generations(),
+        )  # fmt: skip
+    finally:
+        lock.release()
+    click.echo(f"finished stages: {', '.join(done.get('finished', {}))}")
+    click.echo(f"results: {out / 'report.html'}")

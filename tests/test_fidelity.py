@@ -1,0 +1,181 @@
+"""The rolling-resistance models, evaluation noise and multi-fidelity evaluation."""
+
+from __future__ import annotations
+
+import dataclasses
+import json
+import math
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from click.testing import CliRunner
+from snakegp.main import main
+from store_helpers import store_rows
+
+from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
+from snakebot.fidelity import Fidelity, full_fidelity, measure, screen_fidelity
+from snakebot.gp import Genotype, angle_tables
+from snakebot.physics import REFERENCE_SERPENOID, record, serpenoid_tables, simulate
+
+REPO = Path(__file__).resolve().parents[1]
+TORQUE = PhysicsConfig(rolling_model="torque")
+#: The reference serpenoid under the first default physics (rows, dWorldStep, 5 ms),
+#: as the first solver study recorded it: the old model must keep giving it.
+ROWS_REFERENCE_FITNESS = 127.16053943506829
+
+
+def test_the_old_model_gives_its_recorded_reference_fitness():
+    rows = PhysicsConfig(rolling_model="rows", solver="step", substeps=10)
+    assert simulate(*serpenoid_tables(*REFERENCE_SERPENOID, rows), rows).fitness == (
+        ROWS_REFERENCE_FITNESS
+    )
+
+
+@pytest.mark.parametrize("model", ["torque", "rows", "none"])
+def test_a_body_at_rest_stays_at_rest(model):
+    physics = dataclasses.replace(PhysicsConfig(), rolling_model=model, control_steps=60)
+    zeros = np.zeros((physics.control_steps, physics.joints))
+    rec = record(zeros, zeros, physics)
+    assert rec.result.valid and rec.result.displacement_m < 1e-9
+    moved = rec.trajectory[-1] - rec.trajectory[0]
+    assert np.abs(moved[:, :2]).max() < 1e-9  # no sliding, no rolling
+    assert np.abs(moved[:, 2]).max() < 1e-5  # soft contacts settle a few micrometres
+
+
+def _coast(model: str) -> float:
+    """Drive a wave for 3 s, then hold still for 6 s: how far the body moves in the last 3 s."""
+    physics = dataclasses.replace(PhysicsConfig(), rolling_model=model)
+    pitch, yaw = serpenoid_tables(0.6, 0.0, 0.6, 0.5, 0.0, physics)
+    pitch[60:], yaw[60:] = 0.0, 0.0
+    rec = record(np.ascontiguousarray(pitch), np.ascontiguousarray(yaw), physics)
+    com = rec.trajectory[:, :, :2].mean(axis=1)
+    return float(np.linalg.norm(com[-1] - com[120]))
+
+
+def test_spinning_spheres_slow_and_stop_under_rolling_resistance():
+    assert _coast("torque") < 1e-3  # stopped well before the end
+    assert _coast("none") > 10 * _coast("torque")  # free spheres roll on
+
+
+def test_damaged_joints_are_limp_under_the_torque_model():
+    pitch, yaw = serpenoid_tables(*REFERENCE_SERPENOID, TORQUE)
+    keep = np.zeros(TORQUE.joints, bool)
+    keep[[3, 10]] = True
+    only_damaged = [np.ascontiguousarray(np.where(keep, t, 0.0)) for t in (pitch, yaw)]
+    rec = record(*only_damaged, TORQUE, damaged=(3, 10))
+    assert np.max(np.abs(rec.joint_angles[:, [3, 10], :])) < 0.02
+    assert rec.result.displacement_m < 0.01
+
+
+def test_torque_reruns_are_bit_identical_in_one_and_two_processes():
+    tables = serpenoid_tables(*REFERENCE_SERPENOID, TORQUE)
+    here = [simulate(*tables, TORQUE).fitness for _ in range(2)]
+    code = (
+        "from snakebot.config import PhysicsConfig\n"
+        "from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables, simulate\n"
+        "p = PhysicsConfig(rolling_model='torque')\n"
+        "print(repr(simulate(*serpenoid_tables(*REFERENCE_SERPENOID, p), p).fitness))\n"
+    )
+    there = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                           check=True).stdout.strip()  # fmt: skip
+    assert here[0] == here[1] == float(there)
+
+
+def test_perturbed_trials_turn_the_body_and_aggregate():
+    tables = serpenoid_tables(*REFERENCE_SERPENOID, TORQUE)
+    fidelity = Fidelity("full", TORQUE, (0.0, 45.0), "mean")
+    (mean,) = measure(fidelity, tables[0][None], tables[1][None], ())
+    singles = [
+        measure(dataclasses.replace(fidelity, headings_deg=(h,)), tables[0][None],
+                tables[1][None], ())[0]
+        for h in (0.0, 45.0)
+    ]  # fmt: skip
+    assert mean.fitness == math.fsum(s.fitness for s in singles) / 2
+    assert singles[0].fitness != singles[1].fitness  # the turn is felt (numerics, friction)
+    assert abs(singles[0].fitness - singles[1].fitness) < 0.1 * singles[0].fitness
+    (low,) = measure(dataclasses.replace(fidelity, aggregate="min"), tables[0][None],
+                     tables[1][None], ())  # fmt: skip
+    assert low.fitness == min(s.fitness for s in singles)
+
+
+def _multi_fidelity_config(tmp_path, generations: int = 3):
+    smoke = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
+    smoke["fidelity"] = {"trials": 2, "heading_step_deg": 45.0, "screen_substeps": 2,
+                         "screen_rolling_model": "torque"}  # fmt: skip
+    smoke["evolution"].update(max_generations=generations, stagnation_generations=generations,
+                              target_fitness=1e9)  # fmt: skip
+    path = tmp_path / "multi.yaml"
+    path.write_text(yaml.safe_dump(smoke))
+    return path
+
+
+def test_multi_fidelity_keeps_the_confirmed_fitness_in_store_and_cache(tmp_path):
+    config_path = _multi_fidelity_config(tmp_path)
+    out = tmp_path / "mf"
+    result = CliRunner().invoke(main, ["evolve", "--config", str(config_path), "--out", str(out),
+                                       "--workers", "1", "--quiet"])  # fmt: skip
+    assert result.exit_code == 0, result.output
+    config = load_config(ExperimentConfig, out / "config.yaml")
+    full, screen = full_fidelity(config), screen_fidelity(config)
+    assert screen is not None and full.trials == 2
+    rows = store_rows(out)
+    trials = {(t[0], t[1], t[2]): t[4] for t in rows["trials"]}  # (run, fidelity, hash): fitness
+    summary = json.loads((out / "summary.json").read_text())
+    for run in summary["runs"]:
+        genotype = Genotype.from_xml((out / run["best_xml"]).read_text())
+        pitch, yaw = angle_tables(genotype, config.physics)
+        (confirmed,) = measure(full, pitch[None], yaw[None], ())
+        assert run["best_fitness"] == confirmed.fitness  # the champion's fitness is full
+    db_individuals = rows["individuals"]
+    names = ["run_key", "generation", "idx", "origin", "genotype_xml", "tables_hash",
+             "fitness", "valid", "reason", "direction_deg", "displacement_m",
+             "fidelity"]  # fmt: skip
+    by_generation: dict[tuple[str, int], list[dict]] = {}
+    for row in db_individuals:
+        rec = dict(zip(names, row[: len(names)], strict=True))
+        by_generation.setdefault((rec["run_key"], rec["generation"]), []).append(rec)
+    for (run_key, _gen), individuals in by_generation.items():
+        ranked = sorted(individuals, key=lambda r: (-r["fitness"], r["idx"]))
+        top = ranked[: max(config.evolution.elitism, 1)]
+        assert all(r["fidelity"] == "full" for r in top)  # elites and best are confirmed
+        for r in individuals:  # each fitness is its cache entry at its fidelity
+            assert trials[(run_key, r["fidelity"], r["tables_hash"])] == r["fitness"]
+
+
+def test_multi_fidelity_resumes_with_its_caches(tmp_path):
+    """Killed mid-run and resumed: the same store as an uninterrupted run (counts of
+    simulated trials included, so both caches were rebuilt exactly)."""
+    config_path = _multi_fidelity_config(tmp_path, generations=8)
+    reference, killed = tmp_path / "reference", tmp_path / "killed"
+    args = ["evolve", "--config", str(config_path), "--workers", "1", "--quiet"]
+    assert CliRunner().invoke(main, [*args, "--out", str(reference)]).exit_code == 0
+    proc = subprocess.Popen([sys.executable, "-m", "snakegp.main", *args, "--out", str(killed)],
+                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    deadline = time.monotonic() + 120
+    while time.monotonic() < deadline and proc.poll() is None and _generations(killed) < 3:
+        time.sleep(0.02)
+    assert proc.poll() is None, "the run finished before it could be killed"
+    proc.kill()
+    proc.wait()
+    assert 3 <= _generations(killed) < _generations(reference)
+    again = CliRunner().invoke(main, ["evolve", "--out", str(killed), "--resume", "--quiet"])
+    assert again.exit_code == 0, again.output
+    assert store_rows(killed) == store_rows(reference)
+
+
+def _generations(out) -> int:
+    import sqlite3
+
+    try:
+        db = sqlite3.connect(f"file:{out / 'store.sqlite'}?mode=ro", uri=True)
+        try:
+            return int(db.execute("SELECT count(*) FROM generations").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0

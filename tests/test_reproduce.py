@@ -1,0 +1,144 @@
+"""`snakegp reproduce`: the pipeline in one command, continued after SIGKILL in any stage."""
+
+from __future__ import annotations
+
+import json
+import os
+import sqlite3
+import subprocess
+import sys
+import time
+from pathlib import Path
+
+import pytest
+from click.testing import CliRunner
+from snakegp.main import main
+from store_helpers import store_rows
+
+REPO = Path(__file__).resolve().parents[1]
+SMOKE = REPO / "experiments" / "smoke.yaml"
+
+
+def run(*args):
+    return CliRunner().invoke(main, [str(a) for a in args])
+
+
+def results(out: Path) -> dict:
+    """What the pipeline computed (not where or when)."""
+    champions = json.loads((out / "champions.json").read_text())
+    grammar = json.loads((out / "healthy" / "grammar.json").read_text())
+    return {
+        "healthy": store_rows(out / "healthy"),
+        "adapt": store_rows(out / "adapt"),
+        "grammar": grammar["entries"],
+        "champions": champions["champions"],
+        "levels": json.loads((out / "adapt" / "summary.json").read_text())["levels"],
+    }
+
+
+@pytest.fixture(scope="module")
+def reference(tmp_path_factory) -> Path:
+    out = tmp_path_factory.mktemp("reproduce") / "reference"
+    result = run("reproduce", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet")
+    assert result.exit_code == 0, result.output
+    return out
+
+
+def test_reproduce_writes_every_stage(reference):
+    for name in ("config.yaml", "pipeline.json", "champions.json", "report.html",
+                 "healthy/summary.json", "healthy/grammar.json", "healthy/report.html",
+                 "adapt/summary.json", "adapt/recovery.csv", "adapt/report.html"):  # fmt: skip
+        assert (reference / name).is_file(), name
+    done = json.loads((reference / "pipeline.json").read_text())
+    assert list(done["finished"]) == ["healthy", "grammar", "adapt", "report"]
+    page = (reference / "report.html").read_text()
+    assert 'href="healthy/report.html"' in page and 'href="adapt/report.html"' in page
+    champions = json.loads((reference / "champions.json").read_text())["champions"]
+    assert len(champions) == 2 and all(c["reference"] >= 0 for c in champions)
+    # A second run has nothing to do and changes nothing.
+    before = results(reference)
+    again = run("reproduce", "--config", SMOKE, "--out", reference, "--quiet")
+    assert again.exit_code == 0, again.output
+    assert results(reference) == before
+
+
+def _generations(directory: Path) -> int:
+    try:
+        db = sqlite3.connect(f"file:{directory / 'store.sqlite'}?mode=ro", uri=True)
+        try:
+            return int(db.execute("SELECT count(*) FROM generations").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0
+
+
+def _kill_in(out: Path, stage: str) -> None:
+    """Start the pipeline and SIGKILL it inside ``stage``."""
+    cmd = [sys.executable, "-m", "snakegp.main", "reproduce", "--config", str(SMOKE),
+           "--out", str(out), "--workers", "1"]  # fmt: skip
+    env = {**os.environ, "PYTHONUNBUFFERED": "1"}
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
+                            env=env)  # fmt: skip
+    assert proc.stdout is not None
+    deadline = time.monotonic() + 300
+    started = False
+    for line in proc.stdout:
+        started = started or line.startswith(f"[{stage}] starting")
+        if started and (
+            stage in ("grammar", "report")
+            or _generations(out / ("healthy" if stage == "healthy" else "adapt")) >= 2
+        ):
+            break
+        assert time.monotonic() < deadline, "the stage did not start"
+    assert started and proc.poll() is None, f"the pipeline ended before {stage}"
+    proc.kill()
+    proc.wait()
+
+
+def test_sigkill_in_each_stage_then_the_same_command_gives_identical_results(reference, tmp_path):
+    out = tmp_path / "killed"
+    for stage in ("healthy", "grammar", "adapt", "report"):
+        _kill_in(out, stage)
+        done = (
+            json.loads((out / "pipeline.json").read_text())
+            if (out / "pipeline.json").exists()
+            else {}
+        )
+        assert stage not in done.get("finished", {})
+    result = run("reproduce", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet")
+    assert result.exit_code == 0, result.output
+    assert results(out) == results(reference)
+
+
+def _one_line_error(result, fragment):
+    assert result.exit_code == 2, result.output
+    lines = result.stderr.strip().splitlines()
+    assert len(lines) == 1 and lines[0].startswith("Error: ") and fragment in lines[0], lines
+
+
+def test_bad_input_loses_nothing(reference, tmp_path):
+    _one_line_error(run("reproduce", "--config", tmp_path / "none.yaml", "--out", tmp_path / "o"),
+                    "cannot read config file")  # fmt: skip
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("runs: zero\n")
+    _one_line_error(run("reproduce", "--config", bad, "--out", tmp_path / "o"), "'runs'")
+    assert not (tmp_path / "o").exists()
+    other = tmp_path / "other"
+    other.mkdir()
+    (other / "notes.txt").write_text("mine")
+    _one_line_error(run("reproduce", "--config", SMOKE, "--out", other),
+                    "holds something other than a reproduce run")  # fmt: skip
+    changed = tmp_path / "changed.yaml"
+    changed.write_text(SMOKE.read_text().replace("seed: 3", "seed: 4"))
+    before = results(reference)
+    _one_line_error(run("reproduce", "--config", changed, "--out", reference), "'seed'")
+    half = tmp_path / "half"
+    assert run("reproduce", "--config", SMOKE, "--out", half, "--quiet").exit_code == 0
+    (half / "pipeline.json").unlink()
+    for child in (half / "adapt").iterdir():
+        if child.name == "store.sqlite":
+            child.unlink()
+    _one_line_error(run("reproduce", "--config", SMOKE, "--out", half),
+                    "is not an experiment directory")  # fmt: skip
+    assert results(reference) == before
