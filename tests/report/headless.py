@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import os
 import re
 import shutil
 import subprocess
@@ -49,12 +50,16 @@ class RenderedPage:
 def render(page: Path) -> RenderedPage:
     """Load ``page`` from disk in headless Chromium (no network) and dump its DOM."""
     url = page.resolve().as_uri()
-    with tempfile.TemporaryDirectory(prefix="snakegp-chromium-") as profile:
+    # Chromium puts a Unix socket in its temporary directory, and a socket path may not be
+    # longer than 107 bytes: a short directory of its own, whatever TMPDIR is.
+    short = "/tmp" if os.path.isdir("/tmp") else None
+    with tempfile.TemporaryDirectory(prefix="snakegp-chromium-", dir=short) as profile:
         done = subprocess.run(
             [chromium(), "--headless", "--disable-gpu", "--no-sandbox", "--no-first-run",
              f"--user-data-dir={profile}", "--virtual-time-budget=5000",
              "--enable-logging=stderr", "--v=0", "--dump-dom", url],
             capture_output=True, text=True, timeout=120,
+            env={**os.environ, "TMPDIR": profile},
         )  # fmt: skip
     assert done.returncode == 0, done.stderr[-2000:]
     console = [

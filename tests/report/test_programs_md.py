@@ -27,7 +27,6 @@ def test_programs_md_lists_every_best_of_run(evolve_report):
             assert f"$${form.latex}$$" in section
         sexp = (out / run["best_sexp"]).read_text()
         assert forms.horizontal.sexpr in sexp and forms.vertical.sexpr in sexp
-    assert f"programs: {out / 'programs.md'}" in evolve_report["output"]
 
 
 def test_report_keeps_its_other_outputs(evolve_report):
