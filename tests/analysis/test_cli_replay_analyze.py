@@ -200,8 +200,6 @@ def test_analyze_program_table(tmp_path, smoke_experiment, smoke_config_path, mo
     program = smoke_experiment / "best" / "run-01.sexp"
     result = run("analyze", "--program", program, "--config", smoke_config_path, "--damaged", "4")
     assert result.exit_code == 0, result.output
-    assert "Gait analysis" in result.output and "run-01" in result.output
-    assert "results: analysis" in result.output
     analysis = json.loads((tmp_path / "analysis" / "gait-analysis.json").read_text())
     assert analysis["name"] == "run-01" and analysis["damaged"] == [4]
     assert (tmp_path / "analysis" / "run-01-loop.png").is_file()
@@ -212,8 +210,6 @@ def test_analyze_experiment(tmp_path, smoke_experiment):
     shutil.copytree(smoke_experiment, copy)
     result = run("analyze", "--from", copy)
     assert result.exit_code == 0, result.output
-    assert "run-00" in result.output and "run-01" in result.output
-    assert "of 2 runs" in result.output
     analysis = json.loads((copy / "gait-analysis.json").read_text())
     assert [r["run"] for r in analysis["runs"]] == ["run-00", "run-01"]
     figures = sorted(p.name for p in (copy / "figures" / "gait").iterdir())

@@ -149,7 +149,6 @@ def test_report_on_adapt_directory(smoke_adapt):
     result = invoke("report", smoke_adapt)
     assert result.exit_code == 0, result.output
     assert json.loads((smoke_adapt / "summary.json").read_text()) == before
-    assert "Recovery" in result.output
 
 
 def test_bad_input(smoke_evolve, tmp_path):

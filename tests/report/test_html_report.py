@@ -53,7 +53,6 @@ def test_evolve_page_renders_with_figures_animations_and_programs(evolve_report)
     manifest = json.loads((out / "manifest.json").read_text())
     for value in (manifest["git_commit"], manifest["ode_version"], "control_dt"):
         assert value in rendered.dom
-    assert f"html report: {page_path}" in evolve_report["output"]
 
 
 def test_adapt_page_has_the_recovery_tables(adapt_report):

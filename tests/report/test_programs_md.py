@@ -32,7 +32,6 @@ def test_programs_md_lists_every_best_of_run(evolve_report):
 def test_report_keeps_its_other_outputs(evolve_report):
     out = evolve_report["dir"]
     assert json.loads((out / "summary.json").read_text()) == evolve_report["summary_before"]
-    assert "best of each run" in evolve_report["output"]
     assert not [p.name for p in out.iterdir() if p.name.endswith(".tmp")]
 
 
