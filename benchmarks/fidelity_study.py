@@ -134,7 +134,7 @@ def stage_evolve(args: argparse.Namespace, executor: Any) -> None:
             continue
         started = time.perf_counter()
         print(f"[evolve] {name}", flush=True)
-        run_evolve(config, out, executor, resume=resume)
+        run_evolve(config, out, executor, resume=resume).close()
         print(f"[evolve] {name} done in {time.perf_counter() - started:.0f} s", flush=True)
 
 
@@ -187,7 +187,9 @@ class Measurements:
         settings: dict[str, Fidelity],
         chunk: int = 64,
     ) -> None:
-        todo = [(k, s) for s in settings for k in genotypes if (k, s) not in self.data]
+        # Genotype by genotype, every setting in turn: whatever else the machine does
+        # at a time weighs on every setting alike (the costs are compared).
+        todo = [(k, s) for k in genotypes for s in settings if (k, s) not in self.data]
         for start in range(0, len(todo), chunk):
             part = todo[start : start + chunk]
             tasks = [(*genotypes[k], settings[s]) for k, s in part]
@@ -232,10 +234,8 @@ def evolved_checks(args: argparse.Namespace, name: str) -> list[dict[str, Any]]:
     """The best-of-run and the top 10 of the last generation of every run of a candidate."""
     exp = ExperimentDir.open(args.out / "evolve" / slug(name))
     rows = []
-    for run in exp.store.runs():
-        if run["status"] != "finished":
-            continue
-        last = exp.store.individuals(run["run_key"], run["generations"])
+    for run in exp.store.finished_runs():
+        last = exp.store.individuals(run.key, run.generations)
         ranked = sorted(last, key=lambda gr: (-gr[1].fitness, gr[1].idx))
         seen: set[str] = set()
         for rank, (_, ind) in enumerate(ranked):
@@ -244,7 +244,7 @@ def evolved_checks(args: argparse.Namespace, name: str) -> list[dict[str, Any]]:
             if key in seen:
                 continue
             seen.add(key)
-            rows.append({"candidate": name, "run": run["run_key"], "rank": len(seen) - 1,
+            rows.append({"candidate": name, "run": run.key, "rank": len(seen) - 1,
                          "champion": rank == 0, "key": key, "sexprs": g.sexprs(),
                          "recorded": ind.fitness, "fidelity": ind.fidelity})  # fmt: skip
             if len(seen) >= 10:
@@ -278,17 +278,15 @@ def build_population(args: argparse.Namespace) -> dict[str, tuple[str, str]]:
     ]
     for name in args.candidates:
         exp = ExperimentDir.open(args.out / "evolve" / slug(name))
-        for run in exp.store.runs():
-            if run["status"] != "finished":
-                continue
-            last = run["generations"]
-            best = exp.store.individuals(run["run_key"], last)[run["best_index"]][1]
-            picked.append({"source": f"{name} {run['run_key']} best", "sexprs": _sexprs(best)})
+        for run in exp.store.finished_runs():
+            last = run.generations or 0
+            best = exp.store.individuals(run.key, last)[run.best_index or 0][1]
+            picked.append({"source": f"{name} {run.key} best", "sexprs": _sexprs(best)})
             for phase, gen in (("early", 0), ("middle", last // 2), ("late", last)):
-                inds = exp.store.individuals(run["run_key"], gen)
+                inds = exp.store.individuals(run.key, gen)
                 size = min(args.per_generation, len(inds))
                 for i in rng.choice(len(inds), size=size, replace=False):
-                    picked.append({"source": f"{name} {run['run_key']} {phase}",
+                    picked.append({"source": f"{name} {run.key} {phase}",
                                    "sexprs": _sexprs(inds[int(i)][1])})  # fmt: skip
     g_rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(args.seed)))
     for g in ramped_population(context_free_grammar(), g_rng, args.random_programs,
@@ -422,7 +420,7 @@ def candidate_summary(
     config = candidate_config(name, base, args)
     ref = reference_for(config)
     exp = ExperimentDir.open(args.out / "evolve" / slug(name))
-    gens = [g for run in exp.store.runs() for g in exp.store.generations(run["run_key"])]
+    gens = [g for run in exp.store.runs() for g in exp.store.generations(run.key)]
     checks = evolved_checks(args, name)
     rows = []
     for c in checks:

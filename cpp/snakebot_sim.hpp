@@ -35,7 +35,7 @@ struct SimParams {
     // contacts
     double friction_mu = 1.0;      // Coulomb, friction pyramid (dContactApprox1)
     double rolling_friction = 0.01;  // m (rho), 0 disables
-    RollingModel rolling_model = RollingModel::Rows;
+    RollingModel rolling_model = RollingModel::Torque;
     double contact_erp = 0.2;
     double contact_cfm = 1e-4;
     bool self_collision = true;    // between non-adjacent segments
@@ -44,7 +44,7 @@ struct SimParams {
     double erp = 0.2;
     double cfm = 1e-5;
     Solver solver = Solver::Step;
-    int substeps = 10;             // physics steps per control step
+    int substeps = 40;             // physics steps per control step
     int iterations = 20;           // QuickStep only
     unsigned long seed = 0;        // dRandSetSeed before every trial
     long step_memory_reserve = 65536;  // bytes ODE reserves for a step's working memory

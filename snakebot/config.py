@@ -41,16 +41,17 @@ class PhysicsConfig:
     max_torque: float = 1.0
     friction_mu: float = 1.0
     rolling_friction: float = 0.01
-    rolling_model: Literal["rows", "torque", "none"] = "rows"
+    rolling_model: Literal["rows", "torque", "none"] = "torque"
     contact_erp: float = 0.2
     contact_cfm: float = 1e-4
     self_collision: bool = True
     gravity: float = 9.81
     erp: float = 0.2
     cfm: float = 1e-5
-    # Chosen by the solver study (docs/physics.md): dWorldStep, 10 substeps of 5 ms.
+    # Chosen by the fidelity study (docs/physics.md): dWorldStep at 1.25 ms, which with
+    # fidelity's four headings is the reference every recorded fitness is measured at.
     solver: Literal["step", "quickstep"] = "step"
-    substeps: int = 10
+    substeps: int = 40
     iterations: int = 20  # QuickStep only
     ode_seed: int = 0
     step_memory_reserve: int = 65536  # bytes; ODE's own default
@@ -226,12 +227,15 @@ class FidelityConfig:
     (``physics`` and ``trials``), which is their fitness from then on.
     """
 
-    trials: int = 1
+    # Chosen by the fidelity study (docs/physics.md): new individuals are screened by one
+    # QuickStep trial at 10 ms; the top of each generation is measured at full fidelity,
+    # four headings 22.5 degrees apart.
+    trials: int = 4
     heading_step_deg: float = 22.5
     aggregate: Literal["mean", "min"] = "mean"
-    screen_substeps: int = 0  # 0: no screening, every fitness at full fidelity
+    screen_substeps: int = 5  # 0: no screening, every fitness at full fidelity
     screen_rolling_model: Literal["same", "rows", "torque", "none"] = "same"
-    screen_solver: Literal["same", "step", "quickstep"] = "same"
+    screen_solver: Literal["same", "step", "quickstep"] = "quickstep"
 
     @property
     def screening(self) -> bool:
@@ -253,6 +257,7 @@ class AdaptationConfig:
 
     damage_levels: tuple[int, ...] = (1, 2, 4, 8)
     runs: int = 20  # per (damage level, grammar)
+    population: int = 0  # 0: evolution.population
     mutation_probability: float = 0.1
     max_generations: int = 30
     stop_early: bool = False  # run the full max_generations, so the curves are comparable
@@ -262,6 +267,11 @@ class AdaptationConfig:
         for level in self.damage_levels:
             _require(level >= 1, f"{where}.damage_levels", "must hold counts >= 1")
         _require(1 <= self.runs <= MAX_RUNS, f"{where}.runs", f"must be in 1..{MAX_RUNS}")
+        _require(
+            self.population == 0 or 2 <= self.population <= MAX_POPULATION,
+            f"{where}.population",
+            f"must be 0 (evolution.population) or in 2..{MAX_POPULATION}",
+        )
         _require(
             0 <= self.mutation_probability <= 1,
             f"{where}.mutation_probability",
@@ -314,6 +324,11 @@ class ExperimentConfig:
         self.evolution.validate()
         self.adaptation.validate()
         self.fidelity.validate()
+        _require(
+            self.adaptation.population == 0 or self.evolution.elitism < self.adaptation.population,
+            "adaptation.population",
+            "must be larger than evolution.elitism",
+        )
         levels = self.adaptation.damage_levels
         _require(
             all(level <= self.physics.joints for level in levels),
@@ -523,14 +538,16 @@ def load_config(
 
 
 #: The version of the config format. Version 2 added ``physics.rolling_model``,
-#: ``physics.step_memory_reserve``, ``physics.initial_heading`` and ``fidelity``;
-#: a version-1 config means the values they had before they existed.
+#: ``physics.step_memory_reserve``, ``physics.initial_heading`` and ``fidelity``, and
+#: changed the default physics (rows at 5 ms became a screened torque model whose
+#: fitness is the mean of four headings at 1.25 ms); a version-1 config means the
+#: defaults of then.
 CONFIG_VERSION = 2
 LEGACY_VALUES: dict[int, dict[str, Any]] = {
     1: {
         "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
                     "initial_heading": 0.0, "solver": "step", "substeps": 10},
-        "fidelity": {"trials": 1, "screen_substeps": 0},
+        "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
     },
 }  # fmt: skip
 

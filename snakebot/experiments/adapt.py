@@ -164,6 +164,7 @@ def run_adapt(
     specs = adapt_specs(config, damage, snapshot)
     evo = dataclasses.replace(
         config.evolution,
+        population=config.adaptation.population or config.evolution.population,
         max_generations=config.adaptation.max_generations,
         mutation_probability=config.adaptation.mutation_probability,
     )

@@ -41,8 +41,8 @@ def ensure_media(exp: ExperimentDir, echo: Callable[[str], None] = lambda _line:
             damaged=best.damaged, ground_contacts=best.ground_contacts,
             title=f"{key}: fitness {best.fitness:.1f}, {best.gait}",
         )  # fmt: skip
-        echo(f"animation: {exp.relative(info.path)} ({info.frames} frames)")
+        echo(f"animation: {info.path} ({info.frames} frames)")
     if not (exp.path / ANALYSIS_NAME).exists():
         analyze_experiment(exp)
-        echo(f"gait analysis: {ANALYSIS_NAME}, figures/gait/")
+        echo(f"gait analysis: {exp.path / ANALYSIS_NAME}, {exp.path / 'figures' / 'gait'}")
     return []

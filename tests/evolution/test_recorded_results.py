@@ -66,8 +66,11 @@ def fingerprint(directory: Path) -> dict[str, object]:
 
 
 def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
+    # The smoke config of then: version 1, whose omitted keys mean the defaults of then.
+    old = tmp_path / "smoke-v1.yaml"
+    old.write_text(SMOKE.read_text().replace("purpose: test", "config_version: 1"))
     healthy, damaged = tmp_path / "h", tmp_path / "a"
-    common = ["--config", SMOKE, "--workers", "1", "--quiet"]
+    common = ["--config", old, "--workers", "1", "--quiet"]
     assert invoke("evolve", "--out", healthy, *common).exit_code == 0
     assert invoke("learn-grammar", "--from", healthy, "-q").exit_code == 0
     result = invoke("adapt", "--damaged", "2", "--from", healthy, "--out", damaged, *common)

@@ -48,7 +48,7 @@ from snakegp.render import print_adapt_summary
 )
 @experiment_options
 @click.option("--runs", type=int, help="Runs per damage level and grammar (adaptation.runs).")
-@click.option("--population", type=int, help="Population size (evolution.population).")
+@click.option("--population", type=int, help="Population size (adaptation.population).")
 @click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
 def adapt(
     healthy, damaged, segments, grammar_path, config_path, out, seed, workers, resume, force,
@@ -59,7 +59,7 @@ def adapt(
     levels = parse_int_list(damaged, "--damaged", distinct=True)
     extra = overrides(
         seed=seed, workers=workers, parallel_runs=parallel_runs,
-        **{"evolution.population": population, "adaptation.runs": runs,
+        **{"adaptation.population": population, "adaptation.runs": runs,
            "adaptation.max_generations": generations,
            "adaptation.damage_levels": list(levels) or None},
     )  # fmt: skip
