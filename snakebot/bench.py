@@ -3,8 +3,9 @@
 The benchmark population is fixed: ``programs`` genotypes from the grammar G
 (ramped half-and-half, seed 0) plus the reference serpenoid gait. It is
 evaluated through the same path as evolution (genotype -> angle tables -> hash
--> batches -> executor -> results), once per worker count, with every batch
-timed inside the worker, so that
+-> batches -> executor -> results) at the fidelity new individuals are measured
+at (the screen, with multi-fidelity evaluation), once per worker count, with
+every batch timed inside the worker, so that
 
 - the physics time is what ``simulate`` took in the workers,
 - the time outside the physics (GP, hashing, batching, pickling, IPC, idle
@@ -26,7 +27,7 @@ import numpy as np
 from snakebot.config import ExperimentConfig, TreeLimits
 from snakebot.evolution.fitness import Evaluator
 from snakebot.execution import Executor, make_executor
-from snakebot.fidelity import Fidelity, full_fidelity
+from snakebot.fidelity import Fidelity, full_fidelity, screen_fidelity
 from snakebot.gp import Genotype, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
 from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables
@@ -179,6 +180,7 @@ def run_bench(
     import snakebot
 
     genotypes = benchmark_population(programs, config.gp)
+    first = screen_fidelity(config) or full_fidelity(config)
     setups = [("local", n) for n in worker_counts] + (
         [("dask", max(worker_counts))] if dask else []
     )
@@ -190,9 +192,8 @@ def run_bench(
             where = f"Dask ({dask})" if backend == "dask" else "local"
             progress(f"benchmark population, {where}, {n} worker(s), pass {attempt + 1}/{repeat}")
             with make_executor(n, dask if backend == "dask" else None) as executor:
-                timing = time_population(
-                    executor, backend, genotypes, full_fidelity(config), config.batch_size
-                )
+                # What a new individual costs: the screen with multi-fidelity evaluation
+                timing = time_population(executor, backend, genotypes, first, config.batch_size)
             if (backend, n) not in fastest or timing.wall_s < fastest[backend, n].wall_s:
                 fastest[backend, n] = timing
     timings = [fastest[setup] for setup in setups]
@@ -234,6 +235,7 @@ def run_bench(
         "repeat": repeat,
         "physics": {"control_steps": config.physics.control_steps,
                     "substeps": config.physics.substeps, "solver": config.physics.solver},
+        "timed_fidelity": first.describe(),
         "timings": [t.as_dict() for t in timings],
         "outside_physics_share": single.outside_share if single else None,
         "outside_physics_target": TARGET_OUTSIDE_SHARE,

@@ -3,11 +3,15 @@
 from __future__ import annotations
 
 import json
+from pathlib import Path
 
 from click.testing import CliRunner
 from snakegp.main import main
 
 REFERENCE = "0.5,0.25,0.31416,0.7,1.5708"
+#: The 3-second smoke physics, where the default physics is not the point (it is in
+#: test_serpenoid_json).
+SMOKE = str(Path(__file__).resolve().parents[1] / "experiments" / "smoke.yaml")
 
 
 def run(*args):
@@ -27,14 +31,14 @@ def test_serpenoid_json():
 
 
 def test_serpenoid_text_and_damage():
-    healthy = json.loads(run("simulate", "--serpenoid", REFERENCE, "--json").output)
-    result = run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7")
+    smoke = ("--config", SMOKE)
+    healthy = json.loads(run("simulate", "--serpenoid", REFERENCE, *smoke, "--json").output)
+    result = run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7", *smoke)
     assert result.exit_code == 0
-    assert "fitness" in result.output and "damaged        3, 7" in result.output
     damaged = json.loads(
-        run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7", "--json").output
+        run("simulate", "--serpenoid", REFERENCE, "--damaged", "3,7", *smoke, "--json").output
     )
-    assert damaged["fitness"] != healthy["fitness"]
+    assert damaged["damaged"] == [3, 7] and damaged["fitness"] != healthy["fitness"]
 
 
 def test_bad_damage_is_a_one_line_error():
@@ -68,14 +72,15 @@ VERTICAL = "(* 0.5 (sin (+ (* (* 3.1416 0.1) time) (* 0.7 segment_id))))"
 
 
 def test_reference_gait_written_in_the_grammar_matches_the_serpenoid(tmp_path):
-    serpenoid = json.loads(run("simulate", "--serpenoid", REFERENCE, "--json").output)
-    result = run("simulate", "--horizontal", HORIZONTAL, "--vertical", VERTICAL, "--json")
+    smoke = ("--config", SMOKE)
+    serpenoid = json.loads(run("simulate", "--serpenoid", REFERENCE, *smoke, "--json").output)
+    result = run("simulate", "--horizontal", HORIZONTAL, "--vertical", VERTICAL, *smoke, "--json")
     assert result.exit_code == 0, result.output
     program = json.loads(result.output)
     assert abs(program["fitness"] - serpenoid["fitness"]) <= 0.01 * serpenoid["fitness"]
     sexp = tmp_path / "reference.sexp"
     sexp.write_text(f"horizontal: {HORIZONTAL}\nvertical: {VERTICAL}\n")
-    from_file = json.loads(run("simulate", "--program", str(sexp), "--json").output)
+    from_file = json.loads(run("simulate", "--program", str(sexp), *smoke, "--json").output)
     assert from_file["fitness"] == program["fitness"]
 
 

@@ -69,7 +69,8 @@ def finish_run(
 
 @dataclass(frozen=True)
 class BestOfRun:
-    """One finished run's best trial: the motion and what the store says of it."""
+    """One finished run's best trial: the motion (heading 0 of the experiment's physics)
+    and what the store says of it (its fitness, at the experiment's full fidelity)."""
 
     key: str
     trajectory: np.ndarray  # (control_steps + 1, segments, 3), metres
@@ -176,8 +177,9 @@ def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> Best
     r = rec.result
     return BestOfRun(
         key=run.key, trajectory=rec.trajectory, ground_contacts=rec.ground_contacts,
-        damaged=run.damaged, fitness=r.fitness, displacement_m=r.displacement_m,
-        direction_deg=r.direction_deg, re_recorded=True,
+        damaged=run.damaged, fitness=float(run.best_fitness or 0.0),
+        displacement_m=float(run.result.get("displacement_m", r.displacement_m)),
+        direction_deg=float(run.result.get("direction_deg", r.direction_deg)), re_recorded=True,
         gait=gait_of(genotype, rec.trajectory, rec.ground_contacts, r.direction_deg,
                      r.displacement_m, physics),
     )  # fmt: skip

@@ -129,20 +129,22 @@ def test_input_checks():
 
 
 def test_reference_sidewinding_lays_parallel_diagonal_tracks(reference_recording, physics):
-    """The reference serpenoid on the default physics: 9 tracks at 55.4 degrees (measured).
+    """The reference serpenoid on the default physics: 10 tracks at 55.0 degrees (measured;
+    9 at 55.4 under the earlier rows model at 5 ms).
 
-    7 of them laid by all 15 segments (tail first); each 55-57 degrees to the heading
-    at the time; consecutive tracks parallel (the body turns slowly, 4 degrees per
-    period at most) and one gait period of travel apart.
+    7 of them laid by all 15 segments (tail first); each 55-58 degrees to the heading
+    at the time, but the last, laid as the trial ends (49); consecutive tracks parallel
+    (the body turns slowly, 4 degrees per period at most) and one gait period of
+    travel apart.
     """
     rec = reference_recording
     assert rec.result.direction_class == "lateral"
     tracks = contact_tracks(rec.trajectory, rec.ground_contacts)
-    assert 8 <= len(tracks) <= 10
+    assert 8 <= len(tracks) <= 11
     full = [t for t in tracks if len(set(t.segments)) == physics.segments]
     assert len(full) >= 6
     for t in tracks:
-        assert 50.0 < t.angle_deg < 62.0  # diagonal: neither along the heading nor across it
+        assert 45.0 < t.angle_deg < 62.0  # diagonal: neither along the heading nor across it
         assert t.rms_offset_m < 0.02 * t.length_m  # a straight line
     for t in full:
         assert t.length_m > 0.9 * physics.body_length  # the body lies along its track

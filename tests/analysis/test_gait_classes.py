@@ -13,8 +13,8 @@ from snakebot.physics import REFERENCE_SERPENOID, record, serpenoid_tables
 PHYSICS = PhysicsConfig()
 
 
-def gait(pitch, yaw) -> tuple[str, str]:
-    rec = record(pitch, yaw, PHYSICS)
+def gait(pitch, yaw, physics: PhysicsConfig = PHYSICS) -> tuple[str, str]:
+    rec = record(pitch, yaw, physics)
     r = rec.result
     cls = classify_gait(rec.trajectory, rec.ground_contacts, r.direction_deg, r.displacement_m,
                         time_varying(pitch, yaw))  # fmt: skip
@@ -37,17 +37,23 @@ def test_a_time_constant_program_is_not_sidewinding():
     assert direction == "lateral" and cls == "other"
 
 
+ROWS_5MS = PhysicsConfig(rolling_model="rows", substeps=10)  # the earlier default
+
+
 def test_a_rigid_arc_vibrating_in_phase_is_not_sidewinding():
-    # Every joint in phase at about 3 Hz: the arc slides sideways without tracks.
-    tables = program("(/ (cos time) 1.1)", "(cos (- time 1.5708))")
+    # Every joint in phase at about 3 Hz. Under the earlier physics (rows, 5 ms) the arc
+    # slid sideways fast and without tracks (an artefact the fidelity study found).
+    genotype = genotype_from_sexprs("(/ (cos time) 1.1)", "(cos (- time 1.5708))")
+    tables = angle_tables(genotype, ROWS_5MS)
     assert time_varying(*tables)
-    cls, direction = gait(*tables)
+    cls, direction = gait(*tables, physics=ROWS_5MS)
     assert direction == "lateral" and cls == "other"
+    assert gait(*program("(/ (cos time) 1.1)", "(cos (- time 1.5708))"))[0] != "sidewinding"
 
 
 def test_a_flat_lateral_wave_is_not_sidewinding():
     cls, _direction = gait(*serpenoid_tables(0.5, 0.0, 0.31416, 0.7, 0.0, PHYSICS))
-    assert cls in ("axial", "oblique", "stationary")
+    assert cls != "sidewinding"  # it barely moves, and lays no parallel tracks
 
 
 @pytest.mark.parametrize("displacement", [0.0, 0.01])
