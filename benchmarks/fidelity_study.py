@@ -103,8 +103,19 @@ REFERENCE_GAIT = (
 )
 
 
+#: What a candidate does not say is this (the physics and fidelity of the study's time,
+#: spelled out so that the candidates mean the same whatever today's defaults are).
+CANDIDATE_BASE = {
+    "physics": {"solver": "step", "substeps": 10, "rolling_model": "rows"},
+    "fidelity": {"trials": 1, "heading_step_deg": 22.5, "aggregate": "mean",
+                 "screen_substeps": 0, "screen_rolling_model": "same", "screen_solver": "same"},
+}  # fmt: skip
+
+
 def candidate_config(name: str, base: dict[str, Any], args: argparse.Namespace) -> ExperimentConfig:
     physics, fidelity, _ = CANDIDATES[name]
+    physics = {**CANDIDATE_BASE["physics"], **physics}
+    fidelity = {**CANDIDATE_BASE["fidelity"], **fidelity}
     data = merge(base, {"name": f"study-{name}", "seed": args.seed, "runs": args.runs,
                         "workers": args.workers, "physics": physics, "fidelity": fidelity,
                         "evolution": {"population": args.population,

@@ -1,0 +1,95 @@
+"""Are an experiment's champions real? Each best-of-run measured again, independently.
+
+    python benchmarks/champion_check.py runs/healthy --json benchmarks/results/champions.json
+
+For every finished run of DIR (evolve), its best-of-run genotype is measured:
+
+- as recorded (the fitness selection saw);
+- at the reference (dWorldStep at 1.25 ms, the mean of headings 0, 22.5, 45, 67.5);
+- at the next finer step (0.625 ms, the same headings): is the reference converged?
+- at the reference step with four other headings (11.25, 33.75, 56.25, 78.75): does
+  the fitness survive perturbations the run never saw?
+- as one trial at 5 ms and heading 0 (what the first default physics would have said).
+
+A champion that keeps less than 80% of its recorded fitness in a check is an
+artefact by that check.
+"""
+
+from __future__ import annotations
+
+import argparse
+import dataclasses
+import json
+import time
+from pathlib import Path
+from typing import Any
+
+from snakebot.execution import make_executor
+from snakebot.experiments.best_of_run import best_genotype
+from snakebot.fidelity import Fidelity, measure, reference_fidelity
+from snakebot.gp import angle_tables
+from snakebot.store.directory import ExperimentDir
+
+KEEP = 0.8
+
+
+def checks(physics: Any) -> dict[str, Fidelity]:
+    reference = reference_fidelity(physics)
+    other = tuple(h + 11.25 for h in reference.headings_deg)
+    first_default = dataclasses.replace(physics, rolling_model="rows", substeps=10)
+    return {
+        "reference": reference,
+        "finer": reference_fidelity(physics, dt_s=0.000625),
+        "other headings": dataclasses.replace(reference, headings_deg=other),
+        "5 ms, heading 0": Fidelity("single", dataclasses.replace(physics, substeps=10)),
+        "first default (rows, 5 ms)": Fidelity("single", first_default),
+    }
+
+
+def _task(item: tuple[str, Fidelity]) -> float:
+    from snakebot.gp import Genotype
+
+    xml, fidelity = item
+    genotype = Genotype.from_xml(xml)
+    pitch, yaw = angle_tables(genotype, fidelity.physics)
+    (result,) = measure(fidelity, pitch[None], yaw[None], ())
+    return result.fitness
+
+
+def main() -> None:
+    parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    parser.add_argument("directory", type=Path)
+    parser.add_argument("--json", type=Path)
+    parser.add_argument("--workers", type=int, default=0)
+    args = parser.parse_args()
+    started = time.perf_counter()
+    with ExperimentDir.open(args.directory) as exp:
+        physics = exp.config().physics
+        runs = [(r.key, float(r.best_fitness or 0), best_genotype(exp, r).to_xml())
+                for r in exp.store.finished_runs()]  # fmt: skip
+    named = checks(physics)
+    tasks = [(xml, f) for _key, _fit, xml in runs for f in named.values()]
+    with make_executor(args.workers) as executor:
+        values = executor.map(_task, tasks)
+    rows = []
+    for i, (key, recorded, _xml) in enumerate(runs):
+        got = dict(zip(named, values[i * len(named) : (i + 1) * len(named)], strict=True))
+        rows.append({"run": key, "recorded": recorded, **got})
+    print("| run | recorded | " + " | ".join(named) + " |")
+    print("|---|---|" + "---|" * len(named))
+    for r in rows:
+        cells = [f"{r[n]:.1f}" + (" *" if r[n] < KEEP * r["recorded"] else "") for n in named]
+        print(f"| {r['run']} | {r['recorded']:.1f} | " + " | ".join(cells) + " |")
+    artefacts = {name: sum(r[name] < KEEP * r["recorded"] for r in rows) for name in named}
+    counts = ", ".join(f"{k} {v}/{len(rows)}" for k, v in artefacts.items())
+    print(f"artefacts (keep < 80%): {counts}")
+    print(f"({time.perf_counter() - started:.0f} s)")
+    if args.json:
+        args.json.write_text(json.dumps({
+            "directory": str(args.directory), "checks": {k: v.describe() for k, v in named.items()},
+            "runs": rows, "artefacts": artefacts,
+        }, indent=1) + "\n")  # fmt: skip
+
+
+if __name__ == "__main__":
+    main()
