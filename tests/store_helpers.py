@@ -33,3 +33,16 @@ def store_rows(directory: Path) -> dict[str, list[tuple]]:
         }
     finally:
         db.close()
+
+
+def committed_generations(directory: Path) -> int:
+    """How many generations the store of ``directory`` has committed (0 while it has none,
+    or while a running experiment is creating it)."""
+    try:
+        db = sqlite3.connect(f"file:{directory / 'store.sqlite'}?mode=ro", uri=True)
+        try:
+            return int(db.execute("SELECT count(*) FROM generations").fetchone()[0])
+        finally:
+            db.close()
+    except sqlite3.Error:
+        return 0

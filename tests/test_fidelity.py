@@ -15,7 +15,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 from snakegp.main import main
-from store_helpers import store_rows
+from store_helpers import committed_generations, store_rows
 
 from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
 from snakebot.fidelity import Fidelity, full_fidelity, measure, screen_fidelity
@@ -157,25 +157,12 @@ def test_multi_fidelity_resumes_with_its_caches(tmp_path):
     proc = subprocess.Popen([sys.executable, "-m", "snakegp.main", *args, "--out", str(killed)],
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None and _generations(killed) < 3:
+    while time.monotonic() < deadline and proc.poll() is None and committed_generations(killed) < 3:
         time.sleep(0.02)
     assert proc.poll() is None, "the run finished before it could be killed"
     proc.kill()
     proc.wait()
-    assert 3 <= _generations(killed) < _generations(reference)
+    assert 3 <= committed_generations(killed) < committed_generations(reference)
     again = CliRunner().invoke(main, ["evolve", "--out", str(killed), "--resume", "--quiet"])
     assert again.exit_code == 0, again.output
     assert store_rows(killed) == store_rows(reference)
-
-
-def _generations(out) -> int:
-    import sqlite3
-
-    try:
-        db = sqlite3.connect(f"file:{out / 'store.sqlite'}?mode=ro", uri=True)
-        try:
-            return int(db.execute("SELECT count(*) FROM generations").fetchone()[0])
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return 0

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 import os
-import sqlite3
 import subprocess
 import sys
 import time
@@ -13,7 +12,7 @@ from pathlib import Path
 import pytest
 from click.testing import CliRunner
 from snakegp.main import main
-from store_helpers import store_rows
+from store_helpers import committed_generations, store_rows
 
 REPO = Path(__file__).resolve().parents[1]
 SMOKE = REPO / "experiments" / "smoke.yaml"
@@ -62,17 +61,6 @@ def test_reproduce_writes_every_stage(reference):
     assert results(reference) == before
 
 
-def _generations(directory: Path) -> int:
-    try:
-        db = sqlite3.connect(f"file:{directory / 'store.sqlite'}?mode=ro", uri=True)
-        try:
-            return int(db.execute("SELECT count(*) FROM generations").fetchone()[0])
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return 0
-
-
 def _kill_in(out: Path, stage: str) -> None:
     """Start the pipeline and SIGKILL it inside ``stage``."""
     cmd = [sys.executable, "-m", "snakegp.main", "reproduce", "--config", str(SMOKE),
@@ -87,7 +75,7 @@ def _kill_in(out: Path, stage: str) -> None:
         started = started or line.startswith(f"[{stage}] starting")
         if started and (
             stage in ("grammar", "report")
-            or _generations(out / ("healthy" if stage == "healthy" else "adapt")) >= 2
+            or committed_generations(out / ("healthy" if stage == "healthy" else "adapt")) >= 2
         ):
             break
         assert time.monotonic() < deadline, "the stage did not start"

@@ -13,6 +13,7 @@ import time
 import pytest
 import yaml
 from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
+from store_helpers import committed_generations
 
 from snakebot.store import files as store_files
 
@@ -257,7 +258,7 @@ def test_d25_ctrl_c_says_how_to_resume(tmp_path):
     cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
            "--out", str(out), "--workers", "1", "--quiet"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert _wait_for(lambda: (out / "summary.json").exists() or _generations(out) >= 1)
+    assert _wait_for(lambda: (out / "summary.json").exists() or committed_generations(out) >= 1)
     proc.send_signal(signal.SIGINT)
     _stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
@@ -265,25 +266,12 @@ def test_d25_ctrl_c_says_how_to_resume(tmp_path):
     assert "Traceback" not in stderr
 
 
-def _generations(out) -> int:
-    import sqlite3
-
-    try:
-        db = sqlite3.connect(f"file:{out / 'store.sqlite'}?mode=ro", uri=True)
-        try:
-            return db.execute("SELECT count(*) FROM generations").fetchone()[0]
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return 0
-
-
 def test_d17_workers_end_with_a_killed_driver(tmp_path):
     out = tmp_path / "x"
     cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
            "--out", str(out), "--workers", "2", "--quiet"]  # fmt: skip
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
-    assert _wait_for(lambda: len(_children(proc.pid)) >= 2 and _generations(out) >= 1)
+    assert _wait_for(lambda: len(_children(proc.pid)) >= 2 and committed_generations(out) >= 1)
     workers = _children(proc.pid)
     proc.kill()
     proc.wait()

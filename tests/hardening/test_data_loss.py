@@ -11,7 +11,7 @@ import time
 
 import yaml
 from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
-from store_helpers import store_rows
+from store_helpers import committed_generations, store_rows
 
 from snakebot.store.directory import ExperimentDir
 
@@ -56,19 +56,6 @@ def _adapt_cmd(healthy, out, *extra):
             str(healthy), "--config", str(SMOKE), "--out", str(out), "--quiet", *extra]  # fmt: skip
 
 
-def _committed(directory) -> int:
-    import sqlite3
-
-    try:
-        db = sqlite3.connect(directory / "store.sqlite")
-        try:
-            return db.execute("SELECT count(*) FROM generations").fetchone()[0]
-        finally:
-            db.close()
-    except sqlite3.Error:
-        return 0
-
-
 def test_d3_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
     reference = tmp_path / "reference"
     assert run(*_adapt_cmd(healthy, reference, "--workers", "1")[3:]).exit_code == 0
@@ -77,7 +64,7 @@ def test_d3_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
                             stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
                             start_new_session=True)  # fmt: skip
     deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None and _committed(killed) < 2:
+    while time.monotonic() < deadline and proc.poll() is None and committed_generations(killed) < 2:
         time.sleep(0.02)
     assert proc.poll() is None, "the sweep finished before it could be killed"
     os.killpg(proc.pid, signal.SIGKILL)
