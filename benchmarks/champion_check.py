@@ -9,6 +9,8 @@ For every finished run of DIR (evolve), its best-of-run genotype is measured:
 - at the next finer step (0.625 ms, the same headings): is the reference converged?
 - at the reference step with four other headings (11.25, 33.75, 56.25, 78.75): does
   the fitness survive perturbations the run never saw?
+- at the reference with the other rolling-resistance model (``rows``, ODE's
+  ``dContactRolling``): does the gait depend on how rolling resistance is modelled?
 - as one trial at 5 ms and heading 0 (what the first default physics would have said).
 
 A champion that keeps less than 80% of its recorded fitness in a check is an
@@ -41,6 +43,7 @@ def checks(physics: Any) -> dict[str, Fidelity]:
         "reference": reference,
         "finer": reference_fidelity(physics, dt_s=0.000625),
         "other headings": dataclasses.replace(reference, headings_deg=other),
+        "rows model": reference_fidelity(dataclasses.replace(physics, rolling_model="rows")),
         "5 ms, heading 0": Fidelity("single", dataclasses.replace(physics, substeps=10)),
         "first default (rows, 5 ms)": Fidelity("single", first_default),
     }

@@ -253,12 +253,19 @@ def _wait_for(predicate, seconds: float = 120) -> bool:
     return False
 
 
+def _default_sigint() -> None:
+    signal.signal(signal.SIGINT, signal.SIG_DFL)
+
+
 def test_d25_ctrl_c_says_how_to_resume(tmp_path):
     out = tmp_path / "x"
     cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
            "--out", str(out), "--workers", "1", "--quiet"]  # fmt: skip
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    assert _wait_for(lambda: (out / "summary.json").exists() or committed_generations(out) >= 1)
+    # A shell without job control starts background jobs with SIGINT ignored, and
+    # the child would inherit that: give it the default disposition, as a terminal does.
+    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=_default_sigint)  # fmt: skip
+    assert _wait_for(lambda: committed_generations(out) >= 1)
     proc.send_signal(signal.SIGINT)
     _stdout, stderr = proc.communicate(timeout=120)
     assert proc.returncode == 130, stderr
