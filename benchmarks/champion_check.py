@@ -89,7 +89,7 @@ def main() -> None:
     print(f"({time.perf_counter() - started:.0f} s)")
     if args.json:
         args.json.write_text(json.dumps({
-            "directory": str(args.directory), "checks": {k: v.describe() for k, v in named.items()},
+            "directory": args.directory.name, "checks": {k: v.describe() for k, v in named.items()},
             "runs": rows, "artefacts": artefacts,
         }, indent=1) + "\n")  # fmt: skip
 

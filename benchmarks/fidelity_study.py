@@ -526,7 +526,7 @@ def main() -> None:
                 stage_population(args, executor, m)
         print(f"stages done in {time.perf_counter() - started:.0f} s", flush=True)
     data = report(args, m)
-    data["arguments"] = {k: (str(v) if isinstance(v, Path) else v) for k, v in vars(args).items()}
+    data["arguments"] = {k: (v.name if isinstance(v, Path) else v) for k, v in vars(args).items()}
     print_tables(data)
     if args.json:
         args.json.write_text(json.dumps(data, indent=1) + "\n")
