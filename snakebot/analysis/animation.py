@@ -15,7 +15,7 @@ import os
 import shutil
 import subprocess
 import tempfile
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 from io import BytesIO
 from pathlib import Path
@@ -368,7 +368,26 @@ def render_animation(
     steps_shown = frame_steps(traj.shape[0], max_frames)
     suffix = check_animation_path(path)
     writer, rc = _writer(suffix, fps)
+    fig, panels, clock = _animation_figure(traj, radius, bad, contacts is not None, title, dpi)
+    decimals = _clock_decimals(steps_shown, dt)
 
+    def show(step: int) -> None:
+        touching = None if contacts is None else contacts[step]
+        for panel in panels:
+            panel.show(step, touching)
+        clock.set_text(f"t = {step * dt:.{decimals}f} s")
+
+    _write_frames(fig, writer, rc, path, suffix, dpi, [int(s) for s in steps_shown], show)
+    width_px, height_px = (round(v) for v in fig.get_size_inches() * dpi)
+    return AnimationInfo(path, int(steps_shown.size), width_px, height_px, fps)
+
+
+def _animation_figure(
+    traj: np.ndarray, radius: float, bad: tuple[int, ...], with_contacts: bool, title: str,
+    dpi: int,
+) -> tuple[Figure, list[_BodyPanel], Any]:  # fmt: skip
+    """The two panels (from above, from the side) with fixed axes, the static parts
+    drawn once into the background, and the clock text."""
     segments = traj.shape[1]
     colors = [DAMAGED_COLOR if s in bad else SEGMENT_COLOR for s in range(segments)]
     edges = [HEAD_EDGE if s == 0 else c for s, c in enumerate(colors)]
@@ -402,7 +421,7 @@ def render_animation(
     low.set_title("from the side", fontsize="small", loc="left")
     ground = low.axhline(0.0, color="0.4", lw=1.0, zorder=1)
     legend = fig.legend(
-        handles=_legend_handles(bad, contacts is not None),
+        handles=_legend_handles(bad, with_contacts),
         loc="outside lower center",
         ncol=5,
         fontsize="x-small",
@@ -424,15 +443,15 @@ def render_animation(
         fontsize="small",
         bbox={"facecolor": "white", "edgecolor": "none", "alpha": 0.8},
     )
+    return fig, panels, clock
 
-    decimals = _clock_decimals(steps_shown, dt)
 
-    def show(step: int) -> None:
-        touching = None if contacts is None else contacts[step]
-        for panel in panels:
-            panel.show(step, touching)
-        clock.set_text(f"t = {step * dt:.{decimals}f} s")
-
+def _write_frames(
+    fig: Figure, writer: AbstractMovieWriter, rc: dict[str, str], path: Path, suffix: str,
+    dpi: int, steps: list[int], show: Callable[[int], None],
+) -> None:  # fmt: skip
+    """Grab one frame per step into a temporary file beside ``path``, then rename it:
+    the animation appears complete or not at all."""
     try:
         path.parent.mkdir(parents=True, exist_ok=True)
         fd, tmp_name = tempfile.mkstemp(
@@ -445,8 +464,8 @@ def render_animation(
         with matplotlib.rc_context(rc):  # type: ignore[arg-type]  # keys typed as Literal
             try:
                 with writer.saving(fig, tmp_name, dpi):
-                    for step in steps_shown:
-                        show(int(step))
+                    for step in steps:
+                        show(step)
                         writer.grab_frame()
             except (OSError, RuntimeError, subprocess.SubprocessError) as exc:
                 if suffix == ".mp4":  # ffmpeg missing its encoder, or crashing
@@ -458,4 +477,3 @@ def render_animation(
         with contextlib.suppress(FileNotFoundError):
             os.unlink(tmp_name)
         raise
-    return AnimationInfo(path, int(steps_shown.size), width_px, height_px, fps)
