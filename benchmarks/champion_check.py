@@ -28,8 +28,8 @@ from typing import Any
 
 from snakebot.execution import make_executor
 from snakebot.experiments.best_of_run import best_genotype
-from snakebot.fidelity import Fidelity, measure, reference_fidelity
-from snakebot.gp import angle_tables
+from snakebot.fidelity import Fidelity, reference_fidelity
+from snakebot.gp import Genotype, measure_genotype
 from snakebot.store.directory import ExperimentDir
 
 KEEP = 0.8
@@ -50,13 +50,8 @@ def checks(physics: Any) -> dict[str, Fidelity]:
 
 
 def _task(item: tuple[str, Fidelity]) -> float:
-    from snakebot.gp import Genotype
-
     xml, fidelity = item
-    genotype = Genotype.from_xml(xml)
-    pitch, yaw = angle_tables(genotype, fidelity.physics)
-    (result,) = measure(fidelity, pitch[None], yaw[None], ())
-    return result.fitness
+    return measure_genotype(fidelity, Genotype.from_xml(xml)).fitness
 
 
 def main() -> None:

@@ -32,8 +32,8 @@ from snakebot.experiments.adapt import evenly_damaged, run_adapt
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
 from snakebot.experiments.healthy import learn_from_experiment
-from snakebot.fidelity import measure, reference_fidelity
-from snakebot.gp import angle_tables
+from snakebot.fidelity import reference_fidelity
+from snakebot.gp import measure_genotype
 from snakebot.grammar import save_grammar
 from snakebot.report import write_reports
 from snakebot.report.adapt import banner, sweep_stats
@@ -170,8 +170,7 @@ def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
         reference = reference_fidelity(physics)
         rows = []
         for run in exp.store.finished_runs():
-            pitch, yaw = angle_tables(best_genotype(exp, run), physics)
-            (at_reference,) = measure(reference, pitch[None], yaw[None], ())
+            at_reference = measure_genotype(reference, best_genotype(exp, run))
             recorded = float(run.best_fitness or 0.0)
             keeps = at_reference.fitness / recorded if recorded > 0 else None
             rows.append({

@@ -26,8 +26,8 @@ from snakebot.evolution.loop import OnGeneration, Operators, RunSpec
 from snakebot.execution import Executor
 from snakebot.experiments.healthy import best_programs
 from snakebot.experiments.runner import run_experiment
-from snakebot.fidelity import full_fidelity, measure
-from snakebot.gp import Genotype, angle_tables
+from snakebot.fidelity import full_fidelity
+from snakebot.gp import Genotype, measure_genotype
 from snakebot.grammar import LearnedGrammar, context_free_grammar, load_learned_grammar
 from snakebot.grammar.files import from_dict, to_json
 from snakebot.physics import check_damaged
@@ -61,9 +61,7 @@ def chosen_damage(segments: Sequence[int], physics: PhysicsConfig) -> tuple[int,
 
 def fitness_on(genotype: Genotype, config: ExperimentConfig, damaged: Sequence[int] = ()) -> float:
     """The full-fidelity fitness of a genotype under the experiment's physics."""
-    pitch, yaw = angle_tables(genotype, config.physics)
-    (result,) = measure(full_fidelity(config), pitch[None], yaw[None], damaged)
-    return result.fitness
+    return measure_genotype(full_fidelity(config), genotype, damaged).fitness
 
 
 @dataclass(frozen=True)

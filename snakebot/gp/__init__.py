@@ -21,7 +21,13 @@ from snakebot.gp.genotype import (
     save_genotype,
 )
 from snakebot.gp.operators import crossover, mutate
-from snakebot.gp.phenotype import angle_tables, grid_tables, raw_values, tree_values
+from snakebot.gp.phenotype import (
+    angle_tables,
+    grid_tables,
+    measure_genotype,
+    raw_values,
+    tree_values,
+)
 from snakebot.gp.tree import Node, Step, check_derivable, format_k, to_sexpr
 
 __all__ = [
@@ -34,6 +40,7 @@ __all__ = [
     "crossover",
     "derive",
     "angle_tables",
+    "measure_genotype",
     "grid_tables",
     "raw_values",
     "tree_values",

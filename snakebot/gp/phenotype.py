@@ -19,17 +19,19 @@ at the same (time, segment_id). The tables are finally clamped to
 from __future__ import annotations
 
 import math
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from functools import lru_cache
 
 import numpy as np
 
 from snakebot.config import PhysicsConfig
 from snakebot.errors import ConfigError, GenotypeError
+from snakebot.fidelity import Fidelity, measure
 from snakebot.gp.formats import codec
 from snakebot.gp.genotype import Genotype
 from snakebot.gp.tree import INT_SCALE, Node
 from snakebot.grammar.cfg import RuleSet, default_rules
+from snakebot.physics import TrialResult
 
 #: Bound of every intermediate value.
 BOUND = 1e6
@@ -269,6 +271,15 @@ def grid_tables(
 def angle_tables(genotype: Genotype, physics: PhysicsConfig) -> tuple[Array, Array]:
     """The (pitch, yaw) tables a trial of ``genotype`` under ``physics`` runs."""
     return grid_tables(genotype, physics.control_steps, physics.joints, physics.angle_limit)
+
+
+def measure_genotype(
+    fidelity: Fidelity, genotype: Genotype, damaged: Sequence[int] = ()
+) -> TrialResult:
+    """One genotype's fitness (and its trial's outcome) measured at ``fidelity``."""
+    pitch, yaw = angle_tables(genotype, fidelity.physics)
+    (result,) = measure(fidelity, pitch[None], yaw[None], damaged)
+    return result
 
 
 def _clamped(value: Value, shape: tuple[int, int], limit: float) -> Array:
