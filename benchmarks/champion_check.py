@@ -11,6 +11,9 @@ For every finished run of DIR (evolve), its best-of-run genotype is measured:
   the fitness survive perturbations the run never saw?
 - at the reference with the other rolling-resistance model (``rows``, ODE's
   ``dContactRolling``): does the gait depend on how rolling resistance is modelled?
+- at the reference with the other friction directions (``physics.friction_directions``:
+  the contact frame's axes, or along the slip): does it depend on the friction
+  pyramid's axes?
 - as one trial at 5 ms and heading 0 (what the first default physics would have said).
 
 A champion that keeps less than 80% of its recorded fitness in a check is an
@@ -44,9 +47,16 @@ def checks(physics: Any) -> dict[str, Fidelity]:
         "finer": reference_fidelity(physics, dt_s=0.000625),
         "other headings": dataclasses.replace(reference, headings_deg=other),
         "rows model": reference_fidelity(dataclasses.replace(physics, rolling_model="rows")),
+        "other friction": reference_fidelity(
+            dataclasses.replace(physics, friction_directions=_other_friction(physics))
+        ),
         "5 ms, heading 0": Fidelity("single", dataclasses.replace(physics, substeps=10)),
         "first default (rows, 5 ms)": Fidelity("single", first_default),
     }
+
+
+def _other_friction(physics: Any) -> str:
+    return "axes" if physics.friction_directions == "slip" else "slip"
 
 
 def _task(item: tuple[str, Fidelity]) -> float:

@@ -90,6 +90,12 @@ void bind_sim(py::module_& m) {
         .value("TORQUE", snakebot::RollingModel::Torque)
         .value("NONE", snakebot::RollingModel::None);
 
+    py::enum_<snakebot::FrictionDirections>(
+        m, "FrictionDirections",
+        "First friction direction of a contact: fixed axes, or along the slip.")
+        .value("AXES", snakebot::FrictionDirections::Axes)
+        .value("SLIP", snakebot::FrictionDirections::Slip);
+
     py::class_<SimParams>(m, "SimParams",
                           "Every physical and numerical setting of a trial (see docs/physics.md).")
         .def(py::init<>())
@@ -102,6 +108,7 @@ void bind_sim(py::module_& m) {
         .def_readwrite("friction_mu", &SimParams::friction_mu)
         .def_readwrite("rolling_friction", &SimParams::rolling_friction)
         .def_readwrite("rolling_model", &SimParams::rolling_model)
+        .def_readwrite("friction_directions", &SimParams::friction_directions)
         .def_readwrite("contact_erp", &SimParams::contact_erp)
         .def_readwrite("contact_cfm", &SimParams::contact_cfm)
         .def_readwrite("self_collision", &SimParams::self_collision)

@@ -296,10 +296,29 @@ private:
         }
     }
 
+    // Points the first friction direction along the tangential slip of b1
+    // against b2 (or the ground) at the contact point, from this step's velocities.
+    static void align_friction(dContact& contact, dBodyID b1, dBodyID b2) {
+        const dReal* pos = contact.geom.pos;
+        const dReal* n = contact.geom.normal;
+        dVector3 v1{0, 0, 0}, v2{0, 0, 0};
+        if (b1) dBodyGetPointVel(b1, pos[0], pos[1], pos[2], v1);
+        if (b2) dBodyGetPointVel(b2, pos[0], pos[1], pos[2], v2);
+        double v[3] = {v1[0] - v2[0], v1[1] - v2[1], v1[2] - v2[2]};
+        const double normal = v[0] * n[0] + v[1] * n[1] + v[2] * n[2];
+        for (int i = 0; i < 3; ++i) v[i] -= normal * n[i];
+        const double slip = std::sqrt(v[0] * v[0] + v[1] * v[1] + v[2] * v[2]);
+        if (!(slip > kMinSlip)) return;
+        contact.surface.mode |= dContactFDir1;
+        for (int i = 0; i < 3; ++i) contact.fdir1[i] = v[i] / slip;
+    }
+    static constexpr double kMinSlip = 1e-6;  // m/s: below it the direction is noise
+
     dJointID add_contact(dGeomID g1, dGeomID g2, dBodyID b1, dBodyID b2) {
         dContact contact{};
         if (dCollide(g1, g2, 1, &contact.geom, sizeof(dContact)) == 0) return nullptr;
         contact.surface = surface_;
+        if (p_.friction_directions == FrictionDirections::Slip) align_friction(contact, b1, b2);
         dJointID joint = dJointCreateContact(world_, contacts_, &contact);
         dJointAttach(joint, b1, b2);
         return joint;
@@ -346,6 +365,9 @@ void check_params(const SimParams& p) {
     require(p.rolling_model == RollingModel::Rows || p.rolling_model == RollingModel::Torque ||
                 p.rolling_model == RollingModel::None,
             "rolling_model must be rows, torque or none");
+    require(p.friction_directions == FrictionDirections::Axes ||
+                p.friction_directions == FrictionDirections::Slip,
+            "friction_directions must be axes or slip");
     require(std::isfinite(p.initial_heading) && std::fabs(p.initial_heading) <= 100.0,
             "initial_heading must be a finite angle in [-100, 100] rad");
     require(p.step_memory_reserve >= 0 && p.step_memory_reserve <= (1L << 30),

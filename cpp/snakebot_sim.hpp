@@ -21,6 +21,13 @@ enum class Solver { Step, QuickStep };
 // None: free-rolling spheres.
 enum class RollingModel { Rows, Torque, None };
 
+// The first friction direction of a contact (docs/physics.md, "Chaos and heading"):
+// Axes: ODE's default, fixed axes of the contact frame, so the friction pyramid
+//       (dContactApprox1) is anisotropic about the vertical;
+// Slip: along the contact's tangential slip velocity, so sliding friction opposes
+//       the slip whatever its direction (the axes where the slip is below 1e-6 m/s).
+enum class FrictionDirections { Axes, Slip };
+
 // Every physical and numerical setting of a trial. The defaults match the
 // Python layer's (snakebot.config.PhysicsConfig), which owns the documented
 // defaults and always sets every field.
@@ -36,6 +43,7 @@ struct SimParams {
     double friction_mu = 1.0;      // Coulomb, friction pyramid (dContactApprox1)
     double rolling_friction = 0.01;  // m (rho), 0 disables
     RollingModel rolling_model = RollingModel::Torque;
+    FrictionDirections friction_directions = FrictionDirections::Axes;
     double contact_erp = 0.2;
     double contact_cfm = 1e-4;
     bool self_collision = true;    // between non-adjacent segments

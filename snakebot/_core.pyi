@@ -14,6 +14,10 @@ class RollingModel(Enum):
     TORQUE = ...
     NONE = ...
 
+class FrictionDirections(Enum):
+    AXES = ...
+    SLIP = ...
+
 class SimParams:
     segments: int
     radius: float
@@ -24,6 +28,7 @@ class SimParams:
     friction_mu: float
     rolling_friction: float
     rolling_model: RollingModel
+    friction_directions: FrictionDirections
     contact_erp: float
     contact_cfm: float
     self_collision: bool

@@ -42,6 +42,9 @@ class PhysicsConfig:
     friction_mu: float = 1.0
     rolling_friction: float = 0.01
     rolling_model: Literal["rows", "torque", "none"] = "torque"
+    # "slip": each contact's first friction direction along its tangential slip, so
+    # sliding friction is isotropic; "axes": ODE's fixed axes (docs/physics.md).
+    friction_directions: Literal["axes", "slip"] = "axes"
     contact_erp: float = 0.2
     contact_cfm: float = 1e-4
     self_collision: bool = True
@@ -236,6 +239,13 @@ class FidelityConfig:
     screen_substeps: int = 5  # 0: no screening, every fitness at full fidelity
     screen_rolling_model: Literal["same", "rows", "torque", "none"] = "same"
     screen_solver: Literal["same", "step", "quickstep"] = "quickstep"
+    # Racing confirmation (docs/physics.md, "Racing"): a confirmation's trials are
+    # measured one at a time, and an individual stops once its mean so far, plus
+    # racing_z standard errors of what its remaining trials can add (per-trial spread
+    # racing_spread x the threshold), stays below the fitness it must beat.
+    racing: bool = False
+    racing_spread: float = 0.2  # per-trial std / mean of the chaos floor
+    racing_z: float = 2.0
 
     @property
     def screening(self) -> bool:
@@ -248,6 +258,13 @@ class FidelityConfig:
         )
         _require(
             0 <= self.screen_substeps <= 1000, f"{where}.screen_substeps", "must be in 0..1000"
+        )
+        _require(0 < self.racing_spread <= 10, f"{where}.racing_spread", "must be in (0, 10]")
+        _require(0 < self.racing_z <= 10, f"{where}.racing_z", "must be in (0, 10]")
+        _require(
+            not self.racing or self.screening,
+            f"{where}.racing",
+            "needs screening (screen_substeps > 0): racing decides a confirmation",
         )
 
 

@@ -55,6 +55,11 @@ class Fidelity:
     def trials(self) -> int:
         return len(self.headings_deg)
 
+    def single_trials(self) -> list[Fidelity]:
+        """Trial j of this fidelity as a fidelity of its own, named ``NAME#j`` (the
+        level racing caches and stores that trial under)."""
+        return [Fidelity(f"{self.name}#{j}", p) for j, p in enumerate(self.trial_physics())]
+
     def describe(self) -> dict[str, Any]:
         p = self.physics
         return {
@@ -72,7 +77,13 @@ class Fidelity:
             # store format, so an experiment started before fidelity levels
             # existed resumes with its cache intact.
             return repr((_LegacyRepr(self.physics), tuple(damaged))).encode()
-        return repr((self, tuple(damaged))).encode()
+        # Fields added since config_version 2 appear only when they change the
+        # physics, so an experiment of version 2 resumes with the keys it stored.
+        fidelity = (
+            f"Fidelity(name={self.name!r}, physics={_SaltRepr(self.physics)!r}, "
+            f"headings_deg={self.headings_deg!r}, aggregate={self.aggregate!r})"
+        )
+        return f"({fidelity}, {tuple(damaged)!r})".encode()
 
 
 def measure(
@@ -117,6 +128,38 @@ def combine(
         physics_steps=steps,
         cpu_seconds=cpu,
     )
+
+
+@dataclass(frozen=True)
+class Racing:
+    """When a racing confirmation stops an individual (docs/physics.md, "Racing").
+
+    After j of k trials with mean m, the mean of all k is m plus (k - j)/k times
+    the difference between the mean of the k - j trials to come and m; with
+    per-trial standard deviation s that difference has standard deviation
+    s sqrt((k - j) / (k j)). The individual stops when m plus ``z`` of those stays
+    below the threshold it must beat, s being ``spread`` x the threshold (the
+    measured chaos floor is a share of the fitness, and the threshold is the
+    fitness the question is about).
+    """
+
+    spread: float
+    z: float
+
+    def hopeless(self, fitnesses: Sequence[float], trials: int, threshold: float) -> bool:
+        """Whether a mean of ``trials`` trials that began with ``fitnesses`` cannot
+        reach ``threshold`` by this rule (never before the first or after the last)."""
+        done = len(fitnesses)
+        if not 0 < done < trials or not math.isfinite(threshold) or threshold <= 0:
+            return False
+        sd = self.spread * threshold * math.sqrt((trials - done) / (trials * done))
+        return _mean(fitnesses) + self.z * sd < threshold
+
+
+def racing(config: ExperimentConfig) -> Racing | None:
+    """The experiment's racing rule, or None when confirmations measure every trial."""
+    f = config.fidelity
+    return Racing(f.racing_spread, f.racing_z) if f.racing and f.screening else None
 
 
 def _mean(values: Sequence[float]) -> float:
@@ -166,11 +209,34 @@ LEGACY_PHYSICS_VALUES: dict[str, Any] = {
     "rolling_model": "rows",
     "step_memory_reserve": 65536,
     "initial_heading": 0.0,
+    "friction_directions": "axes",
 }
+#: Fields added to PhysicsConfig after config_version 2, with the value that means
+#: the physics of before (a cache salt leaves them out at that value).
+ADDED_PHYSICS_VALUES: dict[str, Any] = {"friction_directions": "axes"}
 
 
 def _legacy_physics(physics: PhysicsConfig) -> bool:
     return all(getattr(physics, k) == v for k, v in LEGACY_PHYSICS_VALUES.items())
+
+
+class _SaltRepr:
+    """Prints a PhysicsConfig as its dataclass repr, without the fields added since
+    config_version 2 that hold their neutral value."""
+
+    def __init__(self, physics: PhysicsConfig) -> None:
+        self._physics = physics
+
+    def __repr__(self) -> str:
+        fields = ", ".join(
+            f"{f.name}={getattr(self._physics, f.name)!r}"
+            for f in dataclasses.fields(self._physics)
+            if ADDED_PHYSICS_VALUES.get(f.name, _ABSENT) != getattr(self._physics, f.name)
+        )
+        return f"PhysicsConfig({fields})"
+
+
+_ABSENT = object()
 
 
 class _LegacyRepr:

@@ -78,6 +78,11 @@ _ROLLING_MODELS = {
     "none": _core.RollingModel.NONE,
 }
 
+_FRICTION_DIRECTIONS = {
+    "axes": _core.FrictionDirections.AXES,
+    "slip": _core.FrictionDirections.SLIP,
+}
+
 
 @functools.lru_cache(maxsize=32)
 def sim_params(physics: PhysicsConfig) -> _core.SimParams:
@@ -88,6 +93,8 @@ def sim_params(physics: PhysicsConfig) -> _core.SimParams:
             params.solver = _core.Solver.STEP if value == "step" else _core.Solver.QUICKSTEP
         elif name == "rolling_model":
             params.rolling_model = _ROLLING_MODELS[value]
+        elif name == "friction_directions":
+            params.friction_directions = _FRICTION_DIRECTIONS[value]
         elif name == "ode_seed":
             params.seed = value
         else:

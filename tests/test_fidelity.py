@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import dataclasses
+import hashlib
 import json
 import math
 import subprocess
@@ -18,7 +19,13 @@ from snakegp.main import main
 from store_helpers import committed_generations, store_rows
 
 from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
-from snakebot.fidelity import Fidelity, full_fidelity, measure, screen_fidelity
+from snakebot.fidelity import (
+    Fidelity,
+    full_fidelity,
+    measure,
+    reference_fidelity,
+    screen_fidelity,
+)
 from snakebot.gp import Genotype, angle_tables
 from snakebot.physics import REFERENCE_SERPENOID, record, serpenoid_tables, simulate
 
@@ -166,3 +173,52 @@ def test_multi_fidelity_resumes_with_its_caches(tmp_path):
     again = CliRunner().invoke(main, ["evolve", "--out", str(killed), "--resume", "--quiet"])
     assert again.exit_code == 0, again.output
     assert store_rows(killed) == store_rows(reference)
+
+
+@pytest.mark.parametrize("directions", ["axes", "slip"])
+def test_a_body_at_rest_stays_at_rest_whatever_the_friction_directions(directions):
+    physics = PhysicsConfig(friction_directions=directions, control_steps=60)
+    zeros = np.zeros((physics.control_steps, physics.joints))
+    rec = record(zeros, zeros, physics)
+    assert rec.result.valid and rec.result.displacement_m < 1e-9
+
+
+def test_slip_aligned_friction_is_another_model_and_less_anisotropic():
+    """Friction along the slip does not prefer the contact frame's axes: the reference
+    gait turned to four headings spreads less than under the axis-aligned pyramid
+    (measured: std/mean 0.008 with the axes, 0.004 along the slip)."""
+    spreads, means = {}, {}
+    for directions in ("axes", "slip"):
+        physics = PhysicsConfig(friction_directions=directions)
+        tables = serpenoid_tables(*REFERENCE_SERPENOID, physics)
+        f = [measure(Fidelity("x", physics, (h,)), tables[0][None], tables[1][None], ())[0].fitness
+             for h in (0.0, 22.5, 45.0, 67.5)]  # fmt: skip
+        spreads[directions], means[directions] = np.std(f) / np.mean(f), np.mean(f)
+    assert spreads["slip"] < spreads["axes"]
+    assert means["slip"] != means["axes"]  # it is a different model, and it is used
+
+
+#: The cache salts of config_version 2's experiments, as that version wrote them
+#: (sha256 prefixes of Fidelity.cache_salt((3, 7))): a version-2 experiment resumes
+#: with its cache keys whatever fields were added since.
+VERSION_2_SALTS = {
+    ("paper", "full"): "3d86cca79abb9da6",
+    ("paper", "screen"): "99e93d9ae98f55c9",
+    ("paper", "reference"): "b68ccb953d766600",
+    ("smoke", "full"): "ef8c93654e10299d",
+    ("smoke", "screen"): "44232786b5f4095b",
+}
+
+
+@pytest.mark.parametrize(("name", "level"), list(VERSION_2_SALTS))
+def test_version_2_experiments_keep_their_cache_keys(tmp_path, name, level):
+    data = yaml.safe_load((REPO / "experiments" / f"{name}.yaml").read_text())
+    data["config_version"] = 2
+    path = tmp_path / "v2.yaml"
+    path.write_text(yaml.safe_dump(data))
+    config = load_config(ExperimentConfig, path)
+    fidelity = {"full": full_fidelity(config), "screen": screen_fidelity(config),
+                "reference": reference_fidelity(config.physics)}[level]  # fmt: skip
+    assert fidelity is not None
+    salt = hashlib.sha256(fidelity.cache_salt((3, 7))).hexdigest()[:16]
+    assert salt == VERSION_2_SALTS[name, level]

@@ -27,7 +27,11 @@ def test_stub_module_level_names_match():
 
 def test_stub_class_members_match():
     for node in stub_tree().body:
-        if not isinstance(node, ast.ClassDef) or node.name in ("Solver", "RollingModel"):
+        if not isinstance(node, ast.ClassDef) or node.name in (
+            "Solver",
+            "RollingModel",
+            "FrictionDirections",
+        ):
             continue
         stubbed = set()
         for item in node.body:

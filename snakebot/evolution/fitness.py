@@ -10,14 +10,16 @@ cache it had.
 
 from __future__ import annotations
 
+import dataclasses
 import hashlib
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass, field
 
 import numpy as np
 
 from snakebot.execution import Executor, simulate_tables
-from snakebot.fidelity import Fidelity
+from snakebot.fidelity import Fidelity, Racing, combine
 from snakebot.gp import Genotype, angle_tables
 from snakebot.physics import TrialResult
 from snakebot.store.records import TrialRecord
@@ -33,6 +35,14 @@ class Measured:
     simulated: int  # how many were measured now rather than found in the cache
 
 
+@dataclass(frozen=True)
+class Confirmed:
+    """Full-fidelity results of a list of genotypes, None where racing stopped one."""
+
+    results: list[TrialResult | None]
+    simulated: int  # genotypes with at least one trial measured now
+
+
 @dataclass
 class Evaluator:
     """Measures genotypes on one body (one run's cache)."""
@@ -42,6 +52,7 @@ class Evaluator:
     damaged: tuple[int, ...]
     batch_size: int
     screen: Fidelity | None = None
+    racing: Racing | None = None
     caches: dict[str, dict[str, TrialResult]] = field(default_factory=dict)
     fresh: list[tuple[str, str, TrialResult]] = field(default_factory=list)
 
@@ -96,9 +107,62 @@ class Evaluator:
             self.fresh.append((level.name, key, result))
         return Measured([cache[k] for k in hashes], hashes, level.name, len(todo))
 
-    def confirm(self, genotypes: Sequence[Genotype]) -> Measured:
-        """Results at full fidelity (the cache answers for those measured before)."""
-        return self.evaluate_tables([self.tables(g) for g in genotypes], self.full)
+    def confirm(self, genotypes: Sequence[Genotype], threshold: float = -math.inf) -> Confirmed:
+        """Results at full fidelity (the cache answers for those measured before).
+        With racing, a genotype whose mean cannot reach ``threshold`` by the racing
+        rule stops early and gets None."""
+        if self.racing is None:
+            measured = self.evaluate_tables([self.tables(g) for g in genotypes], self.full)
+            return Confirmed(list(measured.results), measured.simulated)
+        return self._race([self.tables(g) for g in genotypes], threshold, self.racing)
+
+    def raced_out(self, key: str) -> bool:
+        """Whether racing stopped the angle tables ``key`` (some trials, no result)."""
+        first = f"{self.full.name}#0"
+        return key not in self.caches[self.full.name] and key in self.caches.get(first, {})
+
+    def _race(
+        self, tables: Sequence[tuple[np.ndarray, np.ndarray]], threshold: float, rule: Racing
+    ) -> Confirmed:
+        """Full-fidelity trials one at a time for all the genotypes still racing. Each
+        trial is cached and stored as level ``full#j``; a completed genotype gets
+        exactly the non-racing result (the same trials, combined in the same order),
+        stored with cpu_s 0 because its trials carry the cost."""
+        full = self.caches[self.full.name]
+        stages = self.full.single_trials()
+        hashes = [self.table_hash(p, y) for p, y in tables]
+        racing = {k: t for k, t in zip(hashes, tables, strict=True) if k not in full}
+        touched: set[str] = set()
+        for j, stage in enumerate(stages):
+            cache = self.caches.setdefault(stage.name, {})
+            todo = {k: t for k, t in racing.items() if k not in cache}
+            fresh = simulate_tables(
+                self.executor, list(todo.values()), stage, self.damaged, self.batch_size
+            )
+            for key, result in zip(todo, fresh, strict=True):
+                cache[key] = result
+                self.fresh.append((stage.name, key, result))
+            touched.update(todo)
+            for key in list(racing):
+                trials = [self.caches[s.name][key] for s in stages[: j + 1]]
+                if j + 1 == len(stages) or not trials[-1].valid:
+                    result = self._completed(trials)
+                    full[key] = result
+                    self.fresh.append((self.full.name, key, result))
+                    del racing[key]
+                elif rule.hopeless([r.fitness for r in trials], len(stages), threshold):
+                    del racing[key]
+        return Confirmed([full.get(k) for k in hashes], len(touched))
+
+    def _completed(self, trials: list[TrialResult]) -> TrialResult:
+        """The full-fidelity result of a raced genotype (an invalid trial decides it
+        at once, as it decides :func:`~snakebot.fidelity.combine`)."""
+        if trials[-1].valid:
+            result = combine(trials, self.full.headings_deg, self.full.aggregate)
+        else:
+            steps = sum(r.physics_steps for r in trials)
+            result = dataclasses.replace(trials[-1], physics_steps=steps)
+        return dataclasses.replace(result, cpu_seconds=0.0)
 
     def remember(self, trial: TrialRecord) -> None:
         """Put a committed measurement back in the cache (resuming a run)."""

@@ -96,10 +96,24 @@ class Population:
     results: list[TrialResult] = field(default_factory=list)
     hashes: list[str] = field(default_factory=list)
     fidelity: list[str] = field(default_factory=list)
+    # Individuals a racing confirmation stopped: they keep their screen fitness for
+    # selection but rank below every other, so they never become an elite or a best.
+    stopped: list[bool] = field(default_factory=list)
 
     def ranking(self) -> list[int]:
-        """Indices from the fittest down; ties go to the earlier index."""
-        return sorted(range(len(self.results)), key=lambda i: (-self.results[i].fitness, i))
+        """Indices from the fittest down, stopped ones last; ties go to the earlier index."""
+        return sorted(
+            range(len(self.results)),
+            key=lambda i: (self.stopped[i], -self.results[i].fitness, i),
+        )
+
+    def threshold(self, n: int, level: str) -> float:
+        """The n-th best fitness among the individuals measured at ``level`` (what a
+        newcomer must beat to enter their top n); -inf while there are fewer."""
+        fitness = sorted(
+            r.fitness for r, f in zip(self.results, self.fidelity, strict=True) if f == level
+        )
+        return fitness[-n] if len(fitness) >= n else -np.inf
 
     def carried(self, indices: Sequence[int], origin: str) -> Population:
         """The individuals at ``indices``, unchanged, as the start of the next generation."""
@@ -107,6 +121,7 @@ class Population:
             [self.genotypes[i] for i in indices], [origin] * len(indices),
             [(i,) for i in indices], [self.results[i] for i in indices],
             [self.hashes[i] for i in indices], [self.fidelity[i] for i in indices],
+            [self.stopped[i] for i in indices],
         )  # fmt: skip
 
     def extend(self, offspring: Offspring, measured: Measured) -> None:
@@ -116,6 +131,7 @@ class Population:
         self.results += measured.results
         self.hashes += measured.hashes
         self.fidelity += [measured.fidelity] * len(measured.results)
+        self.stopped += [False] * len(measured.results)
 
 
 @dataclass
@@ -191,16 +207,21 @@ def vary(pop: Population, rng: np.random.Generator, ops: Operators, room: int) -
 
 def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> int:
     """Measure at full fidelity every individual that ranks among the top ``n``
-    until the top ``n`` are all full-fidelity; returns how many were simulated."""
+    until the top ``n`` are all full-fidelity (with racing: or stopped, and so
+    out of the top); returns how many were simulated."""
     if evaluator.screen is None:
         return 0
+    full = evaluator.full.name
     simulated = 0
-    while todo := [i for i in pop.ranking()[:n] if pop.fidelity[i] != evaluator.full.name]:
-        measured = evaluator.confirm([pop.genotypes[i] for i in todo])
-        for i, result in zip(todo, measured.results, strict=True):
-            pop.results[i] = result
-            pop.fidelity[i] = measured.fidelity
-        simulated += measured.simulated
+    while todo := [i for i in pop.ranking()[:n] if pop.fidelity[i] != full and not pop.stopped[i]]:
+        confirmed = evaluator.confirm([pop.genotypes[i] for i in todo], pop.threshold(n, full))
+        for i, result in zip(todo, confirmed.results, strict=True):
+            if result is None:
+                pop.stopped[i] = True
+            else:
+                pop.results[i] = result
+                pop.fidelity[i] = full
+        simulated += confirmed.simulated
     return simulated
 
 
@@ -279,6 +300,10 @@ def next_generation(
     extra: dict[str, Any] = {}
     if evaluator.screen is not None:  # how many fitnesses were measured at full fidelity
         extra["confirmed"] = sum(t.fidelity == evaluator.full.name for t in trials)
+    if evaluator.racing is not None:  # racing: trials measured, individuals stopped
+        prefix = f"{evaluator.full.name}#"
+        extra["confirmation_trials"] = sum(t.fidelity.startswith(prefix) for t in trials)
+        extra["stopped"] = sum(pop.stopped)
     record = _record(spec, generation, pop, len(offspring.genotypes), simulated, trials,
                      time.perf_counter() - started, state, extra)  # fmt: skip
     store.commit_generation(spec.key, record, _individuals(pop), trials)
@@ -311,6 +336,9 @@ def restore(store: Store, spec: RunSpec, generation: int, evaluator: Evaluator) 
             pop.results.append(evaluator.caches[rec.fidelity][rec.tables_hash])
             pop.hashes.append(rec.tables_hash)
             pop.fidelity.append(rec.fidelity)
+            pop.stopped.append(
+                rec.fidelity != evaluator.full.name and evaluator.raced_out(rec.tables_hash)
+            )
     return pop
 
 
@@ -369,10 +397,11 @@ def _record(
         values = [getattr(s, name) for s in shapes]
         sizes[f"{name}_mean"] = float(np.mean(values))
         sizes[f"{name}_max"] = int(max(values))
+    best = pop.results[pop.ranking()[0]].fitness  # never a stopped individual's
     if spec.fh:
-        extra = {**extra, "fd_fh": float(fitness.max()) / spec.fh}
+        extra = {**extra, "fd_fh": float(best) / spec.fh}
     return GenerationRecord(
-        generation=generation, best=float(fitness.max()), mean=float(fitness.mean()),
+        generation=generation, best=float(best), mean=float(fitness.mean()),
         median=float(np.median(fitness)), worst=float(fitness.min()),
         diversity=len({g.key() for g in pop.genotypes}) / len(pop.genotypes),
         requested=requested, simulated=simulated, invalid=sum(not r.valid for r in pop.results),

@@ -18,7 +18,7 @@ from snakebot.evolution.loop import OnGeneration, Operators, RunOutcome, RunSpec
 from snakebot.evolution.sweep import parallel_runs, run_sweep
 from snakebot.execution import Executor
 from snakebot.experiments.best_of_run import finish_run
-from snakebot.fidelity import full_fidelity, screen_fidelity
+from snakebot.fidelity import full_fidelity, racing, screen_fidelity
 from snakebot.store.directory import ExperimentDir
 
 
@@ -40,10 +40,10 @@ def run_experiment(
         config.parallel_runs, executor.workers, sum(s.key not in finished for s in specs)
     )
     exp.note_execution({**executor.describe(), "parallel_runs": parallel})
-    full, screen = full_fidelity(config), screen_fidelity(config)
+    full, screen, rule = full_fidelity(config), screen_fidelity(config), racing(config)
 
     def evaluator_for(spec: RunSpec) -> Evaluator:
-        return Evaluator(executor, full, spec.damaged, config.batch_size, screen)
+        return Evaluator(executor, full, spec.damaged, config.batch_size, screen, rule)
 
     def finished_run(spec: RunSpec, outcome: RunOutcome) -> None:
         finish_run(exp, spec, outcome, config)

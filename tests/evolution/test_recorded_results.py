@@ -77,3 +77,41 @@ def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
     assert result.exit_code == 0, result.output
     assert fingerprint(healthy) == RECORDED["evolve"]
     assert fingerprint(damaged) == RECORDED["adapt"]
+
+
+#: config_version 2 (the default until the confirmation study): taken with the code of
+#: that version, seeded smoke evolve and adapt with ``config_version: 2`` in place of
+#: ``purpose: test``.
+RECORDED_VERSION_2 = {
+    "evolve": {
+        "individuals": "0a75bc7468dc509abb5aa477b84f21c66fd4487fb7fbf3a22261dfecf996ec00",
+        "generations": "21e64961b328ba7ca98e208fece025eccff482df231ba1afd587cb31d0f73195",
+        "runs": [
+            ["run-00", "generations > 3", 19.06947398766072, 0, 0, 3],
+            ["run-01", "generations > 3", 21.238855987450933, 2, 0, 3],
+        ],
+    },
+    "adapt": {
+        "individuals": "71f61c99db3b069c5b3bbec7f04cf16d813989d33fac2e8c0bfd2ab64db81dce",
+        "generations": "0713ed8dd2145bc882fac507bdafbeb6a2761ccd42ac36e81da17c09ad897dd7",
+        "runs": [
+            ["d2-G-run-00", "generations > 2", 13.299750520547446, 2, 7, 2],
+            ["d2-G-run-01", "generations > 2", 16.179557548055538, 0, 0, 2],
+            ["d2-Gstar-run-00", "generations > 2", 16.49589032534279, 1, 0, 2],
+            ["d2-Gstar-run-01", "generations > 2", 13.26400410552167, 1, 0, 2],
+        ],
+    },
+}
+
+
+def test_version_2_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
+    old = tmp_path / "smoke-v2.yaml"
+    old.write_text(SMOKE.read_text().replace("purpose: test", "config_version: 2"))
+    healthy, damaged = tmp_path / "h", tmp_path / "a"
+    common = ["--config", old, "--workers", "1", "--quiet"]
+    assert invoke("evolve", "--out", healthy, *common).exit_code == 0
+    assert invoke("learn-grammar", "--from", healthy, "-q").exit_code == 0
+    result = invoke("adapt", "--damaged", "2", "--from", healthy, "--out", damaged, *common)
+    assert result.exit_code == 0, result.output
+    assert fingerprint(healthy) == RECORDED_VERSION_2["evolve"]
+    assert fingerprint(damaged) == RECORDED_VERSION_2["adapt"]
