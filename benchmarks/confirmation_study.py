@@ -21,9 +21,10 @@ Stages (each resumes where it stopped; results are kept in --out):
 4. chaos: a population of real genotypes (distinct full-fidelity individuals
    of the first candidate's runs, evenly spread over their fitness ranks)
    measured with 8 trials started 1e-9 rad apart, and with 4 headings 22.5 deg
-   apart, at every candidate's confirmation physics: per-trial spread (std / mean), the standard error of a
-   k-trial mean, the winner's curse of picking the best by a k-trial mean, and
-   each candidate's agreement with the reference.
+   apart, at every candidate's confirmation physics: per-trial spread
+   (std / mean), the standard error of a k-trial mean, the winner's curse of
+   picking the best by a k-trial mean, and each candidate's agreement with the
+   reference.
 
 Costs are CPU seconds of the simulating thread, so other work on the machine
 changes them little.
