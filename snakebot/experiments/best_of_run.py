@@ -14,7 +14,7 @@ from dataclasses import dataclass
 
 import numpy as np
 
-from snakebot.analysis.gait_class import classify_gait, time_varying
+from snakebot.analysis.gait_class import GAIT_CLASSES, classify_gait, time_varying
 from snakebot.config import ExperimentConfig, PhysicsConfig
 from snakebot.errors import StoreError
 from snakebot.evolution.loop import RunOutcome, RunSpec
@@ -55,8 +55,10 @@ def finish_run(
     """Best-of-run files and the run's row; the run is 'finished' only after both."""
     genotype = Genotype.from_xml(outcome.best_xml)
     rec = record_best(exp, spec.key, genotype, config.physics, spec.damaged)
-    gait = gait_of(genotype, rec.trajectory, rec.ground_contacts, rec.result.direction_deg,
-                   rec.result.displacement_m, config.physics)  # fmt: skip
+    # The class of the trials that define the recorded fitness (their mean direction and
+    # displacement), with the tracks of the heading-0 recording: computed once, here.
+    gait = gait_of(genotype, rec.trajectory, rec.ground_contacts, outcome.direction_deg,
+                   outcome.displacement_m, config.physics)  # fmt: skip
     paths = exp.best_paths(spec.key)
     exp.store.finish_run(
         spec.key, outcome.termination, outcome.best_fitness, outcome.best_generation,
@@ -80,7 +82,7 @@ class BestOfRun:
     displacement_m: float
     direction_deg: float
     re_recorded: bool  # True when the .npz was missing and the trial was simulated again
-    gait: str  # classify_gait of the recorded trial
+    gait: str  # the run's gait class, as stored (run_gait)
 
 
 def best_genotype(exp: ExperimentDir, run: RunRecord) -> Genotype:
@@ -113,6 +115,17 @@ def restore_best_files(exp: ExperimentDir) -> list[str]:
             )
             restored += [exp.relative(paths[kind]) for kind in missing]
     return restored
+
+
+def run_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> str:
+    """A finished run's gait class, as its row in the store says (what summary, report,
+    export, views, analysis and figures all show); only a store of a version that
+    labelled gaits by direction alone ('lateral') is classified again, from its
+    recording."""
+    gait = run.result.get("gait")
+    if gait in GAIT_CLASSES:
+        return str(gait)
+    return recorded_gait(exp, run, physics) or str(gait)
 
 
 def recorded_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> str | None:
@@ -170,8 +183,7 @@ def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> Best
             key=run.key, trajectory=trajectory, ground_contacts=contacts,
             damaged=tuple(int(s) for s in saved["damaged"]),
             fitness=float(run.best_fitness or 0.0), displacement_m=displacement,
-            direction_deg=direction, re_recorded=False,
-            gait=gait_of(genotype, trajectory, contacts, direction, displacement, physics),
+            direction_deg=direction, re_recorded=False, gait=run_gait(exp, run, physics),
         )  # fmt: skip
     rec = record(*angle_tables(genotype, physics), physics, run.damaged)
     r = rec.result
@@ -180,6 +192,5 @@ def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> Best
         damaged=run.damaged, fitness=float(run.best_fitness or 0.0),
         displacement_m=float(run.result.get("displacement_m", r.displacement_m)),
         direction_deg=float(run.result.get("direction_deg", r.direction_deg)), re_recorded=True,
-        gait=gait_of(genotype, rec.trajectory, rec.ground_contacts, r.direction_deg,
-                     r.displacement_m, physics),
+        gait=run_gait(exp, run, physics),
     )  # fmt: skip

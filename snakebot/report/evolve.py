@@ -6,20 +6,16 @@ from __future__ import annotations
 from typing import Any
 
 from snakebot.analysis.gait_class import GAIT_CLASSES
-from snakebot.experiments.best_of_run import recorded_gait
+from snakebot.experiments.best_of_run import run_gait
 from snakebot.report.tables import Column, Table
 from snakebot.store.directory import ExperimentDir
 from snakebot.store.records import RunRecord
 
 
 def run_gaits(exp: ExperimentDir) -> dict[str, str]:
-    """Each finished run's gait class, from its saved recording where there is one (a
-    store of an older version labelled gaits by direction alone), else as stored."""
+    """Each finished run's gait class (:func:`~snakebot.experiments.best_of_run.run_gait`)."""
     physics = exp.config().physics
-    out = {}
-    for run in exp.store.finished_runs():
-        out[run.key] = recorded_gait(exp, run, physics) or str(run.result.get("gait"))
-    return out
+    return {run.key: run_gait(exp, run, physics) for run in exp.store.finished_runs()}
 
 
 def runs_table(exp: ExperimentDir) -> Table:
@@ -68,6 +64,7 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
     runs = exp.store.runs()
     figures: list[str] = []
     curves = {run.key: [g.best for g in exp.store.generations(run.key)] for run in runs}
+    gaits = run_gaits(exp)
     for run in runs:
         recording = exp.load_recording(run.key) if run.finished else None
         if recording is not None:
@@ -75,7 +72,7 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
                 recording["trajectory"], config.physics.radius,
                 exp.path / "figures" / f"gait-{run.key}",
                 every=10, damaged=tuple(int(d) for d in recording["damaged"]),
-                title=f"{run.key}: fitness {run.best_fitness:.1f}, {run.result['gait']}",
+                title=f"{run.key}: fitness {run.best_fitness:.1f}, {gaits[run.key]}",
             )  # fmt: skip
             figures += [exp.relative(p) for p in paths]
     if curves:
@@ -85,7 +82,6 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
             target=config.evolution.target_fitness,
         )  # fmt: skip
         figures = [exp.relative(p) for p in paths] + figures
-    gaits = run_gaits(exp)
     summary_runs = [summary_run(exp, run, gaits.get(run.key)) for run in runs]
     finished = [r for r in summary_runs if "gait" in r]
     sidewinding = sum(r["gait"] == "sidewinding" for r in finished)

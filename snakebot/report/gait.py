@@ -41,7 +41,7 @@ def analyze_experiment(exp: ExperimentDir) -> dict[str, Any]:
             damaged=best.damaged,
             title=f"{best.key} (fitness {best.fitness:.1f}, {best.gait})",
         )
-        metrics["gait"] = best.gait  # the class with the genotype's time variation
+        metrics["gait"] = best.gait  # the run's class as stored, not this trial's alone
         metrics["figures"] = [exp.relative(Path(p)) for p in metrics["figures"]]
         del metrics["name"]  # the run key says it
         runs.append({"run": best.key, "re_recorded": best.re_recorded, **metrics})
