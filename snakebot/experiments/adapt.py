@@ -21,7 +21,7 @@ from dataclasses import dataclass
 from pathlib import Path
 
 from snakebot.config import ExperimentConfig, PhysicsConfig, dump_yaml
-from snakebot.errors import DamageError, StoreError
+from snakebot.errors import ConfigError, DamageError, StoreError
 from snakebot.evolution.loop import OnGeneration, Operators, RunSpec
 from snakebot.execution import Executor
 from snakebot.experiments.healthy import best_programs
@@ -57,6 +57,34 @@ def chosen_damage(segments: Sequence[int], physics: PhysicsConfig) -> tuple[int,
             f"{len(segments)} needs {len(segments)} different segments"
         )
     return check_damaged(segments, physics)
+
+
+def physics_difference(config: ExperimentConfig, healthy: ExperimentConfig) -> str | None:
+    """The first physics or fidelity key whose value differs between an adaptation's
+    config and its healthy experiment's (``physics.substeps: 5 here, 40 there``), or None."""
+    for section in ("physics", "fidelity"):
+        ours, theirs = getattr(config, section), getattr(healthy, section)
+        for f in dataclasses.fields(ours):
+            a, b = getattr(ours, f.name), getattr(theirs, f.name)
+            if a != b:
+                return f"{section}.{f.name}: {a!r} here, {b!r} in the healthy experiment"
+    return None
+
+
+def check_same_physics(config: ExperimentConfig, healthy: Path, other_physics: bool) -> None:
+    """Refuse to adapt under a physics (or fidelity) other than the healthy experiment's,
+    unless ``other_physics``: Fh and the seeds' fitnesses would be re-measured under it
+    and the recovery Fd/Fh would compare two simulators."""
+    if other_physics:
+        return
+    with ExperimentDir.open(healthy) as exp:
+        theirs = exp.config()
+    if (difference := physics_difference(config, theirs)) is not None:
+        raise ConfigError(
+            f"the adaptation's physics differs from that of {healthy} ({difference}): "
+            "leave the physics and fidelity keys out of --config/--set, or give "
+            "--other-physics to adapt under this physics anyway"
+        )
 
 
 def fitness_on(genotype: Genotype, config: ExperimentConfig, damaged: Sequence[int] = ()) -> float:
@@ -144,11 +172,16 @@ def run_adapt(
     resume: bool = False,
     force: bool = False,
     on_generation: OnGeneration | None = None,
+    other_physics: bool = False,
 ) -> ExperimentDir:
     """Run (or resume) the adaptation sweep into ``out``; its report is
-    :func:`snakebot.report.build_report` of the returned directory."""
+    :func:`snakebot.report.build_report` of the returned directory. A physics or
+    fidelity other than the healthy experiment's is refused unless ``other_physics``
+    (:func:`check_same_physics`)."""
     for segments in damage.values():
         check_damaged(segments, config.physics)
+    if not resume:
+        check_same_physics(config, healthy, other_physics)
     grammar_path = grammar_path or healthy / "grammar.json"
     snapshot = None if resume else HealthySnapshot.take(healthy, grammar_path, config)
     exp = ExperimentDir.create(out, "adapt", dump_yaml(config), resume, force)
