@@ -13,7 +13,7 @@ import re
 import reprlib
 import types
 import typing
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin
@@ -501,6 +501,44 @@ def load_yaml(path: str | Path) -> dict[str, Any]:
             f"config file {path} must hold a mapping of keys, not {type(data).__name__}"
         )
     return dict(data)
+
+
+def parse_setting(item: str) -> tuple[list[str], Any]:
+    """``section.key=value`` (``--set``) as its key path and value; the value is read as
+    YAML (``50``, ``true``, ``[1, 2]``, ``step``), so it is checked exactly like the same
+    value in a file (:func:`from_mapping`)."""
+    key, eq, text = item.partition("=")
+    names = [n.strip() for n in key.split(".")]
+    if not eq or not all(names):
+        raise ConfigError(
+            f"--set {_show(item)}: expected SECTION.KEY=VALUE, e.g. evolution.population=50"
+        )
+    key = ".".join(names)
+    try:
+        value = yaml.load(text, Loader=_StrictLoader) if text.strip() else None  # noqa: S506
+    except (ConfigError, yaml.YAMLError, RecursionError):
+        raise ConfigError(f"--set {key}: {_show(text)} is not a YAML value") from None
+    if value is None:
+        raise ConfigError(f"--set {key}: no value after '='")
+    return names, value
+
+
+def settings(items: Sequence[str]) -> dict[str, Any]:
+    """The nested mapping of ``--set`` items (what a YAML file with those keys gives);
+    a key given twice, or as a section and a value, is an error."""
+    out: dict[str, Any] = {}
+    for item in items:
+        names, value = parse_setting(item)
+        node = out
+        for i, name in enumerate(names[:-1]):
+            node = node.setdefault(name, {})
+            if not isinstance(node, dict):
+                raise ConfigError(f"--set {'.'.join(names)}: {'.'.join(names[: i + 1])} is set "
+                                  "to a value too")  # fmt: skip
+        if names[-1] in node:
+            raise ConfigError(f"--set {'.'.join(names)} is given twice")
+        node[names[-1]] = value
+    return out
 
 
 def _show(value: Any) -> str:
