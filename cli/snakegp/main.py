@@ -1,12 +1,14 @@
 """Entry point of the ``snakegp`` command group.
 
 Each command lives in its own module under ``snakegp/commands`` and is
-registered here. What goes wrong reaches the user as one line on stderr:
+registered here (:data:`COMMANDS`), imported when it runs. What goes wrong
+reaches the user as one line on stderr:
 
 - a user error (:class:`snakebot.errors.SnakegpError`) or a usage error (an
   unknown option, a missing argument): ``Error: ...``, exit code 2;
 - Ctrl-C (SIGINT): what is kept and the command that continues, exit code 130
-  (128 + SIGINT).
+  (128 + SIGINT); before anything is committed, that nothing was saved (what the
+  command had begun to write is removed).
 """
 
 from __future__ import annotations
@@ -17,7 +19,7 @@ from typing import Any
 import click
 
 from snakebot.errors import SnakegpError
-from snakegp.options import resume_hint
+from snakegp.options import interrupted
 
 #: The exit code of an interrupted command (the shell's 128 + SIGINT).
 INTERRUPTED = 130
@@ -44,46 +46,77 @@ class SnakegpGroup(click.Group):
             click.echo(f"Error: {exc.format_message()}", err=True)
             code = exc.exit_code
         except (click.Abort, KeyboardInterrupt):
-            hint = resume_hint()
-            more = f"; continue with: {hint}" if hint else ""
-            click.echo(f"Interrupted: every committed generation is kept{more}", err=True)
+            click.echo(interrupted(), err=True)
             code = INTERRUPTED
         if not standalone_mode:
             return code
         sys.exit(code if isinstance(code, int) else 0)
 
 
-@click.group(cls=SnakegpGroup, context_settings={"help_option_names": ["-h", "--help"]})
+#: Every command: its name, "module:attribute" and the line ``snakegp --help`` shows
+#: (the start of its help). A command's module is imported only when the command runs
+#: (click's LazyGroup pattern), so ``snakegp --help`` imports neither scipy nor
+#: matplotlib; tests/test_cli_lazy.py checks each line against the command's help.
+COMMANDS: dict[str, tuple[str, str]] = {
+    "simulate": ("snakegp.commands.simulate:simulate",
+                 "Simulate a gait and print fitness, displacement, direction and gait class."),
+    "evolve": ("snakegp.commands.evolve:evolve",
+               "Evolve Snakebot gaits with strongly typed GP from the grammar G."),
+    "learn-grammar": ("snakegp.commands.learn_grammar:learn_grammar",
+                      "Learn the probability distribution table of G* (paper Section 3.2..."),
+    "show-grammar": ("snakegp.commands.show_grammar:show_grammar",
+                     "Print the probability distribution table of a learned grammar..."),
+    "adapt": ("snakegp.commands.adapt:adapt",
+              "Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*."),
+    "report": ("snakegp.commands.report:report",
+               "Rebuild summary.json, tables, figures and programs.md of DIRECTORY..."),
+    "export": ("snakegp.commands.export:export",
+               "Write runs, generations, individuals and trials as tidy tables..."),
+    "top": ("snakegp.commands.top:top",
+            "The K fittest distinct genotypes of a run (or of every run)..."),
+    "replay": ("snakegp.commands.replay:replay",
+               "Simulate one trial (or load a recorded best-of-run) and write an animation..."),
+    "analyze": ("snakegp.commands.analyze:analyze",
+                "Measure gaits as the paper's Figure 3 does..."),
+    "bench": ("snakegp.commands.bench:bench",
+              "Time the fixed benchmark population..."),
+    "reproduce": ("snakegp.commands.reproduce:reproduce_command",
+                  "Run the healthy experiment, learn G*, run the adaptation sweep..."),
+}  # fmt: skip
+
+
+class LazyGroup(SnakegpGroup):
+    """Commands imported on first use; ``--help`` lists them from :data:`COMMANDS`."""
+
+    def list_commands(self, ctx: click.Context) -> list[str]:
+        return list(COMMANDS)
+
+    def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
+        if cmd_name not in COMMANDS:
+            return None
+        return load_command(cmd_name)
+
+    def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
+        # click's own would import every command for its short help
+        with formatter.section("Commands"):
+            formatter.write_dl([(name, short) for name, (_, short) in COMMANDS.items()])
+
+
+def load_command(name: str) -> click.Command:
+    """The click command ``name`` of :data:`COMMANDS`, importing its module."""
+    import importlib
+
+    module, attribute = COMMANDS[name][0].split(":")
+    command = getattr(importlib.import_module(module), attribute)
+    assert isinstance(command, click.Command) and command.name == name, name
+    return command
+
+
+@click.group(cls=LazyGroup, context_settings={"help_option_names": ["-h", "--help"]})
 @click.version_option(package_name="snakegp")
 def main() -> None:
     """snakegp: evolve, learn a grammar for, and adapt the gaits of a simulated Snakebot."""
 
-
-def _register() -> None:
-    from snakegp.commands import (
-        adapt,
-        analyze,
-        bench,
-        evolve,
-        export,
-        learn_grammar,
-        replay,
-        report,
-        reproduce,
-        show_grammar,
-        simulate,
-        top,
-    )
-
-    for command in (
-        simulate.simulate, evolve.evolve, learn_grammar.learn_grammar,
-        show_grammar.show_grammar, adapt.adapt, report.report, export.export, top.top,
-        replay.replay, analyze.analyze, bench.bench, reproduce.reproduce_command,
-    ):  # fmt: skip
-        main.add_command(command)
-
-
-_register()
 
 if __name__ == "__main__":  # pragma: no cover
     sys.exit(main())

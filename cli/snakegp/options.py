@@ -133,6 +133,13 @@ _GENOTYPE_OPTIONS = [
     click.option("--vertical", metavar="SEXPR", help="Vertical actuator (yaw) expression."),
 ]
 
+#: ``--set SECTION.KEY=VALUE`` on every command that takes a config (:func:`with_settings`).
+SET_OPTION = click.option(
+    "--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
+    help="Override one config key, checked as in the YAML file (repeatable): "
+    "--set evolution.population=50 --set physics.solver=quickstep.",
+)  # fmt: skip
+
 _TRIAL_OPTIONS = [
     click.option("--damaged", metavar="S,S,...", help="Damaged segments (their joints go limp)."),
     click.option(
@@ -142,6 +149,7 @@ _TRIAL_OPTIONS = [
         metavar="YAML",
         help="Take the physics settings from this experiment config.",
     ),
+    SET_OPTION,
 ]
 
 
@@ -188,7 +196,8 @@ def experiment_options(command: F) -> F:
         [
             click.option(
                 "--config", "config_path", type=click.Path(dir_okay=False), metavar="YAML",
-                help="Experiment config (default: the built-in paper settings).",
+                help="Experiment config (evolve: required unless --resume; adapt: default "
+                "the --from experiment's own).",
             ),
             click.option(
                 "--out", type=click.Path(file_okay=False, path_type=Path),
@@ -201,6 +210,7 @@ def experiment_options(command: F) -> F:
             click.option("--resume", is_flag=True, help="Continue the experiment in --out."),
             click.option("--force", is_flag=True, help="Replace the experiment in --out."),
             click.option("--quiet", is_flag=True, help="No progress display."),
+            SET_OPTION,
             *_EXECUTION_OPTIONS,
         ],
         command,
@@ -234,6 +244,27 @@ def overrides(**options: Any) -> dict[str, Any]:
     return out
 
 
+def with_settings(extra: dict[str, Any], sets: Sequence[str]) -> dict[str, Any]:
+    """The overrides of the options plus those of ``--set``; a key that both give is an
+    error (which one would win is not obvious)."""
+    from snakebot.config import merge, settings
+
+    given = settings(sets)
+    if (both := _common_key(extra, given, "")) is not None:
+        raise ConfigError(f"--set {both} repeats an option that sets {both}: give one of them")
+    return merge(extra, given)
+
+
+def _common_key(a: dict[str, Any], b: dict[str, Any], prefix: str) -> str | None:
+    for key in a.keys() & b.keys():
+        if isinstance(a[key], dict) and isinstance(b[key], dict):
+            if (inner := _common_key(a[key], b[key], f"{prefix}{key}.")) is not None:
+                return inner
+        else:
+            return f"{prefix}{key}"
+    return None
+
+
 def check_resume_flags(resume: bool, force: bool, out: object) -> None:
     """The usage rules that --resume and --force share in every experiment command."""
     if resume and force:
@@ -243,12 +274,18 @@ def check_resume_flags(resume: bool, force: bool, out: object) -> None:
 
 
 def resolve_config(
-    config_path: str | Path | None, out: Path | None, resume: bool, extra: dict[str, Any]
+    config_path: str | Path | None,
+    out: Path | None,
+    resume: bool,
+    extra: dict[str, Any],
+    sets: Sequence[str] = (),
 ) -> ExperimentConfig:
-    """The config: from --config, or on --resume from the experiment directory itself.
+    """The config: from --config, or on --resume from the experiment directory itself,
+    with the options' overrides ``extra`` and the ``--set`` items ``sets``.
 
     An experiment directory's own config.yaml (given to --config, or found on
     --resume) is read as what it meant when it was written."""
+    extra = with_settings(extra, sets)
     if resume and config_path is None and out is not None and (out / "config.yaml").is_file():
         config_path = out / "config.yaml"
     if config_path is not None and is_experiment_config(Path(config_path)):
@@ -259,21 +296,104 @@ def resolve_config(
     return load_config(ExperimentConfig, config_path, extra)
 
 
+def inherited_config(
+    healthy: Path,
+    config_path: str | Path | None,
+    out: Path | None,
+    resume: bool,
+    extra: dict[str, Any],
+    sets: Sequence[str] = (),
+) -> tuple[ExperimentConfig, str | None]:
+    """An adaptation's config: the ``--from`` experiment's own config.yaml, with the keys
+    --config gives, then the options and --set on top (on --resume: the adaptation's
+    own, as :func:`resolve_config`); and the line that says where it came from."""
+    from snakebot.config import load_yaml, merge, to_mapping, with_version_defaults
+    from snakebot.errors import StoreError
+
+    if resume:
+        return resolve_config(config_path, out, resume, extra, sets), None
+    source = healthy / "config.yaml"
+    if not is_experiment_config(source):
+        raise StoreError(f"{healthy}: no healthy experiment there (no config.yaml and {DB_NAME})")
+    data = to_mapping(load_experiment_config(source))
+    note = f"settings from {source} (the --from experiment)"
+    if config_path is not None:
+        path = Path(config_path)
+        given = (
+            to_mapping(load_experiment_config(path)) if is_experiment_config(path)
+            else with_version_defaults(load_yaml(path))
+        )  # fmt: skip
+        data = merge(data, given)
+        keys = ", ".join(k for k in given if k != "config_version") or "nothing"
+        note += f"; {config_path} sets {keys}"
+    extra = with_settings(extra, sets)
+    if sets:
+        note += f"; --set {', '.join(s.partition('=')[0].strip() for s in sets)}"
+    return load_config(ExperimentConfig, None, merge(data, extra)), note
+
+
 def is_experiment_config(path: Path) -> bool:
     """Whether ``path`` is the config.yaml of an experiment directory."""
     return path.name == "config.yaml" and (path.parent / DB_NAME).is_file()
 
 
 _RESUME_HINT: list[str] = []
+#: The experiment directory of the running command and what it held before it started
+#: (None: it did not exist), for what Ctrl-C says and cleans (:func:`interrupted`).
+_STARTED: list[tuple[Path, frozenset[str] | None]] = []
 
 
-def set_resume_hint(command: str) -> None:
-    """The command that continues what is running, for the message Ctrl-C prints."""
+def set_resume_hint(command: str, out: Path | None = None) -> None:
+    """The command that continues what is running, for the message Ctrl-C prints; with
+    ``out``, the experiment directory it writes (called before anything is written)."""
     _RESUME_HINT[:] = [command]
+    if out is not None:
+        held = frozenset(p.name for p in out.iterdir()) if out.is_dir() else None
+        _STARTED[:] = [(out, held)]
 
 
 def resume_hint() -> str | None:
     return _RESUME_HINT[0] if _RESUME_HINT else None
+
+
+def interrupted() -> str:
+    """What Ctrl-C says: what is kept and how to continue; when nothing was committed
+    yet, that nothing was saved, after removing what the command had begun to write."""
+    hint = resume_hint()
+    if _STARTED and not _committed(*_STARTED[0]):
+        out, held = _STARTED[0]
+        if not held:
+            import shutil
+
+            if held is None:
+                shutil.rmtree(out, ignore_errors=True)
+            else:
+                for path in out.iterdir():
+                    shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
+            return f"Interrupted before anything was committed: nothing was saved ({out} removed)"
+        return "Interrupted before anything new was committed"
+    more = f"; continue with: {hint}" if hint else ""
+    return f"Interrupted: every committed generation is kept{more}"
+
+
+def _committed(out: Path, held: frozenset[str] | None) -> bool:
+    """Whether the store in ``out`` holds a committed generation (a store this command
+    did not begin and cannot read is not ours to judge, nor to remove)."""
+    from snakebot.errors import SnakegpError
+    from snakebot.store.database import Store
+
+    if not (out / DB_NAME).is_file():
+        return False
+    try:
+        store = Store.open(out, readonly=True)
+    except SnakegpError:
+        return bool(held)
+    try:
+        return store.counts() != (0, 0)
+    except SnakegpError:
+        return bool(held)
+    finally:
+        store.close()
 
 
 def resume_command(command: str, out: Path, *extra: str) -> str:

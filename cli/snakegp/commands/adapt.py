@@ -14,9 +14,9 @@ from snakebot.store.directory import default_out
 from snakegp.options import (
     check_resume_flags,
     experiment_options,
+    inherited_config,
     overrides,
     parse_int_list,
-    resolve_config,
     resume_command,
     run_with_progress,
     set_resume_hint,
@@ -50,11 +50,20 @@ from snakegp.render import print_adapt_summary
 @click.option("--runs", type=int, help="Runs per damage level and grammar (adaptation.runs).")
 @click.option("--population", type=int, help="Population size (adaptation.population).")
 @click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
+@click.option(
+    "--other-physics", is_flag=True,
+    help="Adapt under a physics or fidelity other than the --from experiment's (Fh is "
+    "re-measured under it).",
+)  # fmt: skip
 def adapt(
     healthy, damaged, segments, grammar_path, config_path, out, seed, workers, resume, force,
-    quiet, parallel_runs, dask, runs, population, generations,
+    quiet, sets, parallel_runs, dask, runs, population, generations, other_physics,
 ) -> None:  # fmt: skip
-    """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*."""
+    """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*.
+
+    The settings are the --from experiment's own (its config.yaml), with what --config,
+    --set and the options change on top; a physics or fidelity other than the healthy
+    experiment's is an error unless --other-physics is given."""
     check_resume_flags(resume, force, out)
     levels = parse_int_list(damaged, "--damaged", distinct=True)
     extra = overrides(
@@ -63,7 +72,9 @@ def adapt(
            "adaptation.max_generations": generations,
            "adaptation.damage_levels": list(levels) or None},
     )  # fmt: skip
-    config = resolve_config(config_path, out, resume, extra)
+    config, note = inherited_config(healthy, config_path, out, resume, extra, sets)
+    if note is not None:
+        click.echo(note)
     if segments is not None:
         chosen = parse_int_list(segments, "--segments", distinct=True)
         if len(config.adaptation.damage_levels) != 1 or (levels and levels[0] != len(chosen)):
@@ -77,13 +88,13 @@ def adapt(
     for level, chosen_segments in damage.items():
         click.echo(f"damage {level}: segments {', '.join(map(str, chosen_segments))}")
     out = out or default_out("adapt")
-    set_resume_hint(resume_command("adapt", out, "--from", str(healthy)))
+    set_resume_hint(resume_command("adapt", out, "--from", str(healthy)), out)
     total_runs = len(damage) * 2 * config.adaptation.runs
     exp = run_with_progress(
         config.workers, dask, total_runs, config.adaptation.max_generations, quiet,
         lambda executor, on_generation: run_adapt(
             config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
-            on_generation=on_generation,
+            on_generation=on_generation, other_physics=other_physics,
         ),
     )  # fmt: skip
     with exp:

@@ -55,7 +55,7 @@ _COLUMNS = [
     "--force", is_flag=True, help="Replace an --out gait-analysis.json of something else."
 )
 def analyze(
-    program, horizontal, vertical, from_dir, damaged, config_path, out, as_json, force
+    program, horizontal, vertical, from_dir, damaged, config_path, sets, out, as_json, force
 ) -> None:
     """Measure gaits as the paper's Figure 3 does: the central segment's loop around the
     centre of mass, the ground-contact tracks and their angle to the direction of travel.
@@ -65,10 +65,10 @@ def analyze(
     if genotype_given(program, horizontal, vertical) == (from_dir is not None):
         raise click.UsageError("give one of --program, --horizontal/--vertical, --from DIR")
     if from_dir is not None:
-        if damaged is not None or config_path is not None or out is not None:
+        if damaged is not None or config_path is not None or out is not None or sets:
             raise click.UsageError(
                 "--from analyses with the experiment's own config and damage, into DIR: "
-                "drop --damaged, --config and --out"
+                "drop --damaged, --config, --set and --out"
             )
         from snakebot.report.gait import analyze_experiment
         from snakebot.store.directory import ExperimentDir
@@ -78,7 +78,7 @@ def analyze(
         rows = {run["run"]: run for run in analysis["runs"]}
     else:
         analysis = _analyze_genotype(
-            program, horizontal, vertical, damaged, config_path, out, force
+            program, horizontal, vertical, damaged, config_path, sets, out, force
         )
         where = out or Path("analysis")
         rows = {analysis["name"]: analysis}
@@ -92,7 +92,7 @@ def analyze(
 
 
 def _analyze_genotype(
-    program, horizontal, vertical, damaged, config_path, out, force
+    program, horizontal, vertical, damaged, config_path, sets, out, force
 ) -> dict[str, Any]:
     from snakebot.analysis.gait import analyze_trial
     from snakebot.analysis.gait_class import time_varying
@@ -112,7 +112,7 @@ def _analyze_genotype(
     # A genotype's analysis names its source; an experiment's (or anything else) does not.
     check_output(out_dir / ANALYSIS_NAME, force, lambda p: json_with(p, "source"),
                  "the gait analysis of a genotype")  # fmt: skip
-    physics = resolve_config(config_path, None, False, {}).physics
+    physics = resolve_config(config_path, None, False, {}, sets).physics
     genotype = genotype_from(program, horizontal, vertical)
     segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
     pitch, yaw = angle_tables(genotype, physics)

@@ -12,7 +12,7 @@ from snakebot.config import ExperimentConfig, load_config
 from snakebot.errors import ConfigError
 from snakebot.execution import default_workers
 from snakebot.store.files import dump_json, write_atomic
-from snakegp.options import check_output, json_with, parse_int_list
+from snakegp.options import SET_OPTION, check_output, json_with, parse_int_list, with_settings
 
 
 @click.command()
@@ -71,6 +71,7 @@ from snakegp.options import check_output, json_with, parse_int_list
     help="Also write the JSON results to this file.",
 )
 @click.option("--force", is_flag=True, help="Replace an --out file that is no bench result.")
+@SET_OPTION
 def bench(
     config_path,
     programs,
@@ -82,11 +83,12 @@ def bench(
     as_json,
     out,
     force,
+    sets,
 ) -> None:
     """Time the fixed benchmark population: trials/s, microseconds per physics step,
     the share of time outside the physics, the cache hit rate of an evolve run, and
     the speed-up with 1..N local workers and on Dask."""
-    config = load_config(ExperimentConfig, config_path)
+    config = load_config(ExperimentConfig, config_path, with_settings({}, sets))
     if out is not None:
         check_output(out, force, lambda p: json_with(p, "population"), "a bench result")
     if programs < 1:

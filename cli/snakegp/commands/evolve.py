@@ -32,18 +32,27 @@ from snakegp.render import print_evolve_summary
 @click.option("--population", type=int, help="Population size (evolution.population).")
 @click.option("--generations", type=int, help="Maximum generations (evolution.max_generations).")
 def evolve(
-    config_path, out, seed, workers, resume, force, quiet, parallel_runs, dask, runs, first_run,
-    population, generations,
+    config_path, out, seed, workers, resume, force, quiet, sets, parallel_runs, dask, runs,
+    first_run, population, generations,
 ) -> None:  # fmt: skip
-    """Evolve Snakebot gaits with strongly typed GP from the grammar G."""
+    """Evolve Snakebot gaits with strongly typed GP from the grammar G.
+
+    --config is required (a resumed experiment has its own): the built-in defaults are
+    the paper's protocol, which takes most of an hour on 2 cores."""
     check_resume_flags(resume, force, out)
+    if config_path is None and not resume:
+        raise click.UsageError(
+            "give --config YAML: experiments/smoke.yaml (a test, under a minute), "
+            "experiments/quick.yaml (a few minutes) or experiments/paper.yaml (the paper's "
+            "protocol, about 44 minutes on 2 cores)"
+        )
     extra = overrides(
         runs=runs, first_run=first_run, seed=seed, workers=workers, parallel_runs=parallel_runs,
         **{"evolution.population": population, "evolution.max_generations": generations},
     )  # fmt: skip
-    config = resolve_config(config_path, out, resume, extra)
+    config = resolve_config(config_path, out, resume, extra, sets)
     out = out or default_out("evolve")
-    set_resume_hint(resume_command("evolve", out))
+    set_resume_hint(resume_command("evolve", out), out)
     exp = run_with_progress(
         config.workers, dask, config.runs, config.evolution.max_generations, quiet,
         lambda executor, on_generation: run_evolve(

@@ -52,17 +52,27 @@ from snakegp.options import (
     help="The animation to write (MP4 needs ffmpeg).",
 )
 def replay(
-    program, horizontal, vertical, from_dir, run_key, damaged, config_path, fps, max_frames, out
+    program,
+    horizontal,
+    vertical,
+    from_dir,
+    run_key,
+    damaged,
+    config_path,
+    sets,
+    fps,
+    max_frames,
+    out,
 ) -> None:
     """Simulate one trial (or load a recorded best-of-run) and write an animation of it."""
     if genotype_given(program, horizontal, vertical) == (from_dir is not None):
         raise click.UsageError("give one of --program, --horizontal/--vertical, --from DIR")
     check_animation_path(out)  # before simulating: a wrong name is a quick error
     if from_dir is not None:
-        if damaged is not None or config_path is not None:
+        if damaged is not None or config_path is not None or sets:
             raise click.UsageError(
                 "--from replays with the experiment's own config and damage: "
-                "drop --damaged and --config"
+                "drop --damaged, --config and --set"
             )
         from snakebot.experiments.best_of_run import load_best_of_run
         from snakebot.store.directory import ExperimentDir
@@ -82,7 +92,7 @@ def replay(
         from snakebot.gp import angle_tables
         from snakebot.physics import record
 
-        physics = resolve_config(config_path, None, False, {}).physics
+        physics = resolve_config(config_path, None, False, {}, sets).physics
         genotype = genotype_from(program, horizontal, vertical)
         segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
         pitch, yaw = angle_tables(genotype, physics)

@@ -8,7 +8,7 @@ import click
 
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.pipeline import STAGES, open_pipeline, reproduce
-from snakegp.options import run_with_progress, set_resume_hint
+from snakegp.options import SET_OPTION, run_with_progress, set_resume_hint, with_settings
 
 
 @click.command("reproduce")
@@ -26,15 +26,19 @@ from snakegp.options import run_with_progress, set_resume_hint
     help="Evaluate on a Dask cluster (a scheduler address, or 'local').",
 )  # fmt: skip
 @click.option("--quiet", is_flag=True, help="No progress display.")
+@SET_OPTION
 def reproduce_command(config_path: str, out: Path, workers: int | None, dask: str | None,
-                      quiet: bool) -> None:  # fmt: skip
+                      quiet: bool, sets: tuple[str, ...]) -> None:  # fmt: skip
     """Run the healthy experiment, learn G*, run the adaptation sweep at every damage
     level of the config and write the reports, into OUT. Running the same command
     again continues where it stopped (finished stages are kept)."""
-    extra = {} if workers is None else {"workers": workers}
+    extra = with_settings({} if workers is None else {"workers": workers}, sets)
     config = load_config(ExperimentConfig, config_path, extra)
     pipeline, lock = open_pipeline(config, out)
-    set_resume_hint(f"snakegp reproduce --config {config_path} --out {out}")
+    import shlex
+
+    again = ["snakegp", "reproduce", "--config", config_path, *(f"--set={s}" for s in sets)]
+    set_resume_hint(" ".join(shlex.quote(w) for w in [*again, "--out", str(out)]))
     say = (lambda _text: None) if quiet else click.echo
     try:
         progress_total_runs = len(STAGES)

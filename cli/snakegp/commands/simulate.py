@@ -36,14 +36,14 @@ from snakegp.options import (
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def simulate(
-    serpenoid, horizontal, vertical, program, damaged, config_path, check_fidelity, as_json
+    serpenoid, horizontal, vertical, program, damaged, config_path, sets, check_fidelity, as_json
 ) -> None:
     """Simulate a gait and print fitness, displacement, direction and gait class.
 
     The fitness is measured as an experiment with the config measures it (its
     physics, and the mean of its ``fidelity.trials`` headings), so the config.yaml
     of an experiment recomputes a recorded fitness exactly."""
-    config = resolve_config(config_path, None, False, {})
+    config = resolve_config(config_path, None, False, {}, sets)
     physics = config.physics
     chosen = [
         serpenoid is not None,
