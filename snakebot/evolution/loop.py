@@ -351,6 +351,22 @@ def _individuals(pop: Population) -> list[IndividualRecord]:
     ]
 
 
+def fidelity_stats(fitness: np.ndarray, fidelity: Sequence[str]) -> dict[str, Any]:
+    """``n_full``, ``mean_full``, ..., ``worst_screen`` of one generation: each statistic
+    over the individuals of that fidelity alone, as the pooled best/mean/std/worst mix
+    full-fidelity fitnesses with screens (std with ddof 0, as the pooled ``std``;
+    None where a level has no individual)."""
+    out: dict[str, Any] = {}
+    levels = np.array(fidelity)
+    for level in ("full", "screen"):
+        values = fitness[levels == level] if len(levels) else fitness[:0]
+        out[f"n_{level}"] = int(values.size)
+        for name, value in (("best", np.max), ("mean", np.mean), ("std", np.std),
+                            ("worst", np.min)):  # fmt: skip
+            out[f"{name}_{level}"] = float(value(values)) if values.size else None
+    return out
+
+
 def _record(
     spec: RunSpec,
     generation: int,
@@ -371,6 +387,7 @@ def _record(
         sizes[f"{name}_max"] = int(max(values))
     if spec.fh:
         extra = {**extra, "fd_fh": float(fitness.max()) / spec.fh}
+    extra = {**extra, **fidelity_stats(fitness, pop.fidelity)}
     return GenerationRecord(
         generation=generation, best=float(fitness.max()), mean=float(fitness.mean()),
         median=float(np.median(fitness)), worst=float(fitness.min()),

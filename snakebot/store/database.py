@@ -115,35 +115,59 @@ CREATE TABLE IF NOT EXISTS trials (
 
 SIZE_COLUMNS = tuple(name for name, _ in ADDED_COLUMNS["generations"][2:])
 
+#: Per-fidelity logbook statistics, kept in a generation's ``extra`` (``n_full``, ...).
+FIDELITY_STAT_COLUMNS = tuple(
+    f"{stat}_{level}"
+    for level in ("full", "screen")
+    for stat in ("n", "best", "mean", "std", "worst")
+)
+
 #: The store's tables with what JSON text holds as real columns (what
-#: ``sqlite3 store.sqlite 'SELECT * FROM v_generations'`` shows); the same columns as
-#: :mod:`snakebot.results`. Made with every store written by this version.
+#: ``sqlite3 store.sqlite 'SELECT * FROM v_generations'`` shows): the same columns, in
+#: the same order, as :data:`snakebot.results.COLUMNS` and ``snakegp export`` (a test
+#: checks it; docs/results.md describes each). Made with every store this version
+#: opens for writing; an older store's views are replaced then.
 VIEWS = (
-    """CREATE VIEW IF NOT EXISTS v_runs AS
-SELECT run_key, ordinal,
+    """CREATE VIEW v_runs AS
+SELECT run_key, ordinal, (SELECT value FROM meta WHERE key = 'kind') AS kind,
        coalesce(json_extract(spec, '$.grammar'), 'G') AS grammar,
        coalesce(json_array_length(json_extract(spec, '$.damaged')), 0) AS damage,
-       (SELECT group_concat(value, ';') FROM json_each(json_extract(spec, '$.damaged')))
-           AS segments,
-       json_extract(spec, '$.seed') AS seed, json_extract(spec, '$.fh') AS fh,
+       coalesce((SELECT group_concat(value, ';') FROM json_each(json_extract(spec, '$.damaged'))),
+                '') AS segments,
+       CAST(json_extract(spec, '$.seed') AS TEXT) AS seed,
+       coalesce((SELECT group_concat(value, ';')
+                 FROM json_each(json_extract(spec, '$.spawn_key'))), '') AS spawn_key,
+       json_extract(spec, '$.fh') AS fh,
        status, termination, best_fitness, best_generation, best_index, generations,
        json_extract(result, '$.gait') AS gait,
        json_extract(result, '$.direction_deg') AS direction_deg,
-       json_extract(result, '$.displacement_m') AS displacement_m
+       json_extract(result, '$.displacement_m') AS displacement_m,
+       (SELECT json_extract(g.extra, '$.fd_fh') FROM generations g
+        WHERE g.run_key = runs.run_key ORDER BY g.generation DESC LIMIT 1) AS final_fd_fh
 FROM runs""",
-    """CREATE VIEW IF NOT EXISTS v_generations AS
+    """CREATE VIEW v_generations AS
 SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g.worst,
-       g.std, json_extract(g.extra, '$.fd_fh') AS fd_fh, g.diversity, g.requested,
+       g.std, """
+    + ", ".join(f"json_extract(g.extra, '$.{c}') AS {c}" for c in FIDELITY_STAT_COLUMNS)
+    + """, json_extract(g.extra, '$.fd_fh') AS fd_fh, g.diversity, g.requested,
        g.simulated, json_extract(g.extra, '$.confirmed') AS confirmed, g.invalid,
+       CAST(g.invalid AS REAL) / max(1, (SELECT count(*) FROM individuals i
+           WHERE i.run_key = g.run_key AND i.generation = g.generation)) AS invalid_share,
        g.size_h_mean, g.size_h_max, g.depth_h_mean, g.depth_h_max, g.size_v_mean,
        g.size_v_max, g.depth_v_mean, g.depth_v_max, g.cpu_s, g.wall_s
 FROM generations g JOIN v_runs r USING (run_key)""",
-    """CREATE VIEW IF NOT EXISTS v_individuals AS
+    """CREATE VIEW v_individuals AS
 SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a,
        i.parent_b, i.fitness, i.fidelity, i.valid, i.reason, i.direction_deg,
-       i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v, i.genotype_xml
+       i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v, i.tables_hash,
+       i.genotype_xml
 FROM individuals i JOIN v_runs r USING (run_key)""",
+    """CREATE VIEW v_trials AS
+SELECT t.run_key, r.grammar, r.damage, t.generation, t.fidelity, t.tables_hash, t.fitness,
+       t.valid, t.reason, t.direction_deg, t.displacement_m, t.cpu_s
+FROM trials t JOIN v_runs r USING (run_key)""",
 )
+VIEW_NAMES = ("v_runs", "v_generations", "v_individuals", "v_trials")
 
 
 class Store:
@@ -182,8 +206,11 @@ class Store:
                     if name not in self._columns[table]:
                         self._db.execute(f"ALTER TABLE {table} ADD COLUMN {name} {decl}")
             self._db.execute(TRIALS_SCHEMA)
-            for view in VIEWS:
-                self._db.execute(view)
+            if not self.has_views():
+                for name in VIEW_NAMES:
+                    self._db.execute(f"DROP VIEW IF EXISTS {name}")
+                for view in VIEWS:
+                    self._db.execute(view)
 
     @classmethod
     def open(cls, directory: Path, readonly: bool = False, check: bool = False) -> Store:
@@ -384,9 +411,20 @@ class Store:
         ]
 
     def has_views(self) -> bool:
-        """Whether the store has the SQL views of this schema (:data:`VIEWS`)."""
-        rows = self._fetch("SELECT name FROM sqlite_master WHERE type = 'view'")
-        return {"v_runs", "v_generations", "v_individuals"} <= {r[0] for r in rows}
+        """Whether the store has the SQL views of this version (:data:`VIEWS`), as made."""
+        rows = self._fetch("SELECT sql FROM sqlite_master WHERE type = 'view'")
+        return set(VIEWS) <= {r[0] for r in rows}
+
+    @contextmanager
+    def snapshot(self) -> Iterator[None]:
+        """One read transaction: every query inside sees the same committed state,
+        whatever a running experiment commits meanwhile (WAL keeps it)."""
+        with self._lock, self._sqlite_errors():
+            self._db.execute("BEGIN")
+            try:
+                yield
+            finally:
+                self._db.execute("COMMIT")
 
     def population_sizes(self) -> dict[tuple[str, int], int]:
         """How many individuals each (run, generation) holds."""

@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 from collections.abc import Callable, Iterable
 from pathlib import Path
 from typing import IO, Any
@@ -34,6 +35,42 @@ def write_with(path: Path, write: Callable[[IO[bytes]], Any]) -> None:
     except OSError as exc:
         tmp.unlink(missing_ok=True)
         raise OutputError.of(exc, path) from None
+
+
+def replace_directory(target: Path, fill: Callable[[Path], Any]) -> None:
+    """Make ``target`` a directory holding exactly what ``fill(directory)`` writes, as one
+    set: it is filled aside (``.NAME.new-PID``) and swapped in by two renames, so a
+    reader sees the old set or the new, never a mix. What a killed swap left beside
+    ``target`` is removed first."""
+    parent, name = target.parent, target.name
+    for stale in [*parent.glob(f".{name}.new-*"), *parent.glob(f".{name}.old-*")]:
+        if not _alive(stale.name.rpartition("-")[2]):
+            shutil.rmtree(stale, ignore_errors=True)
+    new = parent / f".{name}.new-{os.getpid()}"
+    old = parent / f".{name}.old-{os.getpid()}"
+    try:
+        shutil.rmtree(new, ignore_errors=True)
+        new.mkdir(parents=True)
+        fill(new)
+        if target.exists():
+            target.rename(old)
+        new.rename(target)
+    except OSError as exc:
+        if old.exists() and not target.exists():
+            old.rename(target)
+        shutil.rmtree(new, ignore_errors=True)
+        raise OutputError.of(exc, target) from None
+    shutil.rmtree(old, ignore_errors=True)
+
+
+def _alive(pid: str) -> bool:
+    try:
+        os.kill(int(pid), 0)
+    except (ValueError, ProcessLookupError):
+        return False
+    except PermissionError:
+        return True
+    return int(pid) != os.getpid()
 
 
 def dump_json(data: Any) -> str:

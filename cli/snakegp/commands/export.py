@@ -10,57 +10,74 @@ from typing import Any
 import click
 
 from snakebot.errors import ConfigError
-from snakebot.results import COLUMNS, load, tables
+from snakebot.results import COLUMNS, DTYPES_NAME, LARGE_TABLES, Results, load, tables
 from snakebot.store.directory import ExperimentDir
-from snakebot.store.files import write_atomic, write_with
+from snakebot.store.files import dump_json, replace_directory, write_atomic, write_with
 from snakegp.render import console
+
+FORMATS = ("csv", "jsonl", "parquet")
+#: What an export directory may hold: it is replaced as a whole, so anything else in
+#: an --out would be lost.
+EXPORT_FILES = {f"{t}.{f}" for t in COLUMNS for f in FORMATS} | {DTYPES_NAME}
 
 
 @click.command()
 @click.argument("directory", type=click.Path(path_type=Path))
 @click.option(
-    "--format", "fmt", type=click.Choice(["csv", "jsonl", "parquet"]), default="csv",
+    "--format", "fmt", type=click.Choice(FORMATS), default="csv",
     show_default=True, help="CSV, JSON lines, or Parquet (needs the results extra).",
 )  # fmt: skip
 @click.option(
     "--out", type=click.Path(file_okay=False, path_type=Path),
-    help="Where the tables go (default: DIR/export).",
+    help="Where the tables go (default: DIR/export), replaced as a whole.",
 )  # fmt: skip
-@click.option("--no-individuals", is_flag=True, help="Leave out the (large) individuals table.")
+@click.option(
+    "--no-individuals", is_flag=True, help="Leave out the (large) individuals and trials tables."
+)
 def export(directory: Path, fmt: str, out: Path | None, no_individuals: bool) -> None:
-    """Write runs, generations and individuals as tidy tables: one row per run, per
-    generation and per individual, with grammar, damage level, damaged segments,
-    seed, Fd/Fh and termination as columns of their own. Also gives a store made
-    before them the SQL views v_runs, v_generations and v_individuals."""
+    """Write runs, generations, individuals and trials as tidy tables: one row per run,
+    per generation, per individual and per measured fitness, with grammar, damage
+    level, damaged segments, seed, Fd/Fh and termination as columns of their own
+    (docs/results.md). The tables are read in one transaction and written as one set:
+    --out holds this export's tables and nothing else. Also gives a store made before
+    them the SQL views v_runs, v_generations, v_individuals and v_trials."""
     with ExperimentDir.open(directory):  # a clear error for anything but an experiment
         pass
     out = out or directory / "export"
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out} is a file, not a directory")
-    out.mkdir(parents=True, exist_ok=True)
+    if out.is_dir() and (foreign := sorted(p.name for p in out.iterdir()
+                                           if p.name not in EXPORT_FILES)):  # fmt: skip
+        raise ConfigError(
+            f"--out {out} holds {foreign[0]}, which is no table of an export: an export "
+            "replaces its directory as a whole, so give an empty or export directory"
+        )
     _add_views(directory)
-    written = []
+    names = [n for n in COLUMNS if not (no_individuals and n in LARGE_TABLES)]
     if fmt == "parquet":
         frames = load(directory, individuals=not no_individuals)
-        for name in COLUMNS:
-            if name == "individuals" and no_individuals:
-                continue
-            path = out / f"{name}.parquet"
-            write_with(path, _parquet_writer(getattr(frames, name)))
-            written.append(path)
+        replace_directory(out, lambda new: _write_parquet(new, frames, names))
     else:
         rows = tables(directory, individuals=not no_individuals)
-        for name, table in rows.items():
-            path = out / f"{name}.{fmt}"
-            text = _csv(table, list(COLUMNS[name])) if fmt == "csv" else _jsonl(table)
-            write_atomic(path, text)
-            written.append(path)
-    for path in written:
-        console().print(f"wrote {path}")
+        replace_directory(out, lambda new: _write_text(new, rows, names, fmt))
+    for name in names:
+        console().print(f"wrote {out / f'{name}.{fmt}'}")
 
 
-def _parquet_writer(frame: Any) -> Any:
-    return lambda fh: frame.to_parquet(fh, index=False)
+def _write_parquet(new: Path, frames: Results, names: list[str]) -> None:
+    for name in names:
+        frame = getattr(frames, name)
+        write_with(new / f"{name}.parquet", lambda fh, f=frame: f.to_parquet(fh, index=False))
+
+
+def _write_text(new: Path, rows: dict[str, list[dict[str, Any]]], names: list[str],
+                fmt: str) -> None:  # fmt: skip
+    for name in names:
+        columns = list(COLUMNS[name])
+        text = _csv(rows[name], columns) if fmt == "csv" else _jsonl(rows[name])
+        write_atomic(new / f"{name}.{fmt}", text)
+    if fmt == "csv":  # what pandas needs to read the CSV back with its types
+        write_atomic(new / DTYPES_NAME, dump_json({n: COLUMNS[n] for n in names}))
 
 
 def _csv(rows: list[dict[str, Any]], columns: list[str]) -> str:
@@ -80,7 +97,8 @@ def _jsonl(rows: list[dict[str, Any]]) -> str:
 
 
 def _add_views(directory: Path) -> None:
-    """Views for a store made before them (a store of schema 1 gains its columns too)."""
+    """Views for a store made before them, or before their current columns (a store of
+    schema 1 gains its columns too)."""
     with ExperimentDir.open(directory) as exp:
         if exp.store.has_views():
             return

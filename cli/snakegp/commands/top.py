@@ -17,16 +17,23 @@ from snakegp.render import print_table
 @click.argument("directory", type=click.Path(path_type=Path))
 @click.option("--run", "run_key", metavar="RUN_KEY", help="Only this run (default: all runs).")
 @click.option("-k", "count", default="10", show_default=True, metavar="K", help="How many.")
+@click.option(
+    "--fidelity", type=click.Choice(["full", "screen", "all"]), default="full",
+    show_default=True,
+    help="Rank the full-fidelity fitnesses (the recorded results), the screens, or all.",
+)  # fmt: skip
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
-def top(directory: Path, run_key: str | None, count: str, as_json: bool) -> None:
+def top(directory: Path, run_key: str | None, count: str, fidelity: str, as_json: bool) -> None:
     """The K fittest distinct genotypes of a run (or of every run), with the generation
-    that first reached that fitness, their fidelity, origin, sizes and expressions."""
-    rows = hall_of_fame(directory, run_key, parse_int(count, "-k", 1, 100_000))
+    that first reached that fitness, their fidelity, origin, sizes and expressions.
+    Only full-fidelity fitnesses are ranked unless --fidelity says otherwise: a screen
+    (one cheap trial) is not comparable with them."""
+    rows = hall_of_fame(directory, run_key, parse_int(count, "-k", 1, 100_000), fidelity)
     if as_json:
         click.echo(json.dumps(rows, indent=1))
         return
     table = Table(
-        f"{directory}: the {len(rows)} fittest distinct genotypes",
+        f"{directory}: the {len(rows)} fittest distinct genotypes ({fidelity} fidelity)",
         [Column("#", "rank"), Column("run", "run_key"), Column("gen", "generation"),
          Column("fitness", "fitness"), Column("fidelity", "fidelity"),
          Column("origin", "origin"), Column("size h/v", "sizes"),
