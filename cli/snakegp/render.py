@@ -11,6 +11,7 @@ from __future__ import annotations
 import sys
 import threading
 import time
+from collections.abc import Callable
 from pathlib import Path
 from typing import Any
 
@@ -82,13 +83,18 @@ def print_adapt_summary(table: Table, summary: dict[str, Any], out: Path) -> Non
 class Progress:
     """Called once per committed generation; ``total_generations`` bounds the ETA."""
 
-    def __init__(self, total_runs: int, total_generations: int, quiet: bool = False) -> None:
+    def __init__(
+        self, total_runs: int, total_generations: int, quiet: bool = False,
+        clock: Callable[[], float] = time.perf_counter,
+    ) -> None:  # fmt: skip
         self.total_runs = total_runs
         self.total_generations = max(1, total_generations)
         self.quiet = quiet
         self.done_generations = 0
         self.simulated = 0
-        self.started = time.perf_counter()
+        self.clock = clock
+        self.started = clock()
+        self.first_done: float | None = None  # when the first generation was committed
         self.stage = ""  # e.g. "healthy", prefixed to every line
         self._lock = threading.Lock()  # runs of a sweep report from their own threads
         self._live = None
@@ -107,19 +113,30 @@ class Progress:
         with self._lock:
             self._show(spec, record)
 
+    def eta_s(self) -> float | None:
+        """Seconds left, from the pace since the first committed generation (which also
+        paid for starting the workers, and whose runs all began at once), or None
+        before a second generation gives a pace."""
+        now = self.clock()
+        if self.first_done is None or self.done_generations < 2 or now <= self.first_done:
+            return None
+        per_gen = (now - self.first_done) / (self.done_generations - 1)
+        return max(0, self.total_generations - self.done_generations) * per_gen
+
     def _show(self, spec: RunSpec, record: GenerationRecord) -> None:
         self.done_generations += 1
         self.simulated += record.simulated
-        elapsed = time.perf_counter() - self.started
+        if self.first_done is None:
+            self.first_done = self.clock()
+        elapsed = self.clock() - self.started
         rate = self.simulated / elapsed if elapsed > 0 else 0.0
-        per_gen = elapsed / self.done_generations
-        remaining = max(0, self.total_generations - self.done_generations)
-        eta = remaining * per_gen
+        eta = self.eta_s()
+        left = "ETA after the next generation" if eta is None else f"ETA ~{eta / 60:.1f} min"
         extra = f" Fd/Fh {record.extra['fd_fh']:.2f}" if "fd_fh" in record.extra else ""
         stage = f"[{self.stage}] " if self.stage else ""
         status = (
             f"{stage}{spec.key} gen {record.generation}: best {record.best:.1f} "
-            f"mean {record.mean:.1f}{extra} | {rate:.1f} trials/s | ETA <= {eta / 60:.1f} min"
+            f"mean {record.mean:.1f}{extra} | {rate:.1f} trials/s | {left}"
         )
         if self._live is not None:
             self._live.update(

@@ -236,6 +236,13 @@ class LearnedGrammar:
 
     # -- the table -----------------------------------------------------------------
 
+    def impossible(self) -> tuple[int, int]:
+        """(alternatives of a learned context that G* can never choose there, all the
+        alternatives of learned contexts): a probability of 0 comes from learning with
+        ``smoothing`` 0 from programs that never used that alternative there."""
+        weights = [w for row in self._weights.values() for w in row.values()]
+        return sum(w == 0 for w in weights), len(weights)
+
     def keys(self) -> list[Key]:
         """The learned contexts, in table order (expression, context, LHS)."""
         return sorted(self._arv, key=table_order(self.rules))

@@ -19,23 +19,28 @@ def run_gaits(exp: ExperimentDir) -> dict[str, str]:
 
 
 def runs_table(exp: ExperimentDir) -> Table:
-    """One row per run: its seed, best fitness, generations, termination and gait."""
+    """One row per run: its seed and spawn key, best fitness, generations, termination,
+    gait and direction."""
     gaits = run_gaits(exp)
     table = Table(
         f"{exp.config().name}: best of each run",
         [Column("run", "run"), Column("key", "key"), Column("seed", "seed"),
+         Column("spawn key", "spawn_key"),
          Column("best fitness", "best_fitness"), Column("generations", "generations"),
          Column("termination", "termination"), Column("gait", "gait"),
          Column("direction (deg)", "direction_deg", 1)],
     )  # fmt: skip
     for run in exp.store.runs():
-        seed = f"{run.spec.get('seed')} / {run.spec.get('spawn_key')}"
+        # the run's generator: SeedSequence(seed, spawn_key), as the export writes them
+        seed = str(run.spec.get("seed"))
+        spawn = ";".join(map(str, run.spec.get("spawn_key", [])))
         if not run.finished:
             generations = len(exp.store.generations(run.key)) - 1
-            table.add(run.ordinal, run.key, seed, None, generations, "unfinished", None, None)
+            table.add(run.ordinal, run.key, seed, spawn, None, generations, "unfinished", None,
+                      None)  # fmt: skip
             continue
         table.add(
-            run.ordinal, run.key, seed, run.best_fitness, run.generations, run.termination,
+            run.ordinal, run.key, seed, spawn, run.best_fitness, run.generations, run.termination,
             gaits.get(run.key), run.result.get("direction_deg"),
         )  # fmt: skip
     return table

@@ -83,6 +83,14 @@ def learn_grammar(
     check_output(csv_path, force, lambda p: first_line_is(p, CSV_HEADER), "a grammar table")
     grammar = learn_from_experiment(directory, context_depth=depth, reward=reward, smoothing=pseudo)
     save_grammar(grammar, json_path, csv_path)
+    never, alternatives = grammar.impossible()
+    if never:
+        click.echo(
+            f"warning: {never} of {alternatives} alternatives have probability 0 (learned from "
+            f"{len(grammar.programs)} programs with smoothing {pseudo:g}): G* never chooses "
+            "them in those contexts; --smoothing 1 keeps every alternative possible",
+            err=True,
+        )
     if quiet:
         console().print(describe(grammar))
     elif show_table:
