@@ -66,8 +66,11 @@ def export(directory: Path, fmt: str, out: Path | None, no_individuals: bool) ->
 
 def _write_parquet(new: Path, frames: Results, names: list[str]) -> None:
     for name in names:
-        frame = getattr(frames, name)
-        write_with(new / f"{name}.parquet", lambda fh, f=frame: f.to_parquet(fh, index=False))
+        write_with(new / f"{name}.parquet", _parquet_writer(getattr(frames, name)))
+
+
+def _parquet_writer(frame: Any) -> Any:
+    return lambda fh: frame.to_parquet(fh, index=False)
 
 
 def _write_text(new: Path, rows: dict[str, list[dict[str, Any]]], names: list[str],
