@@ -1,13 +1,18 @@
 """snakebot: strongly typed GP and a learning grammar for a simulated snake robot.
 
-The compiled core ``snakebot._core`` (C++ on ODE) is re-exported here; the
-rest of the library lives in submodules: ``config``, ``physics``, ``grammar``,
-``gp``, ``evolution``, ``execution``, ``store``, ``analysis``.
+The front door is :func:`measure` (``snakebot.measure(program, config, damaged=())``):
+the fitness an experiment with that config records for a program. The compiled
+core ``snakebot._core`` (C++ on ODE) is re-exported here, its one raw trial as
+:func:`simulate_trial` (``simulate``, its old name, still works); the rest of the
+library lives in submodules: ``config``, ``physics``, ``grammar``, ``gp``,
+``evolution``, ``execution``, ``store``, ``analysis``, ``results``.
 """
 
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
+
+from typing import Any
 
 from snakebot._core import (
     SimParams,
@@ -18,6 +23,20 @@ from snakebot._core import (
     simulate,
     simulate_batch,
 )
+
+#: One raw trial of the core: one heading of one physics, no fidelity aggregate.
+simulate_trial = simulate
+
+
+def __getattr__(name: str) -> Any:
+    # measure lives above the core (gp); imported on first use, so that importing
+    # any snakebot module does not import the GP layer
+    if name == "measure":
+        from snakebot.gp.measuring import measure
+
+        return measure
+    raise AttributeError(f"module 'snakebot' has no attribute {name!r}")
+
 
 try:
     __version__ = version("snakegp")
@@ -35,8 +54,10 @@ __all__ = [
     "Solver",
     "TrialResult",
     "__version__",
+    "measure",
     "ode_double_precision",
     "ode_version",
     "simulate",
     "simulate_batch",
+    "simulate_trial",
 ]

@@ -1,8 +1,10 @@
 """The paper's figures, from plain data: Fig. 2a/b/c, Fig. 3a/b and Fig. 8.
 
-Every function draws on its own :class:`matplotlib.figure.Figure` (Agg canvas, no
-pyplot state), writes ``<stem>.png`` and ``<stem>.svg`` atomically and returns the
-two paths (see :func:`snakebot.analysis._save.save_figure`).
+Every ``plot_*`` function draws on its own :class:`matplotlib.figure.Figure` (Agg
+canvas, no pyplot state) and returns it: a notebook shows it, a caller saves it.
+The functions of the same figures by their report names (``convergence_figure``,
+...) write ``<stem>.png`` and ``<stem>.svg`` atomically and return the two paths
+(:func:`snakebot.analysis._save.save_figure`).
 """
 
 from __future__ import annotations
@@ -171,12 +173,11 @@ def _runs_with_summary(ax: Axes, rows: Mapping[str, np.ndarray]) -> list[Artist]
     return [mid, band, *runs]
 
 
-def convergence_figure(
+def plot_convergence(
     curves: Mapping[str, Sequence[float]],
-    path_stem: Path | str,
     title: str = "Best fitness over generations",
     target: float | None = 100.0,
-) -> list[Path]:
+) -> Figure:
     """Fig. 2a: the best fitness of every run over the generations, and their median.
 
     ``curves`` maps a run label (e.g. ``"run 3"``) to its best fitness per generation,
@@ -222,22 +223,21 @@ def convergence_figure(
     if title:
         ax.set_title(title)
     fig.legend(handles=handles, loc="outside right upper", fontsize="small")
-    return save_figure(fig, path_stem)
+    return fig
 
 
 # --------------------------------------------------------------------------- Fig. 2b/c
 
 
-def gait_top_view(
+def plot_gait_top_view(
     trajectory: np.ndarray,
     radius: float,
-    path_stem: Path | str,
     every: int = 10,
     damaged: Sequence[int] = (),
     title: str = "",
     *,
     dt: float | None = None,
-) -> list[Path]:
+) -> Figure:
     """Fig. 2b/c: the body seen from above, every ``every`` control steps.
 
     ``trajectory`` is ``(steps, segments, 3)`` (or 2) metres, step 0 the start. The
@@ -306,7 +306,7 @@ def gait_top_view(
     if bad:
         handles.append(_marker("damaged segment", mfc="white", mec=DAMAGED_EDGE, mew=1.6))
     _legend_below(fig, handles, fontsize="x-small", max_columns=2)
-    return save_figure(fig, path_stem)
+    return fig
 
 
 # --------------------------------------------------------------------------- Fig. 3a
@@ -315,14 +315,13 @@ def gait_top_view(
 _MIN_HEADING_M = 0.015
 
 
-def central_segment_figure(
+def plot_central_segment(
     trajectory: np.ndarray,
-    path_stem: Path | str,
     *,
     dt: float,
     segment: int | None = None,
     title: str = "",
-) -> list[Path]:
+) -> Figure:
     """Fig. 3a: the path of the central segment (cs) around the centre of mass (cm).
 
     The path relative to the centre of mass (see
@@ -392,7 +391,7 @@ def central_segment_figure(
         fig.suptitle(title)
     handles, _labels = axes[0].get_legend_handles_labels()
     _legend_below(fig, handles, fontsize="x-small", title=summary, title_fontsize="small")
-    return save_figure(fig, path_stem)
+    return fig
 
 
 # --------------------------------------------------------------------------- Fig. 3b
@@ -402,14 +401,13 @@ TRACK_COLOR = "#1f77b4"
 _CONTACT_GREY = "0.72"
 
 
-def contact_traces_figure(
+def plot_contact_traces(
     trajectory: np.ndarray,
     ground_contacts: np.ndarray,
     radius: float,
-    path_stem: Path | str,
     title: str = "",
     min_footprints: int = 3,
-) -> list[Path]:
+) -> Figure:
     """Fig. 3b: where the body touched the ground, and the straight tracks found in it.
 
     Light grey dots: the centre of every segment at every step it touches the ground.
@@ -470,7 +468,7 @@ def contact_traces_figure(
     if title:
         ax.set_title(title)
     _legend_below(fig, handles, fontsize="x-small", title=summary, title_fontsize="small")
-    return save_figure(fig, path_stem)
+    return fig
 
 
 # --------------------------------------------------------------------------- Fig. 8
@@ -513,14 +511,13 @@ class Panel:
         object.__setattr__(self, "arms", arms)
 
 
-def adaptation_figure(
+def plot_adaptation(
     panels: Sequence[Panel],
-    path_stem: Path | str,
     level: float = 0.95,
     method: Literal["t", "bootstrap"] = "t",
     rng: np.random.Generator | None = None,
     reference: float | None = 1.0,
-) -> list[Path]:
+) -> Figure:
     """Fig. 8: mean Fd/Fh over generations per grammar, one panel per damage level.
 
     Panels sit side by side with a shared y axis, labelled (a), (b), ... in order.
@@ -570,7 +567,7 @@ def adaptation_figure(
         handles.append(Line2D([], [], color="black", ls=":", lw=1.0))
         labels.append(f"healthy ({reference:g})")
     _legend_below(fig, handles, labels, fontsize="small")
-    return save_figure(fig, path_stem)
+    return fig
 
 
 def panel_from_runs(label: str, arms: Mapping[str, Sequence[ArrayLike]]) -> Panel:
@@ -584,3 +581,78 @@ def panel_from_runs(label: str, arms: Mapping[str, Sequence[ArrayLike]]) -> Pane
         raise ValueError(f"panel {label!r}: no values")
     stacked = {a: carry_forward(c, longest) for a, c in arms.items()}
     return Panel(label, np.arange(longest), stacked)
+
+
+# --------------------------------------------------------------------------- files
+
+
+def convergence_figure(
+    curves: Mapping[str, Sequence[float]],
+    path_stem: Path | str,
+    title: str = "Best fitness over generations",
+    target: float | None = 100.0,
+) -> list[Path]:
+    """:func:`plot_convergence`, written as ``<path_stem>.png`` and ``.svg``; the paths."""
+    return save_figure(plot_convergence(curves, title=title, target=target), path_stem)
+
+
+def gait_top_view(
+    trajectory: np.ndarray,
+    radius: float,
+    path_stem: Path | str,
+    every: int = 10,
+    damaged: Sequence[int] = (),
+    title: str = "",
+    *,
+    dt: float | None = None,
+) -> list[Path]:
+    """:func:`plot_gait_top_view`, written as ``<path_stem>.png`` and ``.svg``; the paths."""
+    return save_figure(
+        plot_gait_top_view(trajectory, radius, every=every, damaged=damaged, title=title, dt=dt),
+        path_stem,
+    )
+
+
+def central_segment_figure(
+    trajectory: np.ndarray,
+    path_stem: Path | str,
+    *,
+    dt: float,
+    segment: int | None = None,
+    title: str = "",
+) -> list[Path]:
+    """:func:`plot_central_segment`, written as ``<path_stem>.png`` and ``.svg``; the paths."""
+    return save_figure(
+        plot_central_segment(trajectory, dt=dt, segment=segment, title=title), path_stem
+    )
+
+
+def contact_traces_figure(
+    trajectory: np.ndarray,
+    ground_contacts: np.ndarray,
+    radius: float,
+    path_stem: Path | str,
+    title: str = "",
+    min_footprints: int = 3,
+) -> list[Path]:
+    """:func:`plot_contact_traces`, written as ``<path_stem>.png`` and ``.svg``; the paths."""
+    return save_figure(
+        plot_contact_traces(
+            trajectory, ground_contacts, radius, title=title, min_footprints=min_footprints
+        ),
+        path_stem,
+    )
+
+
+def adaptation_figure(
+    panels: Sequence[Panel],
+    path_stem: Path | str,
+    level: float = 0.95,
+    method: Literal["t", "bootstrap"] = "t",
+    rng: np.random.Generator | None = None,
+    reference: float | None = 1.0,
+) -> list[Path]:
+    """:func:`plot_adaptation`, written as ``<path_stem>.png`` and ``.svg``; the paths."""
+    return save_figure(
+        plot_adaptation(panels, level=level, method=method, rng=rng, reference=reference), path_stem
+    )

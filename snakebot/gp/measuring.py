@@ -1,0 +1,60 @@
+"""The library's front door: the fitness an experiment records, in one call.
+
+    import snakebot
+    snakebot.measure("runs/quick/best/run-00.xml", "runs/quick")   # = the store's fitness
+
+``snakebot.simulate_trial`` is the raw core under it: one trial at one heading of
+one physics, which is not what an experiment records when its config measures
+several headings (``fidelity.trials``).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from pathlib import Path
+
+from snakebot.config import ExperimentConfig, load_config, load_experiment_config
+from snakebot.errors import ConfigError
+from snakebot.fidelity import full_fidelity
+from snakebot.gp.genotype import Genotype, genotype_from_sexprs, load_genotype
+from snakebot.gp.phenotype import measure_genotype
+from snakebot.physics import check_damaged
+
+Program = Genotype | str | Path | tuple[str, str]
+ConfigLike = ExperimentConfig | str | Path
+
+
+def measure(program: Program, config: ConfigLike, damaged: Sequence[int] = ()) -> float:
+    """The full-fidelity fitness of ``program`` under ``config`` with segments ``damaged``
+    limp: exactly the fitness an experiment with that config records for it.
+
+    ``program`` is a :class:`~snakebot.gp.Genotype`, a genotype file (.xml, .sexp) or a
+    (horizontal, vertical) pair of S-expressions; ``config`` an
+    :class:`~snakebot.config.ExperimentConfig`, a YAML config file, or an experiment
+    directory (its config.yaml, read as what it meant when it was written)."""
+    experiment = as_config(config)
+    segments = check_damaged(tuple(damaged), experiment.physics)
+    return measure_genotype(full_fidelity(experiment), as_genotype(program), segments).fitness
+
+
+def as_genotype(program: Program) -> Genotype:
+    """A genotype from any of the forms :func:`measure` takes."""
+    if isinstance(program, Genotype):
+        return program
+    if isinstance(program, tuple):
+        if len(program) != 2 or not all(isinstance(p, str) for p in program):
+            raise ConfigError("a program pair is (horizontal, vertical) S-expressions")
+        return genotype_from_sexprs(*program)
+    return load_genotype(program)
+
+
+def as_config(config: ConfigLike) -> ExperimentConfig:
+    """An experiment config from any of the forms :func:`measure` takes."""
+    if isinstance(config, ExperimentConfig):
+        return config
+    path = Path(config)
+    if path.is_dir():
+        return load_experiment_config(path / "config.yaml")
+    if path.name == "config.yaml" and (path.parent / "store.sqlite").is_file():
+        return load_experiment_config(path)
+    return load_config(ExperimentConfig, path)
