@@ -1,0 +1,54 @@
+"""The command group loads each command when it runs: `snakegp --help` imports neither
+scipy nor matplotlib (what made it take seconds), and lists every command."""
+
+from __future__ import annotations
+
+import json
+import subprocess
+import sys
+
+import click
+from click.testing import CliRunner
+from snakegp.main import COMMANDS, load_command, main
+
+HEAVY = ("scipy", "matplotlib", "pandas", "sympy")
+
+
+def _imported_after(code: str) -> list[str]:
+    probe = f"import sys\n{code}\nimport json\nprint(json.dumps(sorted(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True)  # fmt: skip
+    modules = json.loads(done.stdout.strip().splitlines()[-1])
+    return [m for m in HEAVY if m in modules]
+
+
+def test_help_imports_no_heavy_module():
+    code = (
+        "from snakegp.main import main\n"
+        "try:\n    main(['--help'])\nexcept SystemExit as e:\n    assert e.code == 0, e.code"
+    )
+    assert _imported_after(code) == []
+
+
+def test_simulate_help_imports_no_heavy_module():
+    code = (
+        "from snakegp.main import main\n"
+        "try:\n    main(['simulate', '--help'])\nexcept SystemExit as e:\n    assert e.code == 0"
+    )
+    assert _imported_after(code) == []
+
+
+def test_every_command_loads_under_its_name_with_the_listed_help():
+    for name, (_, line) in COMMANDS.items():
+        command = load_command(name)
+        assert isinstance(command, click.Command) and command.name == name
+        first = " ".join((command.help or "").split())
+        assert first.startswith(line.removesuffix("...")), (name, line, first)
+
+
+def test_help_lists_every_command_and_unknown_ones_fail():
+    with click.Context(main) as ctx:
+        assert main.list_commands(ctx) == list(COMMANDS)
+        assert main.get_command(ctx, "nosuch") is None
+    assert CliRunner().invoke(main, ["--help"]).exit_code == 0
+    assert CliRunner().invoke(main, ["nosuch"]).exit_code == 2
