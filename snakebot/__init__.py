@@ -11,7 +11,6 @@ library lives in submodules: ``config``, ``physics``, ``grammar``, ``gp``,
 from __future__ import annotations
 
 from importlib.metadata import PackageNotFoundError, version
-
 from typing import Any
 
 from snakebot._core import (
