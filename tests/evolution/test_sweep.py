@@ -45,7 +45,9 @@ def test_first_error_stops_the_others_and_is_raised():
         both_started.wait()
         if spec.key == "run-00":
             raise RuntimeError("run-00 broke")
-        for _ in range(1000):  # generations; sweep.check() runs after each commit
+        # generations until the sweep stops it (sweep.check() runs after each commit): a
+        # fixed number of them raced the other thread's error on a loaded machine
+        for _ in range(600_000):  # a hang guard only: about ten minutes
             try:
                 sweep.check()
             except SweepStopped:

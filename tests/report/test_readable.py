@@ -2,10 +2,9 @@
 
 from __future__ import annotations
 
-import time
-
 import numpy as np
 import pytest
+import sympy
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -137,13 +136,19 @@ def test_simplified_forms_compute_what_evaluate_computes(seed, grid):
             assert form.clamped == pytest.approx(share)
 
 
-def test_big_trees_are_bounded_in_time():
+def test_big_trees_are_bounded_in_work():
+    # The bound is on the work, not the clock (a wall-time limit failed on a loaded
+    # machine): only an expression within SIMPLIFY_MAX_OPS goes through the cheap
+    # steps; a bigger one is shown as built.
     rng = np.random.default_rng(11)
     for _ in range(8):
         genotype = random_genotype(G, rng, TreeLimits(), depth=8, method=FULL)
-        start = time.perf_counter()
         forms = readable(genotype)
-        assert time.perf_counter() - start < 10, genotype
+        for form in (forms.horizontal, forms.vertical):
+            small = sympy.count_ops(form.value) <= SIMPLIFY_MAX_OPS
+            assert form.simplified_ok == small, genotype
+            if not small:
+                assert form.simplified_value == form.value
         raw_h, raw_v = raw_values(genotype)
         h, v = grid_values(forms, "simplified_value", 180, 14, raw_h)
         assert_close(h, raw_h, repr(genotype))
@@ -154,7 +159,6 @@ def test_big_trees_are_bounded_in_time():
     for term in terms[1:]:
         huge = f"(+ {huge} (* {term} (cos (- segment_id time))))"
     forms = readable(genotype_from_sexprs(huge, "0"))
-    import sympy
 
     assert sympy.count_ops(forms.horizontal.value) > SIMPLIFY_MAX_OPS
     assert not forms.horizontal.simplified_ok
