@@ -19,7 +19,6 @@ from typing import Any
 import click
 
 from snakebot.errors import SnakegpError
-from snakegp.options import interrupted
 
 #: The exit code of an interrupted command (the shell's 128 + SIGINT).
 INTERRUPTED = 130
@@ -46,6 +45,8 @@ class SnakegpGroup(click.Group):
             click.echo(f"Error: {exc.format_message()}", err=True)
             code = exc.exit_code
         except (click.Abort, KeyboardInterrupt):
+            from snakegp.options import interrupted
+
             click.echo(interrupted(), err=True)
             code = INTERRUPTED
         if not standalone_mode:

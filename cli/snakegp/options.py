@@ -9,16 +9,18 @@ from __future__ import annotations
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any, TypeVar
+from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
 from snakebot.config import ExperimentConfig, load_config, load_experiment_config
 from snakebot.errors import ConfigError, DamageError
-from snakebot.evolution.loop import OnGeneration
-from snakebot.execution import Executor, make_executor
-from snakebot.gp import Genotype
 from snakebot.store.database import DB_NAME
+
+if TYPE_CHECKING:  # imported where used: `snakegp CMD --help` must start fast
+    from snakebot.evolution.loop import OnGeneration
+    from snakebot.execution import Executor
+    from snakebot.gp import Genotype
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -415,6 +417,7 @@ def run_with_progress(
 ) -> Any:
     """Run ``job(executor, on_generation)`` on the executor of --workers/--dask, with a
     live progress display; the executor is closed however the job ends."""
+    from snakebot.execution import make_executor
     from snakegp.render import Progress
 
     total = total_generations or total_runs * (generations_per_run + 1)

@@ -69,9 +69,10 @@ def simulate(
     segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
     full = full_fidelity(config)
     (result,) = measure(full, pitch[None], yaw[None], segments)
-    trial = record(pitch, yaw, physics, segments)  # heading 0: what the gait class reads
-    gait = classify_gait(trial.trajectory, trial.ground_contacts, trial.result.direction_deg,
-                         trial.result.displacement_m, time_varying(pitch, yaw))  # fmt: skip
+    trial = record(pitch, yaw, physics, segments)  # heading 0: its contact tracks
+    # classified as a run's best is: the direction of the trials of the fitness
+    gait = classify_gait(trial.trajectory, trial.ground_contacts, result.direction_deg,
+                         result.displacement_m, time_varying(pitch, yaw))  # fmt: skip
     settings = physics_settings(physics)
     out: dict[str, object] = {
         "fitness": result.fitness,
