@@ -186,3 +186,12 @@ def test_plot_functions_return_figures(evolve_report):
     figure = plot_convergence(curves)
     assert isinstance(figure, Figure) and len(figure.axes) == 1
     assert len(figure.axes[0].lines) >= len(curves)
+
+
+def test_load_without_pandas_is_an_import_error(evolve_report, monkeypatch):
+    import sys
+
+    monkeypatch.setitem(sys.modules, "pandas", None)  # what `import pandas` fails on
+    with pytest.raises(ImportError, match=r"pip install 'snakegp\[results\]'"):
+        load(evolve_report["dir"])
+    assert tables(evolve_report["dir"])["runs"]  # the plain rows need no pandas
