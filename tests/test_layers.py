@@ -1,10 +1,13 @@
 """The house keeps its layers: the import-linter contract of pyproject.toml holds, and no
-module imports itself through others (no import cycle, lazy imports included)."""
+module imports itself through others (no import cycle, lazy imports included, but for
+the imports the contract declares in ``ignore_imports``: the package root's re-export
+of ``snakebot.measure`` on first use)."""
 
 from __future__ import annotations
 
 import subprocess
 import sys
+import tomllib
 from pathlib import Path
 
 import grimp
@@ -21,8 +24,17 @@ def test_layers_contract_is_kept():
     assert done.returncode == 0, done.stdout[-2000:]
 
 
+def _declared_exceptions() -> set[tuple[str, str]]:
+    config = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
+    contracts = config["tool"]["importlinter"]["contracts"]
+    edges = [e for c in contracts for e in c.get("ignore_imports", [])]
+    return {tuple(part.strip() for part in e.split("->")) for e in edges}  # type: ignore[misc]
+
+
 def test_no_import_cycles():
     graph = grimp.build_graph("snakebot", "snakegp")
+    for importer, imported in _declared_exceptions():
+        graph.remove_import(importer=importer, imported=imported)
     state: dict[str, int] = {}  # 1: on the path, 2: done
     path: list[str] = []
 

@@ -315,8 +315,10 @@ def inherited_config(
     if resume:
         return resolve_config(config_path, out, resume, extra, sets), None
     source = healthy / "config.yaml"
+    if not healthy.is_dir():
+        raise StoreError(f"{healthy}: no such healthy experiment directory")
     if not is_experiment_config(source):
-        raise StoreError(f"{healthy}: no healthy experiment there (no config.yaml and {DB_NAME})")
+        raise StoreError(f"{healthy} holds no healthy experiment (no config.yaml, {DB_NAME})")
     data = to_mapping(load_experiment_config(source))
     note = f"settings from {source} (the --from experiment)"
     if config_path is not None:

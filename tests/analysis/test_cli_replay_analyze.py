@@ -222,7 +222,7 @@ def test_analyze_bad_sources(tmp_path, smoke_experiment, smoke_trial):
     assert_user_error(run("analyze"), "give one of")
     assert_user_error(
         run("analyze", "--from", smoke_experiment, "--out", tmp_path),
-        "drop --damaged, --config and --out",
+        "drop --damaged, --config, --set and --out",
     )
     assert_user_error(run("analyze", "--from", tmp_path / "nowhere"), "no such experiment")
     assert_user_error(
