@@ -369,12 +369,14 @@ def interrupted() -> str:
         if not held:
             import shutil
 
+            begun = out.is_dir() and any(out.iterdir())
             if held is None:
                 shutil.rmtree(out, ignore_errors=True)
-            else:
+            elif out.is_dir():  # an empty directory the user gave: keep it empty
                 for path in out.iterdir():
                     shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
-            return f"Interrupted before anything was committed: nothing was saved ({out} removed)"
+            removed = f" ({out} removed)" if begun else ""
+            return f"Interrupted before anything was committed: nothing was saved{removed}"
         return "Interrupted before anything new was committed"
     more = f"; continue with: {hint}" if hint else ""
     return f"Interrupted: every committed generation is kept{more}"
