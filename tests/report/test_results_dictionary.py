@@ -195,3 +195,40 @@ def test_load_without_pandas_is_an_import_error(evolve_report, monkeypatch):
     with pytest.raises(ImportError, match=r"pip install 'snakegp\[results\]'"):
         load(evolve_report["dir"])
     assert tables(evolve_report["dir"])["runs"]  # the plain rows need no pandas
+
+
+def test_tables_are_one_snapshot_while_an_experiment_commits(experiment, monkeypatch):
+    # A generation committed by another process while the tables are being read (here:
+    # between reading the runs and the generations) must not show up in half of them.
+    from snakebot.store.database import Store
+
+    read_generations = Store.generations
+    committed = []
+
+    def commit_meanwhile(self, run_key):
+        if not committed:
+            db = sqlite3.connect(experiment / "store.sqlite")
+            with db:
+                last = db.execute("SELECT max(generation) FROM generations WHERE run_key = ?",
+                                  (run_key,)).fetchone()[0]  # fmt: skip
+                for table in ("generations", "individuals"):
+                    columns = [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
+                    values = ", ".join("generation + 1" if c == "generation" else c
+                                       for c in columns)  # fmt: skip
+                    db.execute(f"INSERT INTO {table} ({', '.join(columns)}) SELECT {values} "
+                               f"FROM {table} WHERE run_key = ? AND generation = ?",
+                               (run_key, last))  # fmt: skip
+            db.close()
+            committed.append((run_key, last + 1))
+        return read_generations(self, run_key)
+
+    monkeypatch.setattr(Store, "generations", commit_meanwhile)
+    rows = tables(experiment)
+    assert committed
+    seen = {(g["run_key"], g["generation"]) for g in rows["generations"]}
+    assert {(i["run_key"], i["generation"]) for i in rows["individuals"]} == seen
+    assert committed[0] not in seen  # the state when the read began, whole
+    monkeypatch.undo()
+    assert committed[0] in {
+        (g["run_key"], g["generation"]) for g in tables(experiment)["generations"]
+    }
