@@ -279,3 +279,19 @@ def test_learn_grammar_warns_when_alternatives_become_impossible(smoke_evolve, t
     assert load_learned_grammar(tmp_path / "g1.json").impossible()[0] == 0
     assert bare.stderr.startswith(f"warning: {never} of {total} alternatives have probability 0")
     assert smooth.stderr == ""
+
+
+@pytest.mark.parametrize(
+    "command",
+    [["simulate", "--serpenoid", "0.6,0.3,2,0.5,1.57"],
+     ["replay", "--horizontal", "time", "--vertical", "time", "--out", "{tmp}/a.gif"],
+     ["analyze", "--horizontal", "time", "--vertical", "time", "--out", "{tmp}/an"],
+     ["bench", "--out", "{tmp}/bench.json"],
+     ["reproduce", "--config", str(SMOKE), "--out", "{tmp}/pipeline"],
+     ["evolve", "--config", str(SMOKE), "--out", "{tmp}/evolve"]],
+    ids=lambda c: c[0],
+)  # fmt: skip
+def test_every_command_with_a_config_takes_set_and_checks_it(command, tmp_path):
+    args = [a.replace("{tmp}", str(tmp_path)) for a in command]
+    one_line_error(run(*args, "--set", "physics.substeps=many"), "physics.substeps")
+    assert list(tmp_path.iterdir()) == []
