@@ -36,14 +36,14 @@ from snakegp.options import (
 )
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def simulate(
-    serpenoid, horizontal, vertical, program, damaged, config_path, check_fidelity, as_json
+    serpenoid, horizontal, vertical, program, damaged, config_path, sets, check_fidelity, as_json
 ) -> None:
     """Simulate a gait and print fitness, displacement, direction and gait class.
 
     The fitness is measured as an experiment with the config measures it (its
     physics, and the mean of its ``fidelity.trials`` headings), so the config.yaml
     of an experiment recomputes a recorded fitness exactly."""
-    config = resolve_config(config_path, None, False, {})
+    config = resolve_config(config_path, None, False, {}, sets)
     physics = config.physics
     chosen = [
         serpenoid is not None,
@@ -69,9 +69,10 @@ def simulate(
     segments = check_damaged(parse_int_list(damaged, "--damaged", distinct=True), physics)
     full = full_fidelity(config)
     (result,) = measure(full, pitch[None], yaw[None], segments)
-    trial = record(pitch, yaw, physics, segments)  # heading 0: what the gait class reads
-    gait = classify_gait(trial.trajectory, trial.ground_contacts, trial.result.direction_deg,
-                         trial.result.displacement_m, time_varying(pitch, yaw))  # fmt: skip
+    trial = record(pitch, yaw, physics, segments)  # heading 0: its contact tracks
+    # classified as a run's best is: the direction of the trials of the fitness
+    gait = classify_gait(trial.trajectory, trial.ground_contacts, result.direction_deg,
+                         result.displacement_m, time_varying(pitch, yaw))  # fmt: skip
     settings = physics_settings(physics)
     out: dict[str, object] = {
         "fitness": result.fitness,
