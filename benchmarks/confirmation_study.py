@@ -100,13 +100,21 @@ def run_dir(args: argparse.Namespace, name: str) -> Path:
     return args.out / "evolve" / name
 
 
+def evolved(args: argparse.Namespace, name: str) -> bool:
+    """Whether every run of the candidate's experiment has finished."""
+    if not (run_dir(args, name) / "store.sqlite").exists():
+        return False
+    done = query(args, name, "SELECT count(*) AS n FROM runs WHERE status = 'finished'")
+    return done[0]["n"] == args.runs
+
+
 # -- stage 1 ----------------------------------------------------------------------------
 
 
 def stage_evolve(args: argparse.Namespace, executor: Any) -> None:
     for name in args.candidates:
         out = run_dir(args, name)
-        if (out / "summary.json").exists():
+        if evolved(args, name):
             continue
         started = time.perf_counter()
         print(f"[evolve] {name}", flush=True)
@@ -332,7 +340,7 @@ def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
     data: dict[str, Any] = {"candidates": {}, "arguments": {
         "seed": args.seed, "runs": args.runs, "chaos_genotypes": args.chaos_genotypes}}  # fmt: skip
     for name in args.candidates:
-        if not (run_dir(args, name) / "summary.json").exists():
+        if not evolved(args, name):
             continue
         entry: dict[str, Any] = {
             "what": CANDIDATES[name][2],

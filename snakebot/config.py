@@ -43,17 +43,20 @@ class PhysicsConfig:
     rolling_friction: float = 0.01
     rolling_model: Literal["rows", "torque", "none"] = "torque"
     # "slip": each contact's first friction direction along its tangential slip, so
-    # sliding friction is isotropic; "axes": ODE's fixed axes (docs/physics.md).
-    friction_directions: Literal["axes", "slip"] = "axes"
+    # sliding friction is isotropic; "axes": ODE's fixed axes (docs/physics.md). Slip
+    # chosen by the confirmation study: under it QuickStep's champions hold at the
+    # reference, under the axes they did not.
+    friction_directions: Literal["axes", "slip"] = "slip"
     contact_erp: float = 0.2
     contact_cfm: float = 1e-4
     self_collision: bool = True
     gravity: float = 9.81
     erp: float = 0.2
     cfm: float = 1e-5
-    # Chosen by the fidelity study (docs/physics.md): dWorldStep at 1.25 ms, which with
-    # fidelity's four headings is the reference every recorded fitness is measured at.
-    solver: Literal["step", "quickstep"] = "step"
+    # Chosen by the confirmation study (docs/physics.md): QuickStep at 1.25 ms, a third
+    # of dWorldStep's cost; the reference every champion is checked at stays
+    # dWorldStep at 1.25 ms (snakebot.fidelity.reference_fidelity).
+    solver: Literal["step", "quickstep"] = "quickstep"
     substeps: int = 40
     iterations: int = 20  # QuickStep only
     ode_seed: int = 0
@@ -215,6 +218,11 @@ class EvolutionConfig:
         )
 
 
+#: The heading step of chaos samples, in degrees: 1e-9 rad, a rounding error of the
+#: start pose, after which the trials differ only as chaos makes them.
+CHAOS_STEP_DEG = math.degrees(1e-9)
+
+
 @dataclass(frozen=True)
 class FidelityConfig:
     """How a fitness is measured from trials (docs/physics.md, "Fidelity").
@@ -230,21 +238,25 @@ class FidelityConfig:
     (``physics`` and ``trials``), which is their fitness from then on.
     """
 
-    # Chosen by the fidelity study (docs/physics.md): new individuals are screened by one
-    # QuickStep trial at 10 ms; the top of each generation is measured at full fidelity,
-    # four headings 22.5 degrees apart.
+    # Chosen by the fidelity and confirmation studies (docs/physics.md): new individuals
+    # are screened by one QuickStep trial at 10 ms; the top of each generation is
+    # measured at full fidelity, four chaos samples (trial j turned by j x 1e-9 rad:
+    # the same gait, started a rounding error apart, as chaos makes it vary).
     trials: int = 4
-    heading_step_deg: float = 22.5
+    heading_step_deg: float = CHAOS_STEP_DEG
     aggregate: Literal["mean", "min"] = "mean"
     screen_substeps: int = 5  # 0: no screening, every fitness at full fidelity
     screen_rolling_model: Literal["same", "rows", "torque", "none"] = "same"
     screen_solver: Literal["same", "step", "quickstep"] = "quickstep"
-    # Racing confirmation (docs/physics.md, "Racing"): a confirmation's trials are
+    # Racing confirmation (docs/physics.md, "Racing"; with screening only, since it
+    # races the confirmations of screened individuals): a confirmation's trials are
     # measured one at a time, and an individual stops once its mean so far, plus
     # racing_z standard errors of what its remaining trials can add (per-trial spread
     # racing_spread x the threshold), stays below the fitness it must beat.
-    racing: bool = False
-    racing_spread: float = 0.2  # per-trial std / mean of the chaos floor
+    # Chosen by the confirmation study (docs/physics.md): racing on, with the per-trial
+    # spread of the chaos samples measured on real genotypes (the chaos floor's median).
+    racing: bool = True
+    racing_spread: float = 0.2  # per-trial std / mean of a confirmation's trials
     racing_z: float = 2.0
 
     @property
@@ -261,11 +273,6 @@ class FidelityConfig:
         )
         _require(0 < self.racing_spread <= 10, f"{where}.racing_spread", "must be in (0, 10]")
         _require(0 < self.racing_z <= 10, f"{where}.racing_z", "must be in (0, 10]")
-        _require(
-            not self.racing or self.screening,
-            f"{where}.racing",
-            "needs screening (screen_substeps > 0): racing decides a confirmation",
-        )
 
 
 @dataclass(frozen=True)
@@ -305,7 +312,7 @@ class AdaptationConfig:
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
-    config_version: int = 2  # CONFIG_VERSION: what keys a config omits mean
+    config_version: int = 3  # CONFIG_VERSION: what keys a config omits mean
     name: str = "experiment"
     purpose: Literal["results", "test"] = "results"  # "test": every report says so
     seed: int = 0
@@ -322,9 +329,9 @@ class ExperimentConfig:
 
     def validate(self) -> None:
         _require(
-            self.config_version in (1, CONFIG_VERSION),
+            self.config_version in range(1, CONFIG_VERSION + 1),
             "config_version",
-            f"must be 1 or {CONFIG_VERSION} (this snakegp's), got {self.config_version}",
+            f"must be in 1..{CONFIG_VERSION} (this snakegp's), got {self.config_version}",
         )
         _require(1 <= self.runs <= MAX_RUNS, "runs", f"must be in 1..{MAX_RUNS}")
         _require(0 <= self.seed < 2**128, "seed", "must be in 0..2^128-1")
@@ -597,13 +604,21 @@ def load_config(
 #: changed the default physics (rows at 5 ms became a screened torque model whose
 #: fitness is the mean of four headings at 1.25 ms); a version-1 config means the
 #: defaults of then.
-CONFIG_VERSION = 2
+#: Version 3 added ``physics.friction_directions`` and ``fidelity.racing*`` and made
+#: confirmations cheaper (docs/physics.md, "The confirmation study").
+CONFIG_VERSION = 3
+#: What version 2 meant by the keys whose defaults version 3 changed or added.
+_VERSION_2_VALUES: dict[str, dict[str, Any]] = {
+    "physics": {"solver": "step", "friction_directions": "axes"},
+    "fidelity": {"heading_step_deg": 22.5, "racing": False},
+}  # fmt: skip
 LEGACY_VALUES: dict[int, dict[str, Any]] = {
-    1: {
+    1: merge(_VERSION_2_VALUES, {
         "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
                     "initial_heading": 0.0, "solver": "step", "substeps": 10},
         "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
-    },
+    }),
+    2: _VERSION_2_VALUES,
 }  # fmt: skip
 
 

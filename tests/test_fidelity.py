@@ -113,7 +113,7 @@ def test_perturbed_trials_turn_the_body_and_aggregate():
 def _multi_fidelity_config(tmp_path, generations: int = 3):
     smoke = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
     smoke["fidelity"] = {"trials": 2, "heading_step_deg": 45.0, "screen_substeps": 2,
-                         "screen_rolling_model": "torque"}  # fmt: skip
+                         "screen_rolling_model": "torque", "racing": False}  # fmt: skip
     smoke["evolution"].update(max_generations=generations, stagnation_generations=generations,
                               target_fitness=1e9)  # fmt: skip
     path = tmp_path / "multi.yaml"

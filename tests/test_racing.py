@@ -173,13 +173,10 @@ def test_racing_resumes_exactly_after_a_kill(raced_runs):
     assert store_rows(killed) == store_rows(outs["1"])
 
 
-def test_racing_needs_a_screen(tmp_path):
+def test_without_a_screen_racing_changes_nothing(tmp_path):
     data = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
     data["fidelity"] = {"racing": True, "screen_substeps": 0}
-    path = tmp_path / "bad.yaml"
+    path = tmp_path / "plain.yaml"
     path.write_text(yaml.safe_dump(data))
-    result = CliRunner().invoke(main, ["evolve", "--config", str(path), "--out",
-                                       str(tmp_path / "x")])  # fmt: skip
-    assert result.exit_code == 2
-    assert "fidelity.racing" in result.output
-    assert not (tmp_path / "x").exists()
+    config = load_config(ExperimentConfig, path)
+    assert racing(config) is None and screen_fidelity(config) is None

@@ -150,7 +150,9 @@ SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g
        g.std, """
     + ", ".join(f"json_extract(g.extra, '$.{c}') AS {c}" for c in FIDELITY_STAT_COLUMNS)
     + """, json_extract(g.extra, '$.fd_fh') AS fd_fh, g.diversity, g.requested,
-       g.simulated, json_extract(g.extra, '$.confirmed') AS confirmed, g.invalid,
+       g.simulated, json_extract(g.extra, '$.confirmed') AS confirmed,
+       json_extract(g.extra, '$.confirmation_trials') AS confirmation_trials,
+       json_extract(g.extra, '$.stopped') AS stopped, g.invalid,
        CAST(g.invalid AS REAL) / max(1, (SELECT count(*) FROM individuals i
            WHERE i.run_key = g.run_key AND i.generation = g.generation)) AS invalid_share,
        g.size_h_mean, g.size_h_max, g.depth_h_mean, g.depth_h_max, g.size_v_mean,
