@@ -48,7 +48,13 @@ sys.path.insert(0, str(Path(__file__).resolve().parent))
 from champion_check import checks as champion_checks  # noqa: E402
 from fidelity_study import Measurements, agreement, key_of  # noqa: E402
 
-from snakebot.config import ExperimentConfig, from_mapping, load_yaml, merge  # noqa: E402
+from snakebot.config import (  # noqa: E402
+    ExperimentConfig,
+    from_mapping,
+    load_yaml,
+    merge,
+    with_version_defaults,
+)
 from snakebot.execution import make_executor  # noqa: E402
 from snakebot.experiments.best_of_run import best_genotype  # noqa: E402
 from snakebot.experiments.evolve import run_evolve  # noqa: E402
@@ -91,7 +97,8 @@ def candidate_config(name: str, args: argparse.Namespace) -> ExperimentConfig:
     data = merge(base, {"name": f"confirm-{name}", "seed": args.seed, "runs": args.runs,
                         "workers": args.workers, "config_version": 2,
                         "physics": physics, "fidelity": fidelity})  # fmt: skip
-    config = from_mapping(ExperimentConfig, data)
+    # every candidate is version 2 with its changes: what it means stays fixed
+    config = from_mapping(ExperimentConfig, with_version_defaults(data))
     config.validate()
     return config
 

@@ -37,20 +37,27 @@ ROWS_REFERENCE_FITNESS = 127.16053943506829
 
 
 def test_the_old_model_gives_its_recorded_reference_fitness():
-    rows = PhysicsConfig(rolling_model="rows", solver="step", substeps=10)
+    rows = PhysicsConfig(rolling_model="rows", solver="step", substeps=10,
+                         friction_directions="axes")  # fmt: skip
     assert simulate(*serpenoid_tables(*REFERENCE_SERPENOID, rows), rows).fitness == (
         ROWS_REFERENCE_FITNESS
     )
 
 
+#: How far a body at rest may creep in 3 s: nothing under dWorldStep; QuickStep's
+#: iterative solution leaves a residual of about a micrometre (measured 0.9-1.1 um).
+REST_CREEP_M = {"step": 1e-9, "quickstep": 5e-6}
+
+
+@pytest.mark.parametrize("solver", ["step", "quickstep"])
 @pytest.mark.parametrize("model", ["torque", "rows", "none"])
-def test_a_body_at_rest_stays_at_rest(model):
-    physics = dataclasses.replace(PhysicsConfig(), rolling_model=model, control_steps=60)
+def test_a_body_at_rest_stays_at_rest(model, solver):
+    physics = PhysicsConfig(rolling_model=model, solver=solver, control_steps=60)
     zeros = np.zeros((physics.control_steps, physics.joints))
     rec = record(zeros, zeros, physics)
-    assert rec.result.valid and rec.result.displacement_m < 1e-9
+    assert rec.result.valid and rec.result.displacement_m < REST_CREEP_M[solver]
     moved = rec.trajectory[-1] - rec.trajectory[0]
-    assert np.abs(moved[:, :2]).max() < 1e-9  # no sliding, no rolling
+    assert np.abs(moved[:, :2]).max() < 10 * REST_CREEP_M[solver]  # no sliding, no rolling
     assert np.abs(moved[:, 2]).max() < 1e-5  # soft contacts settle a few micrometres
 
 
@@ -177,10 +184,10 @@ def test_multi_fidelity_resumes_with_its_caches(tmp_path):
 
 @pytest.mark.parametrize("directions", ["axes", "slip"])
 def test_a_body_at_rest_stays_at_rest_whatever_the_friction_directions(directions):
-    physics = PhysicsConfig(friction_directions=directions, control_steps=60)
+    physics = PhysicsConfig(friction_directions=directions, solver="step", control_steps=60)
     zeros = np.zeros((physics.control_steps, physics.joints))
     rec = record(zeros, zeros, physics)
-    assert rec.result.valid and rec.result.displacement_m < 1e-9
+    assert rec.result.valid and rec.result.displacement_m < REST_CREEP_M["step"]
 
 
 def test_slip_aligned_friction_is_another_model_and_less_anisotropic():
@@ -189,7 +196,7 @@ def test_slip_aligned_friction_is_another_model_and_less_anisotropic():
     (measured: std/mean 0.008 with the axes, 0.004 along the slip)."""
     spreads, means = {}, {}
     for directions in ("axes", "slip"):
-        physics = PhysicsConfig(friction_directions=directions)
+        physics = PhysicsConfig(friction_directions=directions, solver="step")
         tables = serpenoid_tables(*REFERENCE_SERPENOID, physics)
         f = [measure(Fidelity("x", physics, (h,)), tables[0][None], tables[1][None], ())[0].fitness
              for h in (0.0, 22.5, 45.0, 67.5)]  # fmt: skip

@@ -105,6 +105,8 @@ def test_a_threshold_stops_the_hopeless_and_keeps_their_trials(tmp_path):
 
 def _racing_yaml(tmp_path, generations: int = 5):
     data = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
+    # dWorldStep under the pyramid: with this seed it stops individuals (the point)
+    data["physics"].update(solver="step", friction_directions="axes")
     data["fidelity"] = {"trials": 3, "heading_step_deg": 30.0, "screen_substeps": 2,
                         "racing": True, "racing_spread": 0.05, "racing_z": 1.0}  # fmt: skip
     data["evolution"].update(population=24, elitism=2, max_generations=generations,
