@@ -8,7 +8,6 @@ import json
 import math
 import subprocess
 import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -16,7 +15,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 from snakegp.main import main
-from store_helpers import committed_generations, store_rows
+from store_helpers import committed_generations, kill_after, store_rows
 
 from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
 from snakebot.fidelity import (
@@ -168,14 +167,7 @@ def test_multi_fidelity_resumes_with_its_caches(tmp_path):
     reference, killed = tmp_path / "reference", tmp_path / "killed"
     args = ["evolve", "--config", str(config_path), "--workers", "1", "--quiet"]
     assert CliRunner().invoke(main, [*args, "--out", str(reference)]).exit_code == 0
-    proc = subprocess.Popen([sys.executable, "-m", "snakegp.main", *args, "--out", str(killed)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-    deadline = time.monotonic() + 120
-    while time.monotonic() < deadline and proc.poll() is None and committed_generations(killed) < 3:
-        time.sleep(0.02)
-    assert proc.poll() is None, "the run finished before it could be killed"
-    proc.kill()
-    proc.wait()
+    kill_after(args, killed, 3, timeout_s=120)
     assert 3 <= committed_generations(killed) < committed_generations(reference)
     again = CliRunner().invoke(main, ["evolve", "--out", str(killed), "--resume", "--quiet"])
     assert again.exit_code == 0, again.output

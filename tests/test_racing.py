@@ -3,9 +3,6 @@
 from __future__ import annotations
 
 import math
-import subprocess
-import sys
-import time
 from pathlib import Path
 
 import numpy as np
@@ -13,7 +10,7 @@ import pytest
 import yaml
 from click.testing import CliRunner
 from snakegp.main import main
-from store_helpers import committed_generations, store_rows
+from store_helpers import kill_after, store_rows
 
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.evolution.fitness import Evaluator
@@ -161,15 +158,7 @@ def test_a_stopped_individual_is_never_an_elite_a_best_or_a_champion(raced_runs)
 def test_racing_resumes_exactly_after_a_kill(raced_runs):
     tmp, config_path, outs = raced_runs
     killed = tmp / "killed"
-    args = ["evolve", "--config", str(config_path), "--workers", "1", "--quiet"]
-    proc = subprocess.Popen([sys.executable, "-m", "snakegp.main", *args, "--out", str(killed)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
-    deadline = time.monotonic() + 300
-    while time.monotonic() < deadline and proc.poll() is None and committed_generations(killed) < 3:
-        time.sleep(0.02)
-    assert proc.poll() is None, "the run finished before it could be killed"
-    proc.kill()
-    proc.wait()
+    kill_after(["evolve", "--config", str(config_path), "--workers", "1", "--quiet"], killed, 3)
     again = CliRunner().invoke(main, ["evolve", "--out", str(killed), "--resume", "--quiet"])
     assert again.exit_code == 0, again.output
     assert store_rows(killed) == store_rows(outs["1"])

@@ -12,6 +12,7 @@ import hashlib
 import sqlite3
 from pathlib import Path
 
+import pytest
 from evolution_helpers import SMOKE, invoke
 
 RECORDED = {
@@ -65,20 +66,6 @@ def fingerprint(directory: Path) -> dict[str, object]:
             "runs": runs}  # fmt: skip
 
 
-def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
-    # The smoke config of then: version 1, whose omitted keys mean the defaults of then.
-    old = tmp_path / "smoke-v1.yaml"
-    old.write_text(SMOKE.read_text().replace("purpose: test", "config_version: 1"))
-    healthy, damaged = tmp_path / "h", tmp_path / "a"
-    common = ["--config", old, "--workers", "1", "--quiet"]
-    assert invoke("evolve", "--out", healthy, *common).exit_code == 0
-    assert invoke("learn-grammar", "--from", healthy, "-q").exit_code == 0
-    result = invoke("adapt", "--damaged", "2", "--from", healthy, "--out", damaged, *common)
-    assert result.exit_code == 0, result.output
-    assert fingerprint(healthy) == RECORDED["evolve"]
-    assert fingerprint(damaged) == RECORDED["adapt"]
-
-
 #: config_version 2 (the default until the confirmation study): taken with the code of
 #: that version, seeded smoke evolve and adapt with ``config_version: 2`` in place of
 #: ``purpose: test``.
@@ -104,14 +91,18 @@ RECORDED_VERSION_2 = {
 }
 
 
-def test_version_2_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
-    old = tmp_path / "smoke-v2.yaml"
-    old.write_text(SMOKE.read_text().replace("purpose: test", "config_version: 2"))
+@pytest.mark.parametrize(
+    ("version", "recorded"), [(1, RECORDED), (2, RECORDED_VERSION_2)], ids=["v1", "v2"]
+)
+def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path, version, recorded):
+    # The smoke config of then, whose omitted keys mean the defaults of its version.
+    old = tmp_path / f"smoke-v{version}.yaml"
+    old.write_text(SMOKE.read_text().replace("purpose: test", f"config_version: {version}"))
     healthy, damaged = tmp_path / "h", tmp_path / "a"
     common = ["--config", old, "--workers", "1", "--quiet"]
     assert invoke("evolve", "--out", healthy, *common).exit_code == 0
     assert invoke("learn-grammar", "--from", healthy, "-q").exit_code == 0
     result = invoke("adapt", "--damaged", "2", "--from", healthy, "--out", damaged, *common)
     assert result.exit_code == 0, result.output
-    assert fingerprint(healthy) == RECORDED_VERSION_2["evolve"]
-    assert fingerprint(damaged) == RECORDED_VERSION_2["adapt"]
+    assert fingerprint(healthy) == recorded["evolve"]
+    assert fingerprint(damaged) == recorded["adapt"]
