@@ -5,7 +5,8 @@ numbers; nothing knows where they came from.
 
 Missing values: :func:`mean_ci`, :func:`bootstrap_ci` and :func:`curve_band` treat
 NaN as "no value" and drop it (a generation a run never reached, say), but reject
-infinities. :func:`mann_whitney` wants finite values only.
+infinities. :func:`mann_whitney` and :func:`wilcoxon_signed_rank` want finite values
+only.
 """
 
 from __future__ import annotations
@@ -16,6 +17,7 @@ from typing import Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
+from scipy import optimize as _scipy_optimize
 from scipy import stats as _scipy_stats
 
 NAN = float("nan")
@@ -216,3 +218,67 @@ def censored_median(times: Sequence[int | None]) -> float | None:
     if any(t is None for t in middle):
         return None
     return float(np.mean([t for t in middle if t is not None]))
+
+
+def wilcoxon_signed_rank(a: ArrayLike, b: ArrayLike) -> float:
+    """Two-sided p-value of the Wilcoxon signed-rank test of the pairs ``(a[i], b[i])``.
+
+    Uses :func:`scipy.stats.wilcoxon` on the differences ``a - b`` with its defaults
+    (``zero_method="wilcox"``: pairs with no difference are dropped; ``method="auto"``:
+    exact for small samples without ties, else the normal approximation). When
+    every pair is equal there is no evidence of any difference and the p-value is
+    1.0 (scipy refuses that case). With n pairs that differ the smallest possible
+    p-value is 2 / 2**n (0.125 for 4 pairs, 0.0625 for 5): below 6 pairs no
+    outcome is significant at 0.05. Both samples must be non-empty, finite and of
+    one length.
+    """
+    x = np.asarray(a, dtype=np.float64).ravel()
+    y = np.asarray(b, dtype=np.float64).ravel()
+    if x.size == 0 or x.size != y.size:
+        raise ValueError("wilcoxon_signed_rank needs two non-empty samples of one length")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("wilcoxon_signed_rank needs finite values")
+    d = x - y
+    if not np.any(d != 0):
+        return 1.0
+    p = float(_scipy_stats.wilcoxon(d, alternative="two-sided").pvalue)
+    return 1.0 if math.isnan(p) else min(p, 1.0)
+
+
+def minimal_detectable_difference(
+    sd: float, n: int, alpha: float = 0.05, power: float = 0.8
+) -> float:
+    """The smallest true mean pair difference that a two-sided paired t test at
+    ``alpha`` detects with probability ``power`` from ``n`` pairs whose differences
+    have standard deviation ``sd``: ``delta = lambda * sd / sqrt(n)``, with
+    ``lambda`` the noncentrality at which the noncentral t with n - 1 degrees of
+    freedom exceeds the critical value with probability ``power`` (both tails).
+    NaN for n < 2 or a NaN ``sd``; 0 when ``sd`` is 0. For normal differences the
+    Wilcoxon signed-rank test needs about 5% more pairs (asymptotic relative
+    efficiency 3/pi), and it cannot reach ``alpha`` = 0.05 at all below 6 pairs
+    (:func:`wilcoxon_signed_rank`)."""
+    if not (0 < alpha < 1 and 0 < power < 1):
+        raise ValueError("alpha and power must be in (0, 1)")
+    if n < 2 or math.isnan(sd):
+        return NAN
+    if sd == 0:
+        return 0.0
+    df = n - 1
+    critical = float(_scipy_stats.t.ppf(1 - alpha / 2, df))
+
+    def shortfall(ncp: float) -> float:
+        nct = _scipy_stats.nct
+        reached = float(nct.sf(critical, df, ncp) + nct.cdf(-critical, df, ncp))
+        return reached - power
+
+    low, high = 0.0, 1.0
+    while shortfall(high) < 0:
+        high *= 2
+    ncp = float(_scipy_optimize.brentq(shortfall, low, high, xtol=1e-10))
+    return ncp * float(sd) / math.sqrt(n)
+
+
+def pair_differences_sd(a: ArrayLike, b: ArrayLike) -> float:
+    """The sample standard deviation (ddof=1) of the differences ``a - b``; NaN below 2."""
+    d = np.asarray(a, dtype=np.float64).ravel() - np.asarray(b, dtype=np.float64).ravel()
+    return float(d.std(ddof=1)) if d.size >= 2 else NAN

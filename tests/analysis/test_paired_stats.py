@@ -1,0 +1,74 @@
+"""The paired test (Wilcoxon signed-rank) against scipy, and the minimal detectable difference."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+from scipy import stats
+
+from snakebot.analysis.stats import (
+    minimal_detectable_difference,
+    pair_differences_sd,
+    wilcoxon_signed_rank,
+)
+
+
+def test_exact_known_cases():
+    # every one of 5 pairs favours a: the exact two-sided p is 2 / 2^5
+    assert wilcoxon_signed_rank([1, 2, 3, 4, 5], [0, 0, 0, 0, 0]) == pytest.approx(2 / 32)
+    # 4 pairs can never reach 0.05: the smallest p is 2 / 2^4
+    assert wilcoxon_signed_rank([5, 6, 7, 8], [1, 1, 1, 1]) == pytest.approx(0.125)
+    # no difference at all: no evidence, p = 1
+    assert wilcoxon_signed_rank([0.5, 0.7, 0.9], [0.5, 0.7, 0.9]) == 1.0
+    # symmetric differences: W+ = W-, p = 1
+    assert wilcoxon_signed_rank([1, -1, 2, -2], [0, 0, 0, 0]) == pytest.approx(1.0)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_agrees_with_scipy(seed):
+    rng = np.random.default_rng(seed)
+    n = [4, 7, 10, 20, 40, 60][seed]
+    a = rng.normal(0.8, 0.1, n)
+    b = a + rng.normal(0.03, 0.05, n)
+    b[: n // 4] = a[: n // 4]  # zero differences (identical end tables), dropped
+    b[n // 4 : n // 2] = np.round(b[n // 4 : n // 2], 1)  # ties
+    expected = stats.wilcoxon(a - b, alternative="two-sided").pvalue
+    assert wilcoxon_signed_rank(a, b) == pytest.approx(expected, rel=1e-12)
+    assert wilcoxon_signed_rank(b, a) == pytest.approx(expected, rel=1e-12)
+
+
+def test_rejects_bad_input():
+    with pytest.raises(ValueError):
+        wilcoxon_signed_rank([1, 2], [1])
+    with pytest.raises(ValueError):
+        wilcoxon_signed_rank([], [])
+    with pytest.raises(ValueError):
+        wilcoxon_signed_rank([1, math.inf], [0, 0])
+
+
+def test_minimal_detectable_difference_has_the_power_it_claims():
+    # simulate paired t tests at the MDD: about 80% of them reject at 0.05
+    rng = np.random.default_rng(np.random.SeedSequence(21))
+    for n in (4, 10, 20):
+        delta = minimal_detectable_difference(1.0, n)
+        d = rng.normal(delta, 1.0, size=(20000, n))
+        t = d.mean(axis=1) / (d.std(axis=1, ddof=1) / math.sqrt(n))
+        rejected = np.mean(np.abs(t) > stats.t.ppf(0.975, n - 1))
+        assert abs(rejected - 0.8) < 0.015, (n, rejected)
+
+
+def test_minimal_detectable_difference_scales_and_degenerates():
+    values = [minimal_detectable_difference(0.2, n) for n in (4, 10, 20, 40)]
+    assert values == sorted(values, reverse=True)
+    # large n: the normal approximation (z_0.975 + z_0.8) sd / sqrt(n)
+    normal = (stats.norm.ppf(0.975) + stats.norm.ppf(0.8)) * 0.2 / math.sqrt(10000)
+    assert minimal_detectable_difference(0.2, 10000) == pytest.approx(normal, rel=1e-3)
+    assert minimal_detectable_difference(0.2, 20) == pytest.approx(
+        2 * minimal_detectable_difference(0.1, 20), rel=1e-9
+    )
+    assert minimal_detectable_difference(0.0, 10) == 0.0
+    assert math.isnan(minimal_detectable_difference(0.3, 1))
+    assert math.isnan(pair_differences_sd([1.0], [0.0]))
+    assert pair_differences_sd([1, 2, 3], [0, 0, 0]) == pytest.approx(1.0)
