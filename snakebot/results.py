@@ -47,6 +47,8 @@ GENERATION_COLUMNS: dict[str, str] = {
     "fd_fh": "float64", "diversity": "float64", "requested": "int64",
     "simulated": "int64", "confirmed": "Int64", "confirmation_trials": "Int64",
     "stopped": "Int64", "invalid": "int64", "invalid_share": "float64",
+    "grammar_choices": "Int64", "grammar_unseen_context": "Int64",
+    "grammar_zero_mass": "Int64", "grammar_uniform": "Int64",
     "size_h_mean": "float64", "size_h_max": "Int64", "depth_h_mean": "float64",
     "depth_h_max": "Int64", "size_v_mean": "float64", "size_v_max": "Int64",
     "depth_v_mean": "float64", "depth_v_max": "Int64", "cpu_s": "float64", "wall_s": "float64",
@@ -54,6 +56,7 @@ GENERATION_COLUMNS: dict[str, str] = {
 INDIVIDUAL_COLUMNS: dict[str, str] = {
     "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
     "idx": "int64", "origin": "string", "parent_a": "Int64", "parent_b": "Int64",
+    "mutated_expression": "string", "mutated_node": "Int64",
     "fitness": "float64", "fidelity": "string", "valid": "bool", "reason": "string",
     "direction_deg": "float64", "displacement_m": "float64", "size_h": "Int64",
     "depth_h": "Int64", "size_v": "Int64", "depth_v": "Int64", "tables_hash": "string",
@@ -102,6 +105,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
                 "confirmation_trials": g.extra.get("confirmation_trials"),
                 "stopped": g.extra.get("stopped"), "invalid": g.invalid,
                 "invalid_share": g.invalid / max(1, sizes_of.get((run.key, g.generation), 0)),
+                **_grammar_usage(g.extra.get("grammar")),
                 **{k: sizes.get(k) for k in SIZE_COLUMNS},
                 "cpu_s": g.cpu_s, "wall_s": g.wall_s,
             })  # fmt: skip
@@ -110,7 +114,9 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
             {"run_key": run.key, "grammar": run.grammar, "damage": len(run.damaged),
              "generation": gen, "idx": i.idx, "origin": i.origin,
              "parent_a": (i.parents + (None, None))[0],
-             "parent_b": (i.parents + (None, None))[1], "fitness": i.fitness,
+             "parent_b": (i.parents + (None, None))[1],
+             "mutated_expression": i.mutated[0] if i.mutated else None,
+             "mutated_node": i.mutated[1] if i.mutated else None, "fitness": i.fitness,
              "fidelity": i.fidelity, "valid": i.valid, "reason": i.reason,
              "direction_deg": i.direction_deg, "displacement_m": i.displacement_m,
              "size_h": i.shape.size_h if i.shape else None,
@@ -255,3 +261,10 @@ def hall_of_fame(
                     "size_v": sizes[1], "depth_v": depths[1], "horizontal": horizontal,
                     "vertical": vertical})  # fmt: skip
     return out
+
+
+def _grammar_usage(counts: dict[str, int] | None) -> dict[str, int | None]:
+    """A generation's grammar counters (None for a store written before they were kept)."""
+    counts = counts or {}
+    names = ("choices", "unseen_context", "zero_mass", "uniform")
+    return {f"grammar_{n}": counts.get(n) for n in names}

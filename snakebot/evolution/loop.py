@@ -30,8 +30,8 @@ import numpy as np
 from snakebot.config import EvolutionConfig, TreeLimits
 from snakebot.evolution.fitness import Evaluator, Measured
 from snakebot.evolution.selection import tournament
-from snakebot.gp import Genotype, crossover, mutate, ramped_population
-from snakebot.grammar.cfg import Grammar
+from snakebot.gp import Genotype, crossover, grammar_population, mutate_at, ramped_population
+from snakebot.grammar.cfg import Grammar, counting, usage
 from snakebot.physics import TrialResult
 from snakebot.store import (
     GenerationRecord,
@@ -99,6 +99,7 @@ class Population:
     # Individuals a racing confirmation stopped: they keep their screen fitness for
     # selection but rank below every other, so they never become an elite or a best.
     stopped: list[bool] = field(default_factory=list)
+    mutated: list[tuple[str, int] | None] = field(default_factory=list)  # mutation points
 
     def ranking(self) -> list[int]:
         """Indices from the fittest down, stopped ones last; ties go to the earlier index."""
@@ -122,6 +123,7 @@ class Population:
             [(i,) for i in indices], [self.results[i] for i in indices],
             [self.hashes[i] for i in indices], [self.fidelity[i] for i in indices],
             [self.stopped[i] for i in indices],
+            [None] * len(indices),
         )  # fmt: skip
 
     def extend(self, offspring: Offspring, measured: Measured) -> None:
@@ -132,20 +134,32 @@ class Population:
         self.hashes += measured.hashes
         self.fidelity += [measured.fidelity] * len(measured.results)
         self.stopped += [False] * len(measured.results)
+        self.mutated += offspring.mutated
 
 
 @dataclass
 class Offspring:
-    """New genotypes of a generation, not yet measured."""
+    """New genotypes of a generation, not yet measured, and how the grammar made them.
+
+    Origins: ``seed`` (a given genotype), ``init`` (drawn from the grammar), ``copy``
+    (a tournament winner), ``crossover``, ``mutation`` (of a copy: one parent; of a
+    crossover child: two). Parents are indices in the previous generation, the
+    parent whose tree the child keeps first. ``mutated`` is the mutation point,
+    ``usage`` the grammar's counters over the generation's choices
+    (:func:`snakebot.grammar.usage`).
+    """
 
     genotypes: list[Genotype] = field(default_factory=list)
     origins: list[str] = field(default_factory=list)
     parents: list[tuple[int, ...]] = field(default_factory=list)
+    mutated: list[tuple[str, int] | None] = field(default_factory=list)
+    usage: dict[str, int] = field(default_factory=dict)
 
     def add(self, genotype: Genotype, origin: str, parents: tuple[int, ...]) -> None:
         self.genotypes.append(genotype)
         self.origins.append(origin)
         self.parents.append(parents)
+        self.mutated.append(None)
 
 
 OnGeneration = Callable[[RunSpec, GenerationRecord], None]
@@ -153,26 +167,37 @@ OnGeneration = Callable[[RunSpec, GenerationRecord], None]
 
 @dataclass(frozen=True)
 class Operators:
-    """What varies a population: the grammar, the loop's settings, the tree limits."""
+    """What varies a population: the grammar, the loop's settings, the tree limits.
+
+    ``initialization``: how generation 0 is filled after the seed genotypes,
+    ``"ramped"`` (ramped half-and-half, the healthy runs) or ``"grammar"`` (drawn
+    from the grammar, :func:`~snakebot.gp.grammar_population`); ``crossover``
+    False makes every offspring a tournament copy, mutated with the mutation
+    probability (docs/gp.md).
+    """
 
     grammar: Grammar
     evo: EvolutionConfig
     limits: TreeLimits
+    initialization: str = "ramped"
+    crossover: bool = True
 
 
 # -- the steps --------------------------------------------------------------------------
 
 
 def initial_population(spec: RunSpec, ops: Operators, rng: np.random.Generator) -> Offspring:
-    """Generation 0: the spec's seed genotypes, then ramped half-and-half from the grammar."""
+    """Generation 0: the spec's seed genotypes, then the rest from the grammar
+    (ramped half-and-half, or drawn from it: ``ops.initialization``)."""
     out = Offspring()
     seeded = [Genotype.from_xml(x) for x in spec.seeds_xml][: ops.evo.population]
     for genotype in seeded:
         out.add(genotype, "seed", ())
-    for genotype in ramped_population(
-        ops.grammar, rng, ops.evo.population - len(seeded), ops.limits
-    ):
+    grammar = counting(ops.grammar)
+    make = grammar_population if ops.initialization == "grammar" else ramped_population
+    for genotype in make(grammar, rng, ops.evo.population - len(seeded), ops.limits):
         out.add(genotype, "init", ())
+    out.usage = usage(grammar)
     return out
 
 
@@ -182,26 +207,31 @@ def select_elites(pop: Population, evo: EvolutionConfig) -> list[int]:
 
 def vary(pop: Population, rng: np.random.Generator, ops: Operators, room: int) -> Offspring:
     """``room`` offspring: tournament copies (reproduction ratio), then crossover
-    children of tournament pairs, then mutation of each with its probability."""
+    children of tournament pairs (without crossover: more copies), then mutation of
+    each with its probability."""
     evo = ops.evo
     fitness = [r.fitness for r in pop.results]
     out = Offspring()
+    grammar = counting(ops.grammar)
 
     def pick() -> int:
         return tournament(fitness, rng, evo.tournament_size)
 
-    for _ in range(min(round(evo.reproduction_ratio * len(pop.genotypes)), room)):
+    copies = round(evo.reproduction_ratio * len(pop.genotypes)) if ops.crossover else room
+    for _ in range(min(copies, room)):
         i = pick()
         out.add(pop.genotypes[i].copy(), "copy", (i,))
     while len(out.genotypes) < room:
         a, b = pick(), pick()
-        for child in crossover(pop.genotypes[a], pop.genotypes[b], rng, ops.limits):
+        children = crossover(pop.genotypes[a], pop.genotypes[b], rng, ops.limits)
+        for child, parents in zip(children, ((a, b), (b, a)), strict=True):
             if len(out.genotypes) < room:
-                out.add(child, "crossover", (a, b))
+                out.add(child, "crossover", parents)
     for i in range(len(out.genotypes)):
         if rng.random() < evo.mutation_probability:
-            out.genotypes[i] = mutate(out.genotypes[i], ops.grammar, rng, ops.limits)
+            out.genotypes[i], out.mutated[i] = mutate_at(out.genotypes[i], grammar, rng, ops.limits)
             out.origins[i] = "mutation"
+    out.usage = usage(grammar)
     return out
 
 
@@ -304,6 +334,7 @@ def next_generation(
         prefix = f"{evaluator.full.name}#"
         extra["confirmation_trials"] = sum(t.fidelity.startswith(prefix) for t in trials)
         extra["stopped"] = sum(pop.stopped)
+    extra["grammar"] = offspring.usage  # the grammar's choices and fallbacks
     record = _record(spec, generation, pop, len(offspring.genotypes), simulated, trials,
                      time.perf_counter() - started, state, extra)  # fmt: skip
     store.commit_generation(spec.key, record, _individuals(pop), trials)
@@ -339,6 +370,7 @@ def restore(store: Store, spec: RunSpec, generation: int, evaluator: Evaluator) 
             pop.stopped.append(
                 rec.fidelity != evaluator.full.name and evaluator.raced_out(rec.tables_hash)
             )
+            pop.mutated.append(rec.mutated)
     return pop
 
 
@@ -374,6 +406,7 @@ def _individuals(pop: Population) -> list[IndividualRecord]:
             pop.fidelity[i],
             pop.parents[i],
             _shape(g),
+            pop.mutated[i],
         )  # fmt: skip
         for i, (g, r) in enumerate(zip(pop.genotypes, pop.results, strict=True))
     ]

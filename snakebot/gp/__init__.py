@@ -12,7 +12,15 @@ from snakebot.gp.formats import (
     tree_from_xml,
     tree_to_xml,
 )
-from snakebot.gp.generate import FULL, GROW, derive, ramped_population, random_genotype, random_tree
+from snakebot.gp.generate import (
+    FULL,
+    GROW,
+    derive,
+    grammar_population,
+    ramped_population,
+    random_genotype,
+    random_tree,
+)
 from snakebot.gp.genotype import (
     Genotype,
     genotype_file_text,
@@ -20,7 +28,7 @@ from snakebot.gp.genotype import (
     load_genotype,
     save_genotype,
 )
-from snakebot.gp.operators import crossover, mutate
+from snakebot.gp.operators import crossover, mutate, mutate_at
 from snakebot.gp.phenotype import (
     angle_tables,
     grid_tables,
@@ -49,6 +57,8 @@ __all__ = [
     "genotype_from_sexprs",
     "load_genotype",
     "mutate",
+    "mutate_at",
+    "grammar_population",
     "parse_sexpr",
     "ramped_population",
     "random_genotype",

@@ -193,3 +193,23 @@ def ramped_population(
         seen.add(genotype.key())
         population.append(genotype)
     return population
+
+
+def grammar_population(
+    grammar: Grammar,
+    rng: np.random.Generator,
+    n: int,
+    limits: TreeLimits | None = None,
+) -> list[Genotype]:
+    """``n`` genotypes drawn from the grammar itself: every tree grown (``grow``) from
+    the start symbol, each choice the grammar's (G*: its learned probabilities,
+    stop-or-recurse included), restricted only by ``max_size`` and the depth cap
+    ``init_max_depth``; no minimum depth is forced and duplicates are kept (they
+    are measured once), so the population is an i.i.d. sample of the grammar within
+    the limits (docs/gp.md, "Initial population")."""
+    limits = limits if limits is not None else TreeLimits()
+    return [
+        Genotype(*(random_tree(grammar, e, rng, limits, limits.init_max_depth, GROW)
+                   for e in EXPRESSIONS))
+        for _ in range(n)
+    ]  # fmt: skip

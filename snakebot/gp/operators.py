@@ -69,6 +69,16 @@ def mutate(
     rng: np.random.Generator,
     limits: TreeLimits | None = None,
 ) -> Genotype:
+    """:func:`mutate_at` without the point."""
+    return mutate_at(genotype, grammar, rng, limits)[0]
+
+
+def mutate_at(
+    genotype: Genotype,
+    grammar: Grammar,
+    rng: np.random.Generator,
+    limits: TreeLimits | None = None,
+) -> tuple[Genotype, tuple[str, int]]:
     """Replace a random subtree by a new one derived from its tag with ``grammar``.
 
     The expression is chosen with probability 1/2, the node uniformly among the
@@ -76,6 +86,9 @@ def mutate(
     and depth left by the rest of the tree; its derivation continues the
     derivation prefix of the tree up to that node, which is the context the
     grammar sees.
+
+    Returns the offspring and the mutation point ``(expression, i)``: the new
+    subtree is the one rooted at node ``i`` (preorder) of that expression's tree.
     """
     limits = limits if limits is not None else TreeLimits()
     expression = EXPRESSIONS[int(rng.integers(2))]
@@ -94,4 +107,5 @@ def mutate(
     )  # fmt: skip
     new_tree = tree.replaced(i, subtree)
     other = EXPRESSIONS[1 - EXPRESSIONS.index(expression)]
-    return genotype.replace(other, genotype.tree(other).copy()).replace(expression, new_tree)
+    child = genotype.replace(other, genotype.tree(other).copy()).replace(expression, new_tree)
+    return child, (expression, i)

@@ -20,10 +20,12 @@ from snakebot.grammar.cfg import (
     Grammar,
     RuleSet,
     context_free_grammar,
+    counting,
     default_rules,
     load_rules,
     parse_bnf,
     rule_sort_key,
+    usage,
 )
 from snakebot.grammar.files import load_learned_grammar, save_grammar
 from snakebot.grammar.learned import LearnedGrammar, SourceProgram
@@ -39,6 +41,7 @@ __all__ = [
     "LearnedGrammar",
     "RuleSet",
     "context_free_grammar",
+    "counting",
     "default_rules",
     "SourceProgram",
     "load_grammar",
@@ -47,6 +50,7 @@ __all__ = [
     "parse_bnf",
     "rule_sort_key",
     "save_grammar",
+    "usage",
 ]
 
 

@@ -10,6 +10,7 @@ smallest tree an alternative can still yield, ...).
 
 from __future__ import annotations
 
+import copy
 import re
 from collections.abc import Sequence
 from dataclasses import dataclass
@@ -302,6 +303,9 @@ class Grammar(Protocol):
     name: str
     rules: RuleSet
     fallbacks: dict[str, int]
+    choices: int  # choices among two or more alternatives since the last reset
+
+    def reset_counters(self) -> None: ...
 
     def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]: ...
 
@@ -338,6 +342,7 @@ class ContextFreeGrammar:
     def __init__(self, rules: RuleSet | None = None) -> None:
         self.rules = rules if rules is not None else default_rules()
         self.fallbacks: dict[str, int] = {}
+        self.choices = 0
 
     def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
         return self.rules.alternatives(lhs, expression)
@@ -355,7 +360,11 @@ class ContextFreeGrammar:
             raise ValueError(f"no alternative of {lhs} to choose from")
         if len(alts) == 1:
             return alts[0]
+        self.choices += 1
         return alts[int(rng.integers(len(alts)))]
+
+    def reset_counters(self) -> None:
+        self.choices = 0
 
     def mass(
         self,
@@ -372,5 +381,23 @@ class ContextFreeGrammar:
 
 @lru_cache(maxsize=1)
 def context_free_grammar() -> ContextFreeGrammar:
-    """The grammar G of the paper (a shared instance; it has no state)."""
+    """The grammar G of the paper (a shared instance: its counters mean nothing; count
+    with :func:`counting`)."""
     return ContextFreeGrammar()
+
+
+def counting(grammar: Grammar) -> Grammar:
+    """A copy of ``grammar`` with its own counters at zero (its tables are shared, not
+    copied): what one generation of one run chooses with, so that runs evolved side
+    by side in threads never mix their counts."""
+    copy_ = copy.copy(grammar)
+    copy_.fallbacks = dict(grammar.fallbacks)
+    copy_.reset_counters()
+    return copy_
+
+
+def usage(grammar: Grammar) -> dict[str, int]:
+    """The counters of a grammar: ``choices`` (choices among two or more alternatives)
+    and, for G*, how many of them fell back (``unseen_context``, ``zero_mass``,
+    ``uniform``; docs/gp.md)."""
+    return {"choices": grammar.choices, **grammar.fallbacks}

@@ -94,6 +94,9 @@ ADDED_COLUMNS = {
         ("parent_a", "INTEGER"), ("parent_b", "INTEGER"),
         ("size_h", "INTEGER"), ("depth_h", "INTEGER"),
         ("size_v", "INTEGER"), ("depth_v", "INTEGER"),
+        # where a mutation put its grammar-derived subtree (NULL: no mutation, or a
+        # store written before these columns): the expression and the preorder index
+        ("mutated_expression", "TEXT"), ("mutated_node", "INTEGER"),
     ],
 }  # fmt: skip
 TRIALS_SCHEMA = """
@@ -155,13 +158,18 @@ SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g
        json_extract(g.extra, '$.stopped') AS stopped, g.invalid,
        CAST(g.invalid AS REAL) / max(1, (SELECT count(*) FROM individuals i
            WHERE i.run_key = g.run_key AND i.generation = g.generation)) AS invalid_share,
+       json_extract(g.extra, '$.grammar.choices') AS grammar_choices,
+       json_extract(g.extra, '$.grammar.unseen_context') AS grammar_unseen_context,
+       json_extract(g.extra, '$.grammar.zero_mass') AS grammar_zero_mass,
+       json_extract(g.extra, '$.grammar.uniform') AS grammar_uniform,
        g.size_h_mean, g.size_h_max, g.depth_h_mean, g.depth_h_max, g.size_v_mean,
        g.size_v_max, g.depth_v_mean, g.depth_v_max, g.cpu_s, g.wall_s
 FROM generations g JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_individuals AS
 SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a,
-       i.parent_b, i.fitness, i.fidelity, i.valid, i.reason, i.direction_deg,
-       i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v, i.tables_hash,
+       i.parent_b, i.mutated_expression, i.mutated_node, i.fitness, i.fidelity, i.valid,
+       i.reason, i.direction_deg, i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v,
+       i.tables_hash,
        i.genotype_xml
 FROM individuals i JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_trials AS
@@ -529,6 +537,8 @@ def _individual_row(run_key: str, generation: int, i: IndividualRecord) -> dict[
         "valid": int(i.valid), "reason": i.reason, "direction_deg": i.direction_deg,
         "displacement_m": i.displacement_m, "fidelity": i.fidelity,
         "parent_a": parents[0], "parent_b": parents[1],
+        "mutated_expression": i.mutated[0] if i.mutated else None,
+        "mutated_node": i.mutated[1] if i.mutated else None,
         "size_h": shape.size_h if shape else None, "depth_h": shape.depth_h if shape else None,
         "size_v": shape.size_v if shape else None, "depth_v": shape.depth_v if shape else None,
     }  # fmt: skip
@@ -545,4 +555,8 @@ def _individual(r: dict[str, Any]) -> IndividualRecord:
         displacement_m=r["displacement_m"], fidelity=r.get("fidelity") or "full",
         parents=tuple(p for p in (r.get("parent_a"), r.get("parent_b")) if p is not None),
         shape=shape,
+        mutated=(
+            (r["mutated_expression"], r["mutated_node"])
+            if r.get("mutated_expression") is not None else None
+        ),
     )  # fmt: skip

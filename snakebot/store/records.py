@@ -47,7 +47,7 @@ class TreeShape:
 @dataclass(frozen=True)
 class IndividualRecord:
     idx: int
-    origin: str  # init | seed | elite | copy | crossover | mutation
+    origin: str  # init | seed | elite | copy | crossover | mutation (snakebot.evolution.loop)
     genotype_xml: str
     tables_hash: str
     fitness: float
@@ -56,8 +56,10 @@ class IndividualRecord:
     direction_deg: float
     displacement_m: float
     fidelity: str = "full"  # the fidelity of this fitness: "full" or "screen"
-    parents: tuple[int, ...] = ()  # indices in the previous generation
+    parents: tuple[int, ...] = ()  # indices in the previous generation, the main parent first
     shape: TreeShape | None = None
+    # a mutation's point: (expression, preorder index of the new subtree's root)
+    mutated: tuple[str, int] | None = None
 
 
 @dataclass(frozen=True)
