@@ -277,7 +277,17 @@ class FidelityConfig:
 
 @dataclass(frozen=True)
 class AdaptationConfig:
-    """Adaptation to damage (paper §3.3); everything else as in ``evolution``."""
+    """Adaptation to damage (paper §3.3); everything else as in ``evolution``.
+
+    ``initialization`` fills generation 0 after the seed champions: ``grammar``
+    draws every individual from the grammar under test (the paper's "190 applying
+    the probabilistic context sensitive grammar"), ``ramped`` is ramped
+    half-and-half with it (docs/gp.md). Two departures from the paper, for the
+    contrasts that isolate the grammar (docs/replication.md): ``seed_champions``
+    False starts from the grammar alone (no healthy best-of-run genotypes);
+    ``crossover`` False makes every offspring a mutated tournament copy (with
+    ``mutation_probability: 1``: mutation only).
+    """
 
     damage_levels: tuple[int, ...] = (1, 2, 4, 8)
     runs: int = 20  # per (damage level, grammar)
@@ -285,6 +295,9 @@ class AdaptationConfig:
     mutation_probability: float = 0.1
     max_generations: int = 30
     stop_early: bool = False  # run the full max_generations, so the curves are comparable
+    initialization: Literal["grammar", "ramped"] = "grammar"
+    seed_champions: bool = True  # False: a departure from the paper (contrast a)
+    crossover: bool = True  # False: a departure from the paper (contrast b)
 
     def validate(self, where: str = "adaptation") -> None:
         _require(len(self.damage_levels) > 0, f"{where}.damage_levels", "must not be empty")
@@ -617,6 +630,7 @@ LEGACY_VALUES: dict[int, dict[str, Any]] = {
         "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
                     "initial_heading": 0.0, "solver": "step", "substeps": 10},
         "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
+        "adaptation": {"initialization": "ramped"},
     }),
     2: _VERSION_2_VALUES,
 }  # fmt: skip

@@ -12,7 +12,13 @@ fitness):
 - the final Fd/Fh and the area under the recovery curve (its mean over the
   generations), each compared G* against G with the two-sided Mann-Whitney U
   test and Vargha and Delaney's A12 (the probability that a G* run beats a G
-  run; 0.5 is no effect);
+  run; 0.5 is no effect), and, since run k of both arms shares its seed and
+  its seed champions, paired: the Wilcoxon signed-rank test on the run pairs
+  and the minimal detectable difference of a paired test (80% power, alpha
+  0.05) for 4, 10, 20 and 40 pairs from the SD of the measured pair
+  differences (:func:`snakebot.analysis.stats.minimal_detectable_difference`);
+- the mechanism diagnostics of :mod:`snakebot.report.mechanism` (how the
+  grammar was used, where the final bests came from);
 - the paper's numbers beside ours, and one plain sentence per damage level.
 
 Writes summary.json, recovery.md, recovery.csv and Fig. 8.
@@ -34,15 +40,23 @@ from snakebot.analysis.stats import (
     curve_band,
     first_reaching,
     mann_whitney,
+    minimal_detectable_difference,
+    pair_differences_sd,
     vargha_delaney_a12,
+    wilcoxon_signed_rank,
 )
+from snakebot.report.mechanism import mechanism, mechanism_table
 from snakebot.report.tables import Column, Table, to_csv, to_markdown
 from snakebot.store.directory import ExperimentDir
+from snakebot.store.records import RunRecord
 
 ARMS = ("G", "G*")
 #: Seeds of the bootstrap: a report is the same bytes every time it is built.
 BOOTSTRAP_SEED = 20070
 RESAMPLES = 2000
+#: Pairs per level for which the minimal detectable difference is given.
+MDD_PAIRS = (4, 10, 20, 40)
+MDD_ALPHA, MDD_POWER = 0.05, 0.8
 
 
 class PaperRecovery(NamedTuple):
@@ -90,6 +104,49 @@ class ArmStats:
 
 
 @dataclass(frozen=True)
+class PairedStats:
+    """G* against G run by run: run k of both arms shares its seed and its champions."""
+
+    pairs: int  # runs finished in both arms
+    mean_diff_final: float  # mean of G* - G over the pairs
+    mean_diff_auc: float
+    p_final: float  # two-sided Wilcoxon signed-rank
+    p_auc: float
+    sd_diff_final: float  # sample SD of the pair differences (NaN below 2 pairs)
+    sd_diff_auc: float
+    mdd_final: dict[int, float]  # pairs -> minimal detectable mean difference
+    mdd_auc: dict[int, float]
+
+    def phrase(self) -> str:
+        if not self.pairs:
+            return "no pairs"
+        mdd = self.mdd_final.get(20, math.nan)
+        return (
+            f"{self.pairs} pairs: Wilcoxon p = {self.p_final:.2g}, mean difference "
+            f"{self.mean_diff_final:+.3f}, detectable with 20 pairs: {mdd:.3f}"
+        )
+
+
+def paired_stats(
+    g: dict[int, tuple[float, float]], gs: dict[int, tuple[float, float]]
+) -> PairedStats:
+    """``g`` and ``gs``: run index -> (final Fd/Fh, AUC) of each arm's finished runs."""
+    common = sorted(set(g) & set(gs))
+    out: dict[str, Any] = {"pairs": len(common)}
+    for j, what in enumerate(("final", "auc")):
+        a = np.array([gs[k][j] for k in common])
+        b = np.array([g[k][j] for k in common])
+        sd = pair_differences_sd(a, b)
+        out[f"mean_diff_{what}"] = float((a - b).mean()) if common else math.nan
+        out[f"p_{what}"] = wilcoxon_signed_rank(a, b) if common else math.nan
+        out[f"sd_diff_{what}"] = sd
+        out[f"mdd_{what}"] = {
+            n: minimal_detectable_difference(sd, n, MDD_ALPHA, MDD_POWER) for n in MDD_PAIRS
+        }
+    return PairedStats(**out)
+
+
+@dataclass(frozen=True)
 class LevelStats:
     damage: int
     segments: tuple[int, ...]
@@ -99,6 +156,7 @@ class LevelStats:
     a12_final: float  # A12 of G* over G
     p_auc: float
     a12_auc: float
+    paired: PairedStats
 
     def sentence(self) -> str:
         g, gs = self.arms["G"], self.arms["G*"]
@@ -111,7 +169,8 @@ class LevelStats:
         return (
             f"{_plural(self.damage)} damaged: G* recovered to {gs.final_mean:.2f} of Fh against "
             f"{g.final_mean:.2f} for G after {self.generations} generations (n = {gs.runs} and "
-            f"{g.runs}; Mann-Whitney p = {self.p_final:.2g}, A12 = {self.a12_final:.2f}){said}."
+            f"{g.runs}; Mann-Whitney p = {self.p_final:.2g}, A12 = {self.a12_final:.2f}; "
+            f"{self.paired.phrase()}){said}."
         )
 
 
@@ -130,32 +189,47 @@ def arm_stats(grammar: str, curves: np.ndarray, rng: np.random.Generator) -> Arm
 
 
 def level_stats(
-    damage: int, segments: tuple[int, ...], curves: dict[str, list[list[float]]]
+    damage: int, segments: tuple[int, ...], curves: dict[str, dict[int, list[float]]]
 ) -> LevelStats | None:
-    """The statistics of one damage level; None until both grammars have a finished run."""
+    """The statistics of one damage level from each arm's curves keyed by run index
+    (the pairs); None until both grammars have a finished run."""
     if any(not curves.get(arm) for arm in ARMS):
         return None
-    arrays = {arm: carry_forward(curves[arm]) for arm in ARMS}
+    order = {arm: sorted(curves[arm]) for arm in ARMS}
+    arrays = {arm: carry_forward([curves[arm][k] for k in order[arm]]) for arm in ARMS}
     length = min(a.shape[1] for a in arrays.values())
     arrays = {arm: a[:, :length] for arm, a in arrays.items()}
     rng = np.random.default_rng(np.random.SeedSequence(BOOTSTRAP_SEED, spawn_key=(damage,)))
     arms = {arm: arm_stats(arm, arrays[arm], rng) for arm in ARMS}
     g, gs = arms["G"], arms["G*"]
+    by_run = {
+        arm: {k: (arms[arm].final[i], arms[arm].auc[i]) for i, k in enumerate(order[arm])}
+        for arm in ARMS
+    }
     return LevelStats(
         damage, segments, length - 1, arms,
         mann_whitney(gs.final, g.final), vargha_delaney_a12(gs.final, g.final),
         mann_whitney(gs.auc, g.auc), vargha_delaney_a12(gs.auc, g.auc),
+        paired_stats(by_run["G"], by_run["G*"]),
     )  # fmt: skip
+
+
+def run_index(run: RunRecord) -> int:
+    """The index k that pairs run k of the G arm with run k of the G* arm (the last
+    entry of its spawn key: both arms' runs k share their seed)."""
+    spawn_key = run.spec.get("spawn_key") or [run.ordinal]
+    return int(spawn_key[-1])
 
 
 def sweep_stats(exp: ExperimentDir) -> tuple[float, list[LevelStats]]:
     """Fh and the statistics of every damage level with finished runs of both grammars."""
     fh = float(exp.store.meta("fh") or "nan")
     damage = {int(k): tuple(v) for k, v in json.loads(exp.store.meta("damage") or "{}").items()}
-    curves: dict[int, dict[str, list[list[float]]]] = {}
+    curves: dict[int, dict[str, dict[int, list[float]]]] = {}
     for run in exp.store.finished_runs():
         series = [g.extra.get("fd_fh", g.best / fh) for g in exp.store.generations(run.key)]
-        curves.setdefault(len(run.damaged), {}).setdefault(run.grammar, []).append(series)
+        arm = curves.setdefault(len(run.damaged), {}).setdefault(run.grammar, {})
+        arm[run_index(run)] = series
     levels = []
     for level, segments in sorted(damage.items()):
         stats = level_stats(level, segments, curves.get(level, {}))
@@ -194,6 +268,40 @@ def recovery_table(levels: list[LevelStats], fh: float) -> Table:
     return table
 
 
+def paired_table(levels: list[LevelStats]) -> Table:
+    """G* against G per damage level: paired (Wilcoxon signed-rank on the run pairs) and
+    unpaired (Mann-Whitney U, A12), and what a paired test could detect."""
+    mdd = [Column(f"MDD final, {n} pairs", f"mdd_final_{n}", 3) for n in MDD_PAIRS]
+    table = Table(
+        "G* against G: paired and unpaired tests, and the power of a paired test",
+        [Column("damage", "damage"), Column("pairs", "pairs"),
+         Column("final G* - G (mean)", "mean_diff_final", 3),
+         Column("Wilcoxon p final", "wilcoxon_p_final", 3),
+         Column("Mann-Whitney p final", "mann_whitney_p_final", 3),
+         Column("A12 final", "a12_final"),
+         Column("AUC G* - G (mean)", "mean_diff_auc", 3),
+         Column("Wilcoxon p AUC", "wilcoxon_p_auc", 3),
+         Column("Mann-Whitney p AUC", "mann_whitney_p_auc", 3), Column("A12 AUC", "a12_auc"),
+         Column("SD of pair differences (final)", "sd_diff_final", 3), *mdd],
+    )  # fmt: skip
+    for lv in levels:
+        pr = lv.paired
+        table.add(
+            lv.damage, pr.pairs, pr.mean_diff_final, pr.p_final, lv.p_final, lv.a12_final,
+            pr.mean_diff_auc, pr.p_auc, lv.p_auc, lv.a12_auc, pr.sd_diff_final,
+            *(pr.mdd_final[n] for n in MDD_PAIRS),
+        )  # fmt: skip
+    table.notes = [
+        "Run k of G and run k of G* share their seed and seed champions: a pair. MDD: the "
+        f"smallest true mean difference of final Fd/Fh a two-sided paired t test at alpha "
+        f"{MDD_ALPHA:g} detects with {MDD_POWER:.0%} power from that many pairs, taking the "
+        "SD of the measured pair differences as the true one (noncentral t); the Wilcoxon "
+        "test needs about 5% more pairs for normal differences and cannot reach p < 0.05 "
+        "below 6 pairs (its smallest two-sided p is 2 / 2^n)."
+    ]
+    return table
+
+
 def recovery_rows(levels: list[LevelStats]) -> Table:
     """Tidy: one row per damage level and grammar, every number in a column of its own
     (empty where there is none), for recovery.csv."""
@@ -209,6 +317,13 @@ def recovery_rows(levels: list[LevelStats]) -> Table:
         Column("p final (G* vs G)", "mann_whitney_p_final"),
         Column("A12 final (G* vs G)", "a12_final"),
         Column("p AUC (G* vs G)", "mann_whitney_p_auc"), Column("A12 AUC", "a12_auc"),
+        Column("pairs", "pairs"),
+        Column("Wilcoxon p final (G* vs G)", "wilcoxon_p_final"),
+        Column("Wilcoxon p AUC (G* vs G)", "wilcoxon_p_auc"),
+        Column("mean pair difference final", "mean_diff_final"),
+        Column("SD of pair differences final", "sd_diff_final"),
+        *(Column(f"MDD final {n} pairs", f"mdd_final_{n}") for n in MDD_PAIRS),
+        *(Column(f"MDD AUC {n} pairs", f"mdd_auc_{n}") for n in MDD_PAIRS),
         Column("paper final", "paper_final"),
         Column("paper generations to 100%", "paper_generations_to_100"),
     ])  # fmt: skip
@@ -220,7 +335,11 @@ def recovery_rows(levels: list[LevelStats]) -> Table:
                 lv.damage, ";".join(map(str, lv.segments)), arm, a.runs, a.final_mean,
                 *a.final_ci95, a.auc_mean, a.median_reach_100, a.share_reach_100,
                 a.median_reach_90, a.share_reach_90, lv.p_final, lv.a12_final, lv.p_auc,
-                lv.a12_auc, paper.final if paper else None, paper.generations if paper else None,
+                lv.a12_auc, lv.paired.pairs, lv.paired.p_final, lv.paired.p_auc,
+                lv.paired.mean_diff_final, lv.paired.sd_diff_final,
+                *(lv.paired.mdd_final[n] for n in MDD_PAIRS),
+                *(lv.paired.mdd_auc[n] for n in MDD_PAIRS),
+                paper.final if paper else None, paper.generations if paper else None,
             )  # fmt: skip
     return table
 
@@ -230,6 +349,7 @@ def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
     from snakebot.analysis.figures import Panel, adaptation_figure
 
     fh, levels = sweep_stats(exp)
+    diagnostics = mechanism(exp)
     figures: list[str] = []
     tables: list[str] = []
     if levels:
@@ -244,7 +364,10 @@ def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
         figures = [
             exp.relative(p) for p in adaptation_figure(panels, exp.path / "figures" / "adaptation")
         ]
-        exp.write_text("recovery.md", banner(exp) + to_markdown(recovery_table(levels, fh)))
+        more = [paired_table(levels), mechanism_table(diagnostics)]
+        text = to_markdown(recovery_table(levels, fh))
+        text += "".join(f"\n## {t.title}\n\n{to_markdown(t)}" for t in more)
+        exp.write_text("recovery.md", banner(exp) + text)
         exp.write_text("recovery.csv", to_csv(recovery_rows(levels)))
         tables = ["recovery.csv", "recovery.md"]
     requested, simulated = exp.store.counts()
@@ -254,6 +377,7 @@ def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
         "fh": fh,
         "healthy": exp.store.meta("healthy"),
         "levels": [_level_json(lv) for lv in levels],
+        "mechanism": _finite({str(k): v for k, v in diagnostics.items()}),
         "figures": figures,
         "tables": tables,
         "evaluations_requested": requested,
@@ -286,6 +410,8 @@ def _curves(exp: ExperimentDir, damage: int, arm: str, length: int) -> np.ndarra
 def _level_json(lv: LevelStats) -> dict[str, Any]:
     out = asdict(lv)
     out["segments"] = list(lv.segments)
+    for key in ("mdd_final", "mdd_auc"):
+        out["paired"][key] = {str(n): v for n, v in out["paired"][key].items()}
     out["sentence"] = lv.sentence()
     for arm, a in lv.arms.items():
         out["arms"][arm]["share_reach_100"] = a.share_reach_100

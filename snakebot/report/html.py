@@ -24,9 +24,10 @@ from html import escape
 from pathlib import Path
 from typing import Any
 
-from snakebot.report.adapt import banner, recovery_table, sweep_stats
+from snakebot.report.adapt import banner, paired_table, recovery_table, sweep_stats
 from snakebot.report.evolve import runs_table
 from snakebot.report.gait import ANALYSIS_NAME
+from snakebot.report.mechanism import mechanism_table
 from snakebot.report.media import ANIMATIONS_DIR
 from snakebot.report.programs import ACTUATOR, LEGEND, BestProgram, clamp_note, run_caption
 from snakebot.report.tables import to_html
@@ -180,6 +181,10 @@ def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any]) -> list[str]:
     out = ["<h2>Recovery</h2>"]
     if levels:
         out.append(to_html(recovery_table(levels, fh)))
+        out += ["<h2>Paired tests and power</h2>", to_html(paired_table(levels))]
+    diagnostics = {int(k): v for k, v in (summary.get("mechanism") or {}).items()}
+    if diagnostics:
+        out += ["<h2>How the grammar was used</h2>", to_html(mechanism_table(diagnostics))]
     out.append(
         f'<p class="note">Fh (healthy best fitness) = {escape(_number(fh))}; evaluations: '
         f"{summary.get('evaluations_requested')} requested, "

@@ -6,34 +6,12 @@ import json
 import sqlite3
 
 import numpy as np
-import pytest
 from evolution_helpers import SMOKE, invoke
 
 from snakebot.config import ExperimentConfig, PhysicsConfig, load_config
 from snakebot.experiments.adapt import evenly_damaged
 from snakebot.gp import Genotype, angle_tables, load_genotype
 from snakebot.physics import record
-
-
-@pytest.fixture(scope="session")
-def smoke_adapt(smoke_evolve, tmp_path_factory):
-    learned = invoke("learn-grammar", "--from", smoke_evolve)
-    assert learned.exit_code == 0, learned.output
-    out = tmp_path_factory.mktemp("adapt") / "smoke"
-    result = invoke(
-        "adapt",
-        "--from",
-        smoke_evolve,
-        "--config",
-        SMOKE,
-        "--out",
-        out,
-        "--workers",
-        "2",
-        "--quiet",
-    )
-    assert result.exit_code == 0, result.output
-    return out
 
 
 def test_even_damage_rule():

@@ -1,0 +1,231 @@
+"""What the store records of how the grammar was used, and the diagnostics built on it.
+
+Origins and parents of every individual of the smoke evolve and adapt sweeps, the
+grammar's counters per generation, the pedigree shares of the final bests, the
+two contrasts (no seed champions; mutation only) and the healthy evolve's
+ramped half-and-half generation 0.
+"""
+
+from __future__ import annotations
+
+import json
+import math
+from pathlib import Path
+
+import numpy as np
+import pytest
+import yaml
+from evolution_helpers import SMOKE, invoke
+
+from snakebot.config import ExperimentConfig, load_config
+from snakebot.evolution.loop import RunSpec
+from snakebot.gp import Genotype, ramped_population
+from snakebot.grammar import EXPRESSIONS, context_free_grammar
+from snakebot.report.mechanism import first_appearance, founder_shares, new_best_operators
+from snakebot.results import tables
+from snakebot.store.directory import ExperimentDir
+from snakebot.store.records import IndividualRecord
+
+ORIGINS_0 = {"seed", "init"}
+ORIGINS = {"elite", "copy", "crossover", "mutation"}
+
+
+def generations_of(directory: Path, run_key: str) -> list[list[IndividualRecord]]:
+    with ExperimentDir.open(directory) as exp:
+        out: list[list[IndividualRecord]] = []
+        for gen, rec in exp.store.individuals(run_key):
+            if gen == len(out):
+                out.append([])
+            out[gen].append(rec)
+    return out
+
+
+def run_keys(directory: Path) -> list[str]:
+    with ExperimentDir.open(directory) as exp:
+        return [r.key for r in exp.store.runs()]
+
+
+def check_origins(directory: Path) -> int:
+    """Every individual's origin, parents and mutation point are consistent; the count."""
+    seen = 0
+    for key in run_keys(directory):
+        gens = generations_of(directory, key)
+        for g, population in enumerate(gens):
+            assert [r.idx for r in population] == list(range(len(population)))
+            for rec in population:
+                seen += 1
+                genotype = Genotype.from_xml(rec.genotype_xml)
+                if g == 0:
+                    assert rec.origin in ORIGINS_0 and rec.parents == () and rec.mutated is None
+                    continue
+                assert rec.origin in ORIGINS, rec.origin
+                assert all(0 <= p < len(gens[g - 1]) for p in rec.parents)
+                parent = Genotype.from_xml(gens[g - 1][rec.parents[0]].genotype_xml)
+                if rec.origin in ("elite", "copy"):
+                    assert len(rec.parents) == 1 and rec.mutated is None
+                    assert genotype == parent
+                elif rec.origin == "crossover":
+                    assert len(rec.parents) == 2 and rec.mutated is None
+                    # one expression is crossed, the other is the main parent's
+                    assert any(genotype.tree(e) == parent.tree(e) for e in EXPRESSIONS)
+                else:  # mutation of a copy (one parent) or of a crossover child (two)
+                    assert len(rec.parents) in (1, 2) and rec.mutated is not None
+                    expression, node = rec.mutated
+                    tree = genotype.tree(expression)
+                    assert 1 <= node < len(tree.nodes())
+                    if len(rec.parents) == 1:
+                        other = EXPRESSIONS[1 - EXPRESSIONS.index(expression)]
+                        assert genotype.tree(other) == parent.tree(other)
+                        prefix = [n.alt.rule_id for n in tree.nodes()[:node]]
+                        assert prefix == parent.derivation(expression)[:node]
+            if g > 0:
+                assert sum(r.origin == "elite" for r in population) >= 1
+    return seen
+
+
+def test_origins_are_recorded_for_every_individual(smoke_evolve, smoke_adapt):
+    for directory in (smoke_evolve, smoke_adapt):
+        seen = check_origins(directory)
+        with ExperimentDir.open(directory) as exp:
+            total = sum(exp.store.population_sizes().values())
+        assert seen == total > 0
+    rows = tables(smoke_adapt)["individuals"]
+    assert {r["origin"] for r in rows} <= ORIGINS_0 | ORIGINS
+    assert all((r["mutated_node"] is not None) == (r["origin"] == "mutation") for r in rows)
+    assert any(r["origin"] == "mutation" for r in rows)
+
+
+def test_the_grammars_choices_and_fallbacks_are_recorded(smoke_evolve, smoke_adapt):
+    for directory in (smoke_evolve, smoke_adapt):
+        with ExperimentDir.open(directory) as exp:
+            for run in exp.store.runs():
+                records = exp.store.generations(run.key)
+                for r in records:
+                    counts = r.extra["grammar"]
+                    assert counts["choices"] >= 0
+                    if run.grammar == "G*":
+                        assert set(counts) == {"choices", "unseen_context", "zero_mass",
+                                               "uniform"}  # fmt: skip
+                        falls = counts["unseen_context"] + counts["zero_mass"] + counts["uniform"]
+                        assert falls <= counts["choices"]
+                    else:
+                        assert set(counts) == {"choices"}
+                assert records[0].extra["grammar"]["choices"] > 0  # generation 0 from G / G*
+    rows = tables(smoke_adapt)["generations"]
+    assert all(r["grammar_choices"] is not None for r in rows)
+    assert all((r["grammar_zero_mass"] is None) == (r["grammar"] == "G") for r in rows)
+
+
+def test_mechanism_diagnostics(smoke_adapt):
+    summary = json.loads((smoke_adapt / "summary.json").read_text())
+    (level,) = summary["levels"]
+    paired = level["paired"]
+    assert paired["pairs"] == 2 and 0 <= paired["p_final"] <= 1
+    assert set(paired["mdd_final"]) == {"4", "10", "20", "40"}
+    diagnostics = summary["mechanism"]["2"]
+    assert set(diagnostics) == {"G", "G*"}
+    for arm in diagnostics.values():
+        assert arm["runs"] == 2
+        for run_shares in arm["ancestry"]["per_run"]:
+            assert math.isclose(sum(run_shares.values()), 1.0, abs_tol=1e-12)
+            assert set(run_shares) <= {"seed", "init"}
+        mean = arm["ancestry"]["mean_share"]
+        assert math.isclose(mean["seed"] + mean["init"], 1.0, abs_tol=1e-12)
+        assert sum(arm["ancestry"]["final_best_made_by"].values()) == 2
+        assert len(arm["diversity"]) == level["generations"] + 1
+        assert arm["generation0"]["seed"]["n"] == 2 * 2  # 2 champions in each of 2 runs
+        init = arm["likelihood"]["init"]
+        assert init["choices"] > 0 and 0 <= init["share_above_log2"] <= 1
+    # both arms start from the same champions on the same body
+    assert diagnostics["G"]["generation0"]["seed"] == diagnostics["G*"]["generation0"]["seed"]
+    # G*'s own choices are never ones it forbids, except where it fell back
+    gstar = diagnostics["G*"]
+    usage = gstar["usage"]["generation 0"]
+    forbidden = (
+        gstar["likelihood"]["init"]["share_forbidden"] * gstar["likelihood"]["init"]["choices"]
+    )
+    assert forbidden <= usage["zero_mass"] + usage["uniform"] + usage["unseen_context"] + 1e-9
+    markdown = (smoke_adapt / "recovery.md").read_text()
+    assert "Wilcoxon p final" in markdown and "How the grammar was used" in markdown
+
+
+def rec(idx: int, origin: str, parents: tuple[int, ...] = (), fitness: float = 0.0):
+    return IndividualRecord(idx, origin, "", "", fitness, True, "", 0.0, 0.0, parents=parents)
+
+
+def test_founder_shares_of_a_hand_built_pedigree():
+    gens = [
+        [rec(0, "seed", fitness=5), rec(1, "init", fitness=1), rec(2, "init", fitness=2)],
+        [rec(0, "elite", (0,), 5), rec(1, "crossover", (0, 1), 6), rec(2, "mutation", (2,), 1)],
+        [rec(0, "elite", (1,), 6), rec(1, "mutation", (1, 2), 7), rec(2, "copy", (0,), 5)],
+    ]
+    assert founder_shares(gens, 0) == {"seed": 0.5, "init": 0.5}
+    assert founder_shares(gens, 1) == {"seed": 0.25, "init": 0.75}
+    assert founder_shares(gens, 2) == {"seed": 1.0}
+    assert first_appearance(gens, 0) == "crossover"
+    assert first_appearance(gens, 1) == "crossover+mutation"
+    assert first_appearance(gens, 2) == "seed"
+    assert new_best_operators(gens) == ["seed", "crossover", "crossover+mutation"]
+
+
+def contrast_config(tmp_path: Path, **adaptation: object) -> Path:
+    data = yaml.safe_load(SMOKE.read_text())
+    data["adaptation"].update(adaptation)
+    path = tmp_path / "contrast.yaml"
+    path.write_text(yaml.safe_dump(data))
+    return path
+
+
+@pytest.mark.parametrize(
+    "contrast",
+    [{"seed_champions": False}, {"crossover": False, "mutation_probability": 1.0}],
+    ids=["no-seed-champions", "mutation-only"],
+)
+def test_the_contrasts_run(smoke_evolve, smoke_adapt, tmp_path, contrast):
+    config = contrast_config(tmp_path, **contrast)
+    out = tmp_path / "contrast"
+    result = invoke(
+        "adapt", "--from", smoke_evolve, "--config", config, "--out", out, "--workers", "1",
+        "--quiet", "--grammar", smoke_evolve / "grammar.json",
+    )  # fmt: skip
+    assert result.exit_code == 0, result.output
+    check_origins(out)
+    effective = load_config(ExperimentConfig, out / "config.yaml")
+    for key, value in contrast.items():
+        assert getattr(effective.adaptation, key) == value
+    for key in run_keys(out):
+        gens = generations_of(out, key)
+        if "seed_champions" in contrast:
+            assert {r.origin for r in gens[0]} == {"init"}
+        else:
+            assert any(r.origin == "seed" for r in gens[0])
+            for population in gens[1:]:
+                assert {r.origin for r in population} <= {"elite", "mutation"}
+                assert all(len(r.parents) == 1 for r in population)
+                assert sum(r.origin == "mutation" for r in population) == len(population) - 1
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["levels"] and summary["mechanism"]
+
+
+def test_adaptation_draws_generation_0_from_the_grammar(smoke_adapt):
+    config = load_config(ExperimentConfig, smoke_adapt / "config.yaml")
+    assert config.adaptation.initialization == "grammar"
+
+
+def test_the_healthy_evolve_keeps_ramped_half_and_half(smoke_evolve):
+    """Generation 0 of every healthy run is ramped half-and-half from G drawn from the
+    run's generation-0 stream, exactly as before the grammar-drawn option existed."""
+    config = load_config(ExperimentConfig, smoke_evolve / "config.yaml")
+    with ExperimentDir.open(smoke_evolve) as exp:
+        runs = exp.store.runs()
+    for run in runs:
+        spec = RunSpec(run.key, run.ordinal, run.spec["seed"], tuple(run.spec["spawn_key"]))
+        expected = ramped_population(
+            context_free_grammar(), spec.rng(0), config.evolution.population, config.gp
+        )
+        stored = [
+            Genotype.from_xml(r.genotype_xml) for r in generations_of(smoke_evolve, run.key)[0]
+        ]
+        assert stored == expected
+        assert {r.origin for r in generations_of(smoke_evolve, run.key)[0]} == {"init"}
+    assert np.all([r.spec["seeds"] == 0 for r in runs])
