@@ -325,7 +325,7 @@ class AdaptationConfig:
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
-    config_version: int = 3  # CONFIG_VERSION: what keys a config omits mean
+    config_version: int = 4  # CONFIG_VERSION: what keys a config omits mean
     name: str = "experiment"
     purpose: Literal["results", "test"] = "results"  # "test": every report says so
     seed: int = 0
@@ -342,7 +342,8 @@ class ExperimentConfig:
 
     def validate(self) -> None:
         _require(
-            self.config_version in range(1, CONFIG_VERSION + 1),
+            not isinstance(self.config_version, bool)
+            and self.config_version in range(1, CONFIG_VERSION + 1),
             "config_version",
             f"must be in 1..{CONFIG_VERSION} (this snakegp's), got {self.config_version}",
         )
@@ -619,20 +620,25 @@ def load_config(
 #: defaults of then.
 #: Version 3 added ``physics.friction_directions`` and ``fidelity.racing*`` and made
 #: confirmations cheaper (docs/physics.md, "The confirmation study").
-CONFIG_VERSION = 3
+#: Version 4 added ``adaptation.initialization`` (default: generation 0 drawn from the
+#: grammar under test; before, ramped half-and-half), ``adaptation.seed_champions``
+#: and ``adaptation.crossover``.
+CONFIG_VERSION = 4
+#: What versions 1-3 meant by the adaptation's initial population.
+_RAMPED: dict[str, dict[str, Any]] = {"adaptation": {"initialization": "ramped"}}
 #: What version 2 meant by the keys whose defaults version 3 changed or added.
-_VERSION_2_VALUES: dict[str, dict[str, Any]] = {
+_VERSION_2_VALUES: dict[str, dict[str, Any]] = merge(_RAMPED, {
     "physics": {"solver": "step", "friction_directions": "axes"},
     "fidelity": {"heading_step_deg": 22.5, "racing": False},
-}  # fmt: skip
+})  # fmt: skip
 LEGACY_VALUES: dict[int, dict[str, Any]] = {
     1: merge(_VERSION_2_VALUES, {
         "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
                     "initial_heading": 0.0, "solver": "step", "substeps": 10},
         "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
-        "adaptation": {"initialization": "ramped"},
     }),
     2: _VERSION_2_VALUES,
+    3: _RAMPED,
 }  # fmt: skip
 
 

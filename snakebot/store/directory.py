@@ -26,8 +26,8 @@ import numpy as np
 import yaml
 
 import snakebot
-from snakebot.config import ExperimentConfig, load_experiment_config
-from snakebot.errors import StoreError
+from snakebot.config import ExperimentConfig, load_config, load_experiment_config, to_mapping
+from snakebot.errors import ConfigError, StoreError
 from snakebot.physics import physics_settings
 from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
 from snakebot.store.files import dump_json, write_atomic, write_with
@@ -323,8 +323,17 @@ def config_difference(started: str, now_yaml: str) -> str | None:
 
 
 def _plain(config_yaml: str) -> dict[str, Any]:
+    """An effective config as plain data, every key it omits with the value of its
+    ``config_version`` (none: written before versions, 1): a config written before a
+    key existed means what it meant then, so adding a key stops no resume."""
     data = yaml.safe_load(config_yaml) or {}
-    return dict(data) if isinstance(data, dict) else {}
+    if not isinstance(data, dict):
+        return {}
+    data = {"config_version": 1, **data}
+    try:
+        return to_mapping(load_config(ExperimentConfig, None, data))
+    except ConfigError:
+        return data
 
 
 def _first_difference(a: Any, b: Any, prefix: str) -> str | None:
