@@ -10,6 +10,9 @@
 #   adaptation.population: 100 (paper: 200, as in the healthy runs),
 #   adaptation.max_generations: 10 (paper: 30),
 # so its statistics are those of 4 runs against 4: read their intervals.
+# Generation 0 of the adaptation is ramped half-and-half with the grammar under test,
+# as in the run docs/replication.md reports (adaptation.initialization: ramped); the
+# paper's reading, drawn from the grammar, is experiments/paper.yaml's (docs/gp.md).
 name: replication
 seed: 2007
 runs: 10
@@ -37,3 +40,4 @@ adaptation:
   mutation_probability: 0.1
   max_generations: 10
   stop_early: false
+  initialization: ramped

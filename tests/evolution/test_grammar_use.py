@@ -229,3 +229,41 @@ def test_the_healthy_evolve_keeps_ramped_half_and_half(smoke_evolve):
         assert stored == expected
         assert {r.origin for r in generations_of(smoke_evolve, run.key)[0]} == {"init"}
     assert np.all([r.spec["seeds"] == 0 for r in runs])
+
+
+def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
+    from snakebot.config import dump_yaml, to_mapping
+    from snakebot.store.directory import config_difference
+
+    data = to_mapping(load_config(ExperimentConfig, SMOKE))
+    for key in ("initialization", "seed_champions", "crossover"):
+        del data["adaptation"][key]
+    for version, meant in ((1, "ramped"), (2, "ramped"), (3, "grammar")):
+        started = yaml.safe_dump({**data, "config_version": version})
+        config = load_config(ExperimentConfig, None, yaml.safe_load(started))
+        assert config.adaptation.initialization == meant
+        assert config.adaptation.seed_champions and config.adaptation.crossover
+        assert config_difference(started, dump_yaml(config)) is None
+        other = "grammar" if meant == "ramped" else "ramped"
+        changed = dump_yaml(load_config(
+            ExperimentConfig, None,
+            {**data, "config_version": version, "adaptation": {
+                **data["adaptation"], "initialization": other}},
+        ))  # fmt: skip
+        assert config_difference(started, changed) == "config key 'adaptation.initialization'"
+
+
+def test_the_contrast_configs_depart_from_the_paper_in_one_key_each():
+    experiments = SMOKE.parent
+    paper = load_config(ExperimentConfig, experiments / "paper.yaml")
+    for name, departure in (
+        ("contrast-no-champions", {"seed_champions": False}),
+        ("contrast-mutation-only", {"crossover": False, "mutation_probability": 1.0}),
+    ):
+        config = load_config(ExperimentConfig, experiments / f"{name}.yaml")
+        assert config.adaptation.damage_levels == (1, 4) and config.adaptation.runs == 20
+        assert config.adaptation.initialization == paper.adaptation.initialization == "grammar"
+        for key, value in departure.items():
+            assert getattr(config.adaptation, key) == value != getattr(paper.adaptation, key)
+        assert config.physics == paper.physics and config.fidelity == paper.fidelity
+        assert config.evolution == paper.evolution and config.gp == paper.gp

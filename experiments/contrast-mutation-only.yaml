@@ -1,0 +1,44 @@
+# Contrast (b) of issue 21: the adaptation by mutation only, a departure from the
+# paper. No crossover, and every offspring is a tournament winner mutated with the
+# grammar under test (mutation probability 1), so every new individual carries a
+# subtree the grammar derived; the seed population is the paper's (the 10 healthy
+# best-of-runs + 190 from the grammar). G against G* at damage 1 and 4, 20 paired
+# runs per arm (run k of both arms shares its seed).
+#
+#   snakegp adapt --from runs/paper/healthy --config experiments/contrast-mutation-only.yaml \
+#                 --out runs/contrast-mutation-only
+#
+# (the healthy experiment and G* of the decisive run: `snakegp reproduce --config
+# experiments/paper.yaml --out runs/paper`). Cost: not measured. The README's model
+# ("Scaling out") gives about 6.5 h on 2 cores for 80 runs of 200 x 30 generations,
+# but its cache-hit rate was measured with crossover; with every offspring mutated
+# fewer are duplicates, so the real cost is unknown until a run is timed.
+name: contrast-mutation-only
+seed: 2007
+runs: 10
+workers: 0
+batch_size: 8
+physics: {}
+gp:
+  max_depth: 8
+  max_size: 60
+  init_min_depth: 2
+  init_max_depth: 6
+evolution:
+  population: 200
+  tournament_size: 2
+  elitism: 4
+  reproduction_ratio: 0.1
+  mutation_probability: 0.01
+  target_fitness: 100
+  max_generations: 30
+  stagnation_generations: 16
+adaptation:
+  damage_levels: [1, 4]
+  runs: 20
+  mutation_probability: 1.0   # DEPARTURE: every offspring mutated (paper: 0.1)
+  max_generations: 30
+  stop_early: false
+  initialization: grammar     # the paper's reading (docs/gp.md, "Initial population")
+  seed_champions: true
+  crossover: false            # DEPARTURE: no crossover; offspring are tournament copies

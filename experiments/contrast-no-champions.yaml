@@ -1,0 +1,42 @@
+# Contrast (a) of issue 21: the adaptation with NO seed champions, a departure from
+# the paper. Generation 0 is the whole population (200) drawn from the grammar under
+# test, so whatever the final best is, the grammar made its ancestors; G against G*
+# at damage 1 and 4, 20 paired runs per arm (run k of both arms shares its seed).
+#
+#   snakegp adapt --from runs/paper/healthy --config experiments/contrast-no-champions.yaml \
+#                 --out runs/contrast-no-champions
+#
+# (the healthy experiment and G* of the decisive run: `snakegp reproduce --config
+# experiments/paper.yaml --out runs/paper`). Cost: not measured. The README's model
+# ("Scaling out") gives about 6.5 h on 2 cores for 80 runs of 200 x 30 generations,
+# but its cache-hit rate and confirmations were measured on seeded runs; these
+# start from scratch, so the real cost is unknown until a run is timed.
+name: contrast-no-champions
+seed: 2007
+runs: 10
+workers: 0
+batch_size: 8
+physics: {}
+gp:
+  max_depth: 8
+  max_size: 60
+  init_min_depth: 2
+  init_max_depth: 6
+evolution:
+  population: 200
+  tournament_size: 2
+  elitism: 4
+  reproduction_ratio: 0.1
+  mutation_probability: 0.01
+  target_fitness: 100
+  max_generations: 30
+  stagnation_generations: 16
+adaptation:
+  damage_levels: [1, 4]
+  runs: 20
+  mutation_probability: 0.1
+  max_generations: 30
+  stop_early: false
+  initialization: grammar     # the paper's reading (docs/gp.md, "Initial population")
+  seed_champions: false       # DEPARTURE: no healthy best-of-run genotypes in generation 0
+  crossover: true
