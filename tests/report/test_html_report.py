@@ -69,6 +69,11 @@ def test_adapt_page_has_the_recovery_tables(adapt_report):
     assert "<th>paper G final</th>" in rendered.dom  # the recovery table, with the paper's
     assert ">0.94</td>" in rendered.dom and ">0.96</td>" in rendered.dom
     assert "<th>p final</th>" in rendered.dom and "<th>A12 final</th>" in rendered.dom
+    # the paired tests with their power, and the mechanism diagnostics
+    assert "<th>Wilcoxon p final</th>" in rendered.dom
+    assert "<th>MDD final, 20 pairs</th>" in rendered.dom
+    assert "<th>LLR gen 0 mean</th>" in rendered.dom
+    assert "<th>final best made by</th>" in rendered.dom
     assert "Not results" in rendered.dom  # the smoke config is purpose: test
     for arm in ("G", "Gstar"):
         assert f'id="d2-{arm}-run-00"' in rendered.dom
