@@ -23,7 +23,7 @@ from __future__ import annotations
 import time
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, Literal
 
 import numpy as np
 
@@ -179,7 +179,7 @@ class Operators:
     grammar: Grammar
     evo: EvolutionConfig
     limits: TreeLimits
-    initialization: str = "ramped"
+    initialization: Literal["ramped", "grammar"] = "ramped"
     crossover: bool = True
 
 

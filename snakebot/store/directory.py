@@ -325,15 +325,19 @@ def config_difference(started: str, now_yaml: str) -> str | None:
 def _plain(config_yaml: str) -> dict[str, Any]:
     """An effective config as plain data, every key it omits with the value of its
     ``config_version`` (none: written before versions, 1): a config written before a
-    key existed means what it meant then, so adding a key stops no resume."""
+    key existed means what it meant then, so adding a key stops no resume. The
+    version itself is dropped once it has given its values: two configs that mean
+    the same experiment are the same whatever their versions."""
     data = yaml.safe_load(config_yaml) or {}
     if not isinstance(data, dict):
         return {}
     data = {"config_version": 1, **data}
     try:
-        return to_mapping(load_config(ExperimentConfig, None, data))
+        plain = to_mapping(load_config(ExperimentConfig, None, data))
     except ConfigError:
         return data
+    plain.pop("config_version", None)
+    return plain
 
 
 def _first_difference(a: Any, b: Any, prefix: str) -> str | None:

@@ -251,6 +251,13 @@ def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
                 **data["adaptation"], "initialization": other}},
         ))  # fmt: skip
         assert config_difference(started, changed) == "config key 'adaptation.initialization'"
+    # the same experiment written in version 2 and in version 3 is the same experiment
+    v2 = yaml.safe_dump({**data, "config_version": 2})
+    v3 = dump_yaml(load_config(ExperimentConfig, None, {
+        **data, "config_version": 3, "adaptation": {**data["adaptation"],
+                                                    "initialization": "ramped"}}))  # fmt: skip
+    assert config_difference(v2, v3) is None
+    assert config_difference(v2, yaml.safe_dump({**data, "config_version": 3})) is not None
 
 
 def test_the_contrast_configs_depart_from_the_paper_in_one_key_each():
