@@ -1,4 +1,4 @@
-# Contrast (b) of issue 21: the adaptation by mutation only, a departure from the
+# Contrast (b), isolating the grammar: the adaptation by mutation only, a departure from the
 # paper. No crossover, and every offspring is a tournament winner mutated with the
 # grammar under test (mutation probability 1), so every new individual carries a
 # subtree the grammar derived; the seed population is the paper's (the 10 healthy

@@ -65,10 +65,10 @@ def fingerprint(directory: Path) -> dict[str, object]:
             "runs": runs}  # fmt: skip
 
 
-#: The smoke evolve of today's config (version 2), recorded with the code before the
-#: adaptation's generation 0 could be drawn from the grammar (issue 21): the healthy
-#: runs keep ramped half-and-half, so their results must not move.
-RECORDED_V2_EVOLVE = {
+#: The smoke evolve of experiments/smoke.yaml as it is, recorded with the code of
+#: config version 2, before the adaptation's generation 0 could be drawn from the
+#: grammar: the healthy runs keep ramped half-and-half, so their results must not move.
+RECORDED_SMOKE_EVOLVE = {
     "individuals": "0a75bc7468dc509abb5aa477b84f21c66fd4487fb7fbf3a22261dfecf996ec00",
     "generations": "21e64961b328ba7ca98e208fece025eccff482df231ba1afd587cb31d0f73195",
     "runs": [
@@ -79,7 +79,7 @@ RECORDED_V2_EVOLVE = {
 
 
 def test_the_healthy_smoke_evolve_gives_the_recorded_results(smoke_evolve):
-    assert fingerprint(smoke_evolve) == RECORDED_V2_EVOLVE
+    assert fingerprint(smoke_evolve) == RECORDED_SMOKE_EVOLVE
 
 
 def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
