@@ -20,7 +20,9 @@ Per damage level and arm (G, G*), over the finished runs:
     the final best where it first appeared (following elites and copies back);
     and the operator of every new best (a generation whose best beats every
     earlier one: ``seed`` or ``init`` in generation 0, then ``crossover``,
-    ``mutation`` of a copy, or ``crossover+mutation``);
+    ``mutation`` of a copy, or ``crossover+mutation``); and the number of
+    mutations on the final best's main line (it, its main parent, ... back to
+    generation 0), i.e. how many grammar-derived subtrees it went through;
 (d) ``diversity``: the mean over runs of each generation's share of distinct
     genotypes;
 
@@ -89,6 +91,19 @@ def first_appearance(generations: Sequence[Sequence[IndividualRecord]], index: i
         g -= 1
         rec = generations[g][rec.parents[0]]
     return operator_of(rec.origin, rec.parents)
+
+
+def main_line(generations: Sequence[Sequence[IndividualRecord]], index: int) -> Counter[str]:
+    """The operators along the main line of individual ``index`` of the last generation:
+    it, its main parent, that one's main parent, ... back to generation 0 (elites and
+    copies included), counted: how often a crossover or a mutation changed it."""
+    ops: Counter[str] = Counter()
+    g, rec = len(generations) - 1, generations[-1][index]
+    while g > 0 and rec.parents:
+        ops[operator_of(rec.origin, rec.parents)] += 1
+        g, rec = g - 1, generations[g - 1][rec.parents[0]]
+    ops[rec.origin] += 1
+    return ops
 
 
 def new_best_operators(generations: Sequence[Sequence[IndividualRecord]]) -> list[str]:
@@ -160,6 +175,8 @@ def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
         last = run.best_index if run.best_index is not None else 0
         arm["ancestry"].append(founder_shares(generations, last))
         arm["first"][first_appearance(generations, last)] += 1
+        line = main_line(generations, last)
+        arm["line_mutations"].append(line["mutation"] + line["crossover+mutation"])
         arm["new_best"].update(new_best_operators(generations))
         records = exp.store.generations(run.key)
         arm["diversity"].append([r.diversity for r in records])
@@ -195,7 +212,7 @@ def _empty() -> dict[str, Any]:
     return {
         "runs": 0, "fidelity": set(), "ratios": {"init": [], "mutation": []},
         "gen0": {"seed": [], "init": []}, "ancestry": [], "first": Counter(),
-        "new_best": Counter(), "diversity": [],
+        "new_best": Counter(), "diversity": [], "line_mutations": [],
         "usage": {"generation 0": {}, "mutations": {}},
     }  # fmt: skip
 
@@ -228,6 +245,7 @@ def _finish(a: Mapping[str, Any]) -> dict[str, Any]:
             },
             "per_run": [dict(s) for s in a["ancestry"]],
             "final_best_made_by": dict(sorted(a["first"].items())),
+            "mutations_on_main_line": list(a["line_mutations"]),
             "new_best_made_by": dict(sorted(a["new_best"].items())),
         },  # fmt: skip
         "diversity": diversity,
@@ -259,6 +277,7 @@ def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) 
          Column("grammar-made beating the best champion", "gen0_init_beating"),
          Column("final best's pedigree from champions", "ancestry_seed"),
          Column("final best made by", "final_best_made_by"),
+         Column("mutations on its main line (mean)", "mutations_on_main_line"),
          Column("new bests made by", "new_best_made_by"),
          Column("diversity gen 0 / last", "diversity"),
          Column("G* fallbacks / choices", "fallbacks")],
@@ -273,7 +292,10 @@ def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) 
                 lik["mutation"]["share_above_log2"], lik["mutation"]["share_forbidden"],
                 gen0["seed"]["max"], f"{_num(gen0['init']['mean'])} / {_num(gen0['init']['max'])}",
                 gen0["share_init_beating_best_seed"], anc["mean_share"].get("seed"),
-                _counts(anc["final_best_made_by"]), _counts(anc["new_best_made_by"]),
+                _counts(anc["final_best_made_by"]),
+                float(np.mean(anc["mutations_on_main_line"])) if anc["mutations_on_main_line"]
+                else None,
+                _counts(anc["new_best_made_by"]),
                 f"{_num(div[0])} / {_num(div[-1])}" if div else None, _fallbacks(d["usage"]),
             )  # fmt: skip
     table.notes = [

@@ -21,7 +21,12 @@ from snakebot.config import ExperimentConfig, load_config
 from snakebot.evolution.loop import RunSpec
 from snakebot.gp import Genotype, ramped_population
 from snakebot.grammar import EXPRESSIONS, context_free_grammar
-from snakebot.report.mechanism import first_appearance, founder_shares, new_best_operators
+from snakebot.report.mechanism import (
+    first_appearance,
+    founder_shares,
+    main_line,
+    new_best_operators,
+)
 from snakebot.results import tables
 from snakebot.store.directory import ExperimentDir
 from snakebot.store.records import IndividualRecord
@@ -132,6 +137,9 @@ def test_mechanism_diagnostics(smoke_adapt):
         mean = arm["ancestry"]["mean_share"]
         assert math.isclose(mean["seed"] + mean["init"], 1.0, abs_tol=1e-12)
         assert sum(arm["ancestry"]["final_best_made_by"].values()) == 2
+        assert all(
+            0 <= m <= level["generations"] for m in arm["ancestry"]["mutations_on_main_line"]
+        )
         assert len(arm["diversity"]) == level["generations"] + 1
         assert arm["generation0"]["seed"]["n"] == 2 * 2  # 2 champions in each of 2 runs
         init = arm["likelihood"]["init"]
@@ -166,6 +174,8 @@ def test_founder_shares_of_a_hand_built_pedigree():
     assert first_appearance(gens, 1) == "crossover+mutation"
     assert first_appearance(gens, 2) == "seed"
     assert new_best_operators(gens) == ["seed", "crossover", "crossover+mutation"]
+    assert main_line(gens, 1) == {"crossover+mutation": 1, "crossover": 1, "seed": 1}
+    assert main_line(gens, 0) == {"elite": 1, "crossover": 1, "seed": 1}
 
 
 def contrast_config(tmp_path: Path, **adaptation: object) -> Path:
