@@ -121,9 +121,10 @@ class PairedStats:
         if not self.pairs:
             return "no pairs"
         mdd = self.mdd_final.get(20, math.nan)
+        detectable = "-" if math.isnan(mdd) else f"{mdd:.3f}"
         return (
             f"{self.pairs} pairs: Wilcoxon p = {self.p_final:.2g}, mean difference "
-            f"{self.mean_diff_final:+.3f}, detectable with 20 pairs: {mdd:.3f}"
+            f"{self.mean_diff_final:+.3f}, detectable with 20 pairs: {detectable}"
         )
 
 

@@ -72,3 +72,19 @@ def test_minimal_detectable_difference_scales_and_degenerates():
     assert math.isnan(minimal_detectable_difference(0.3, 1))
     assert math.isnan(pair_differences_sd([1.0], [0.0]))
     assert pair_differences_sd([1, 2, 3], [0, 0, 0]) == pytest.approx(1.0)
+
+
+def test_the_report_pairs_runs_by_their_index():
+    from snakebot.report.adapt import paired_stats
+
+    g = {0: (0.50, 0.40), 1: (0.70, 0.60), 2: (0.90, 0.80)}
+    gstar = {0: (0.60, 0.45), 2: (0.95, 0.70), 3: (1.0, 1.0)}  # run 1 unfinished, 3 unpaired
+    paired = paired_stats(g, gstar)
+    assert paired.pairs == 2
+    assert paired.mean_diff_final == pytest.approx((0.10 + 0.05) / 2)
+    assert paired.mean_diff_auc == pytest.approx((0.05 - 0.10) / 2)
+    assert paired.p_final == pytest.approx(wilcoxon_signed_rank([0.60, 0.95], [0.50, 0.90]))
+    assert paired.sd_diff_final == pytest.approx(pair_differences_sd([0.60, 0.95], [0.50, 0.90]))
+    assert paired.mdd_final[20] == pytest.approx(
+        minimal_detectable_difference(paired.sd_diff_final, 20)
+    )
