@@ -106,15 +106,22 @@ def main_line(generations: Sequence[Sequence[IndividualRecord]], index: int) -> 
     return ops
 
 
-def new_best_operators(generations: Sequence[Sequence[IndividualRecord]]) -> list[str]:
+def new_best_operators(
+    generations: Sequence[Sequence[IndividualRecord]], bests: Sequence[float] | None = None
+) -> list[str]:
     """The operator of the individual that set each new best (generation 0's best,
-    then every generation whose best beats all before it); ties go to the lower index."""
+    then every generation whose best beats all before it). ``bests``: each
+    generation's recorded best (default: its highest fitness); the individual is
+    the first with that fitness, one measured at full fidelity first (a screened
+    fitness can exceed the best when a confirmation stopped it early)."""
     out: list[str] = []
     best = -math.inf
-    for population in generations:
-        top = max(population, key=lambda r: (r.fitness, -r.idx))
-        if top.fitness > best:
-            best = top.fitness
+    for g, population in enumerate(generations):
+        value = bests[g] if bests is not None else max(r.fitness for r in population)
+        if value > best:
+            best = value
+            holders = [r for r in population if r.fitness == value] or list(population)
+            top = min(holders, key=lambda r: (r.fidelity != "full", -r.fitness, r.idx))
             out.append(operator_of(top.origin, top.parents))
     return out
 
@@ -177,8 +184,8 @@ def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
         arm["first"][first_appearance(generations, last)] += 1
         line = main_line(generations, last)
         arm["line_mutations"].append(line["mutation"] + line["crossover+mutation"])
-        arm["new_best"].update(new_best_operators(generations))
         records = exp.store.generations(run.key)
+        arm["new_best"].update(new_best_operators(generations, [r.best for r in records]))
         arm["diversity"].append([r.diversity for r in records])
         for r in records:
             counts = r.extra.get("grammar") or {}

@@ -174,6 +174,10 @@ def test_founder_shares_of_a_hand_built_pedigree():
     assert first_appearance(gens, 1) == "crossover+mutation"
     assert first_appearance(gens, 2) == "seed"
     assert new_best_operators(gens) == ["seed", "crossover", "crossover+mutation"]
+    # a screened fitness above the recorded best (a confirmation stopped it) is no best
+    stopped = IndividualRecord(3, "copy", "", "", 9.0, True, "", 0.0, 0.0, "screen", (0,))
+    raced = [gens[0], [*gens[1], stopped], gens[2]]
+    assert new_best_operators(raced, [5, 6, 7]) == ["seed", "crossover", "crossover+mutation"]
     assert main_line(gens, 1) == {"crossover+mutation": 1, "crossover": 1, "seed": 1}
     assert main_line(gens, 0) == {"elite": 1, "crossover": 1, "seed": 1}
 
