@@ -115,7 +115,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
              "generation": gen, "idx": i.idx, "origin": i.origin,
              "parent_a": (i.parents + (None, None))[0],
              "parent_b": (i.parents + (None, None))[1],
-             "mutated_expression": i.mutated[0] if i.mutated else None,
+             "mutated_expression": i.mutated[0] if i.mutated else "",
              "mutated_node": i.mutated[1] if i.mutated else None, "fitness": i.fitness,
              "fidelity": i.fidelity, "valid": i.valid, "reason": i.reason,
              "direction_deg": i.direction_deg, "displacement_m": i.displacement_m,

@@ -167,7 +167,8 @@ SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g
 FROM generations g JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_individuals AS
 SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a,
-       i.parent_b, i.mutated_expression, i.mutated_node, i.fitness, i.fidelity, i.valid,
+       i.parent_b, coalesce(i.mutated_expression, '') AS mutated_expression, i.mutated_node,
+       i.fitness, i.fidelity, i.valid,
        i.reason, i.direction_deg, i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v,
        i.tables_hash,
        i.genotype_xml

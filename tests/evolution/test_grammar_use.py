@@ -97,6 +97,7 @@ def test_origins_are_recorded_for_every_individual(smoke_evolve, smoke_adapt):
     rows = tables(smoke_adapt)["individuals"]
     assert {r["origin"] for r in rows} <= ORIGINS_0 | ORIGINS
     assert all((r["mutated_node"] is not None) == (r["origin"] == "mutation") for r in rows)
+    assert all((r["mutated_expression"] != "") == (r["origin"] == "mutation") for r in rows)
     assert any(r["origin"] == "mutation" for r in rows)
 
 
