@@ -253,7 +253,7 @@ def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
     data = to_mapping(load_config(ExperimentConfig, SMOKE))
     for key in ("initialization", "seed_champions", "crossover"):
         del data["adaptation"][key]
-    for version, meant in ((1, "ramped"), (2, "ramped"), (3, "grammar")):
+    for version, meant in ((1, "ramped"), (2, "ramped"), (3, "ramped"), (4, "grammar")):
         started = yaml.safe_dump({**data, "config_version": version})
         config = load_config(ExperimentConfig, None, yaml.safe_load(started))
         assert config.adaptation.initialization == meant
@@ -266,13 +266,13 @@ def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
                 **data["adaptation"], "initialization": other}},
         ))  # fmt: skip
         assert config_difference(started, changed) == "config key 'adaptation.initialization'"
-    # the same experiment written in version 2 and in version 3 is the same experiment
-    v2 = yaml.safe_dump({**data, "config_version": 2})
-    v3 = dump_yaml(load_config(ExperimentConfig, None, {
-        **data, "config_version": 3, "adaptation": {**data["adaptation"],
+    # the same experiment written in version 3 and in version 4 is the same experiment
+    v3 = yaml.safe_dump({**data, "config_version": 3})
+    v4 = dump_yaml(load_config(ExperimentConfig, None, {
+        **data, "config_version": 4, "adaptation": {**data["adaptation"],
                                                     "initialization": "ramped"}}))  # fmt: skip
-    assert config_difference(v2, v3) is None
-    assert config_difference(v2, yaml.safe_dump({**data, "config_version": 3})) is not None
+    assert config_difference(v3, v4) is None
+    assert config_difference(v3, yaml.safe_dump({**data, "config_version": 4})) is not None
 
 
 def test_the_contrast_configs_depart_from_the_paper_in_one_key_each():

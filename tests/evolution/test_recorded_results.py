@@ -65,23 +65,6 @@ def fingerprint(directory: Path) -> dict[str, object]:
             "runs": runs}  # fmt: skip
 
 
-#: The smoke evolve of experiments/smoke.yaml as it is, recorded with the code of
-#: config version 2, before the adaptation's generation 0 could be drawn from the
-#: grammar: the healthy runs keep ramped half-and-half, so their results must not move.
-RECORDED_SMOKE_EVOLVE = {
-    "individuals": "0a75bc7468dc509abb5aa477b84f21c66fd4487fb7fbf3a22261dfecf996ec00",
-    "generations": "21e64961b328ba7ca98e208fece025eccff482df231ba1afd587cb31d0f73195",
-    "runs": [
-        ["run-00", "generations > 3", 19.06947398766072, 0, 0, 3],
-        ["run-01", "generations > 3", 21.238855987450933, 2, 0, 3],
-    ],
-}
-
-
-def test_the_healthy_smoke_evolve_gives_the_recorded_results(smoke_evolve):
-    assert fingerprint(smoke_evolve) == RECORDED_SMOKE_EVOLVE
-
-
 def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
     # The smoke config of then: version 1, whose omitted keys mean the defaults of then.
     old = tmp_path / "smoke-v1.yaml"
@@ -132,3 +115,47 @@ def test_version_2_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
     assert result.exit_code == 0, result.output
     assert fingerprint(healthy) == RECORDED_VERSION_2["evolve"]
     assert fingerprint(damaged) == RECORDED_VERSION_2["adapt"]
+
+
+#: config_version 3 (before the adaptation's generation 0 was drawn from the grammar):
+#: taken with the code of that version, seeded smoke evolve and adapt with
+#: ``config_version: 3`` in place of ``purpose: test``.
+RECORDED_VERSION_3 = {
+    "evolve": {
+        "individuals": "78e6d86b207b71555338771aa71f806a9bdd48bcbd9e8a0cfefa9c92a08415e8",
+        "generations": "e4025a775541b0109565e4c96fd0840b87c4b10c9a4872d7cc2e9871c8db47d5",
+        "runs": [
+            ["run-00", "generations > 3", 18.640587254451084, 1, 0, 3],
+            ["run-01", "generations > 3", 14.377485194244475, 0, 0, 3],
+        ],
+    },
+    "adapt": {
+        "individuals": "25509bc64fa270043ba54383de83a0617ed5c0556869292945edbc629b7d5380",
+        "generations": "a8b7f444f61316df651d980e4a33c735d8e22e97bcfb43b20f2bc927c0d4d67c",
+        "runs": [
+            ["d2-G-run-00", "generations > 2", 11.988426624450556, 1, 0, 2],
+            ["d2-G-run-01", "generations > 2", 12.298727746833801, 0, 0, 2],
+            ["d2-Gstar-run-00", "generations > 2", 11.988426624450556, 0, 0, 2],
+            ["d2-Gstar-run-01", "generations > 2", 14.063740129970046, 0, 0, 2],
+        ],
+    },
+}
+
+
+def test_version_3_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path):
+    old = tmp_path / "smoke-v3.yaml"
+    old.write_text(SMOKE.read_text().replace("purpose: test", "config_version: 3"))
+    healthy, damaged = tmp_path / "h", tmp_path / "a"
+    common = ["--config", old, "--workers", "1", "--quiet"]
+    assert invoke("evolve", "--out", healthy, *common).exit_code == 0
+    assert invoke("learn-grammar", "--from", healthy, "-q").exit_code == 0
+    result = invoke("adapt", "--damaged", "2", "--from", healthy, "--out", damaged, *common)
+    assert result.exit_code == 0, result.output
+    assert fingerprint(healthy) == RECORDED_VERSION_3["evolve"]
+    assert fingerprint(damaged) == RECORDED_VERSION_3["adapt"]
+
+
+def test_the_healthy_smoke_evolve_of_today_gives_version_3_results(smoke_evolve):
+    """Version 4 changed only the adaptation's generation 0: the healthy runs keep
+    ramped half-and-half, so smoke.yaml as it is gives version 3's individuals."""
+    assert fingerprint(smoke_evolve) == RECORDED_VERSION_3["evolve"]
