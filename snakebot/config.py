@@ -277,7 +277,17 @@ class FidelityConfig:
 
 @dataclass(frozen=True)
 class AdaptationConfig:
-    """Adaptation to damage (paper §3.3); everything else as in ``evolution``."""
+    """Adaptation to damage (paper §3.3); everything else as in ``evolution``.
+
+    ``initialization`` fills generation 0 after the seed champions: ``grammar``
+    draws every individual from the grammar under test (the paper's "190 applying
+    the probabilistic context sensitive grammar"), ``ramped`` is ramped
+    half-and-half with it (docs/gp.md). Two departures from the paper, for the
+    contrasts that isolate the grammar (docs/replication.md): ``seed_champions``
+    False starts from the grammar alone (no healthy best-of-run genotypes);
+    ``crossover`` False makes every offspring a mutated tournament copy (with
+    ``mutation_probability: 1``: mutation only).
+    """
 
     damage_levels: tuple[int, ...] = (1, 2, 4, 8)
     runs: int = 20  # per (damage level, grammar)
@@ -285,6 +295,9 @@ class AdaptationConfig:
     mutation_probability: float = 0.1
     max_generations: int = 30
     stop_early: bool = False  # run the full max_generations, so the curves are comparable
+    initialization: Literal["grammar", "ramped"] = "grammar"
+    seed_champions: bool = True  # False: a departure from the paper (contrast a)
+    crossover: bool = True  # False: a departure from the paper (contrast b)
 
     def validate(self, where: str = "adaptation") -> None:
         _require(len(self.damage_levels) > 0, f"{where}.damage_levels", "must not be empty")
@@ -312,7 +325,7 @@ class AdaptationConfig:
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
-    config_version: int = 3  # CONFIG_VERSION: what keys a config omits mean
+    config_version: int = 4  # CONFIG_VERSION: what keys a config omits mean
     name: str = "experiment"
     purpose: Literal["results", "test"] = "results"  # "test": every report says so
     seed: int = 0
@@ -329,7 +342,8 @@ class ExperimentConfig:
 
     def validate(self) -> None:
         _require(
-            self.config_version in range(1, CONFIG_VERSION + 1),
+            not isinstance(self.config_version, bool)
+            and self.config_version in range(1, CONFIG_VERSION + 1),
             "config_version",
             f"must be in 1..{CONFIG_VERSION} (this snakegp's), got {self.config_version}",
         )
@@ -606,12 +620,17 @@ def load_config(
 #: defaults of then.
 #: Version 3 added ``physics.friction_directions`` and ``fidelity.racing*`` and made
 #: confirmations cheaper (docs/physics.md, "The confirmation study").
-CONFIG_VERSION = 3
+#: Version 4 added ``adaptation.initialization`` (default: generation 0 drawn from the
+#: grammar under test; before, ramped half-and-half), ``adaptation.seed_champions``
+#: and ``adaptation.crossover``.
+CONFIG_VERSION = 4
+#: What versions 1-3 meant by the adaptation's initial population.
+_RAMPED: dict[str, dict[str, Any]] = {"adaptation": {"initialization": "ramped"}}
 #: What version 2 meant by the keys whose defaults version 3 changed or added.
-_VERSION_2_VALUES: dict[str, dict[str, Any]] = {
+_VERSION_2_VALUES: dict[str, dict[str, Any]] = merge(_RAMPED, {
     "physics": {"solver": "step", "friction_directions": "axes"},
     "fidelity": {"heading_step_deg": 22.5, "racing": False},
-}  # fmt: skip
+})  # fmt: skip
 LEGACY_VALUES: dict[int, dict[str, Any]] = {
     1: merge(_VERSION_2_VALUES, {
         "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
@@ -619,6 +638,7 @@ LEGACY_VALUES: dict[int, dict[str, Any]] = {
         "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
     }),
     2: _VERSION_2_VALUES,
+    3: _RAMPED,
 }  # fmt: skip
 
 

@@ -91,8 +91,35 @@ RECORDED_VERSION_2 = {
 }
 
 
+#: config_version 3 (before the adaptation's generation 0 was drawn from the grammar):
+#: taken with the code of that version, seeded smoke evolve and adapt with
+#: ``config_version: 3`` in place of ``purpose: test``.
+RECORDED_VERSION_3 = {
+    "evolve": {
+        "individuals": "78e6d86b207b71555338771aa71f806a9bdd48bcbd9e8a0cfefa9c92a08415e8",
+        "generations": "e4025a775541b0109565e4c96fd0840b87c4b10c9a4872d7cc2e9871c8db47d5",
+        "runs": [
+            ["run-00", "generations > 3", 18.640587254451084, 1, 0, 3],
+            ["run-01", "generations > 3", 14.377485194244475, 0, 0, 3],
+        ],
+    },
+    "adapt": {
+        "individuals": "25509bc64fa270043ba54383de83a0617ed5c0556869292945edbc629b7d5380",
+        "generations": "a8b7f444f61316df651d980e4a33c735d8e22e97bcfb43b20f2bc927c0d4d67c",
+        "runs": [
+            ["d2-G-run-00", "generations > 2", 11.988426624450556, 1, 0, 2],
+            ["d2-G-run-01", "generations > 2", 12.298727746833801, 0, 0, 2],
+            ["d2-Gstar-run-00", "generations > 2", 11.988426624450556, 0, 0, 2],
+            ["d2-Gstar-run-01", "generations > 2", 14.063740129970046, 0, 0, 2],
+        ],
+    },
+}
+
+
 @pytest.mark.parametrize(
-    ("version", "recorded"), [(1, RECORDED), (2, RECORDED_VERSION_2)], ids=["v1", "v2"]
+    ("version", "recorded"),
+    [(1, RECORDED), (2, RECORDED_VERSION_2), (3, RECORDED_VERSION_3)],
+    ids=["v1", "v2", "v3"],
 )
 def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path, version, recorded):
     # The smoke config of then, whose omitted keys mean the defaults of its version.
@@ -106,3 +133,9 @@ def test_smoke_evolve_and_adapt_give_the_recorded_results(tmp_path, version, rec
     assert result.exit_code == 0, result.output
     assert fingerprint(healthy) == recorded["evolve"]
     assert fingerprint(damaged) == recorded["adapt"]
+
+
+def test_the_healthy_smoke_evolve_of_today_gives_version_3_results(smoke_evolve):
+    """Version 4 changed only the adaptation's generation 0: the healthy runs keep
+    ramped half-and-half, so smoke.yaml as it is gives version 3's individuals."""
+    assert fingerprint(smoke_evolve) == RECORDED_VERSION_3["evolve"]
