@@ -17,6 +17,7 @@ same command again continues where it stopped.
 from __future__ import annotations
 
 import datetime as dt
+import hashlib
 import json
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -25,21 +26,24 @@ from pathlib import Path
 from typing import Any
 
 from snakebot.config import ExperimentConfig, dump_yaml, load_experiment_config
-from snakebot.errors import StoreError
+from snakebot.errors import OutputError, StoreError
 from snakebot.evolution.loop import OnGeneration
 from snakebot.execution import Executor
-from snakebot.experiments.adapt import evenly_damaged, run_adapt
+from snakebot.experiments.adapt import SNAPSHOT_KEYS, HealthySnapshot, evenly_damaged, run_adapt
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
-from snakebot.experiments.healthy import learn_from_experiment
+from snakebot.experiments.healthy import best_programs, learn_from_experiment
 from snakebot.fidelity import reference_fidelity
 from snakebot.gp import measure_genotype
-from snakebot.grammar import save_grammar
+from snakebot.grammar import load_learned_grammar, save_grammar
+from snakebot.grammar.files import to_json
 from snakebot.report import write_reports
 from snakebot.report.adapt import banner, sweep_stats
 from snakebot.store.database import DB_NAME
 from snakebot.store.directory import (
     CONFIG_NAME,
+    HALF_CREATED,
+    LOCK_NAME,
     DirectoryLock,
     ExperimentDir,
     config_difference,
@@ -78,8 +82,21 @@ class Pipeline:
         )
 
 
-def open_pipeline(config: ExperimentConfig, out: Path) -> tuple[Pipeline, DirectoryLock]:
-    """Check ``out`` (empty, or this pipeline's with the same config) and lock it."""
+class PipelineLocks:
+    """The locks of OUT and of its stage directories, held for the whole pipeline: no
+    other command can write a stage between two of the pipeline's stages."""
+
+    def __init__(self, locks: list[DirectoryLock]) -> None:
+        self._locks = locks
+
+    def release(self) -> None:
+        for lock in reversed(self._locks):
+            lock.release()
+
+
+def open_pipeline(config: ExperimentConfig, out: Path) -> tuple[Pipeline, PipelineLocks]:
+    """Check ``out`` (empty, or this pipeline's with the same config) and lock it and its
+    stage directories."""
     config_yaml = dump_yaml(config)
     if out.exists() and not out.is_dir():
         raise StoreError(f"--out {out} is a file, not a directory")
@@ -95,19 +112,30 @@ def open_pipeline(config: ExperimentConfig, out: Path) -> tuple[Pipeline, Direct
                 "give the same config (or another --out)"
             )
         config = load_experiment_config(out / CONFIG_NAME)
-    out.mkdir(parents=True, exist_ok=True)
-    lock = DirectoryLock.take(out)
+    try:
+        out.mkdir(parents=True, exist_ok=True)
+    except OSError as exc:
+        raise OutputError.of(exc, out) from None
+    locks = PipelineLocks([DirectoryLock.take(out)])
     pipeline = Pipeline(config, out)
-    for stage_dir in (pipeline.healthy, pipeline.adapt):
-        if stage_dir.exists() and any(stage_dir.iterdir()) and not (stage_dir / DB_NAME).exists():
-            lock.release()
-            raise StoreError(
-                f"{stage_dir} is not an experiment directory (no {DB_NAME}); move it away "
-                "and run the command again"
+    try:
+        for stage_dir in (pipeline.healthy, pipeline.adapt):
+            unknown = stage_dir.exists() and any(
+                p.name not in HALF_CREATED | {LOCK_NAME} for p in stage_dir.iterdir()
             )
-    if not (out / CONFIG_NAME).is_file():
-        write_atomic(out / CONFIG_NAME, config_yaml)
-    return pipeline, lock
+            if unknown and not (stage_dir / DB_NAME).exists():
+                raise StoreError(
+                    f"{stage_dir} is not an experiment directory (no {DB_NAME}); move it "
+                    "away and run the command again"
+                )
+            stage_dir.mkdir(exist_ok=True)
+            locks._locks.append(DirectoryLock.take(stage_dir, lend=True))
+        if not (out / CONFIG_NAME).is_file():
+            write_atomic(out / CONFIG_NAME, config_yaml)
+    except BaseException:
+        locks.release()
+        raise
+    return pipeline, locks
 
 
 def reproduce(
@@ -116,22 +144,103 @@ def reproduce(
     on_generation: OnGeneration | None = None,
     say: Say = lambda _text: None,
 ) -> dict[str, Any]:
-    """Run (or continue) every stage; returns what OUT/pipeline.json holds."""
+    """Run (or continue) every stage; returns what OUT/pipeline.json holds.
+
+    A stage pipeline.json calls finished is kept only if what it made is still
+    there and still what the next stages were made from; otherwise it runs again
+    (the stages are deterministic), and so does every stage after it."""
     done = _read(pipeline.out / PIPELINE_NAME)
+    finished = done.setdefault("finished", {})
+    again = False
     for stage in STAGES:
-        if stage in done.get("finished", {}):
+        problem = _STAGE_CHECKS[stage](pipeline, done) if stage in finished else None
+        if stage in finished and problem is None and not again:
             say(f"[{stage}] finished before; kept")
             continue
+        if stage in finished:
+            say(f"[{stage}] {problem or 'an earlier stage ran again'}: running it again")
+            del finished[stage]
+            write_atomic(pipeline.out / PIPELINE_NAME, dump_json(done))
+        again = True
         say(f"[{stage}] starting")
         _STAGE_RUNNERS[stage](pipeline, executor, on_generation, say)
-        done.setdefault("finished", {})[stage] = _now()
+        finished[stage] = _now()
+        if stage == "grammar":
+            done["grammar_sha256"] = _digest(pipeline.healthy / "grammar.json")
         write_atomic(pipeline.out / PIPELINE_NAME, dump_json(done))
         say(f"[{stage}] finished")
     return done
 
 
+def _check_healthy(pipeline: Pipeline, _done: dict[str, Any]) -> str | None:
+    """Why the healthy stage is not what this pipeline made (None: it is)."""
+    if not (pipeline.healthy / DB_NAME).is_file():
+        return f"{pipeline.healthy} has no {DB_NAME}"
+    with ExperimentDir.open(pipeline.healthy, check=True) as exp:
+        started = exp.store.meta("config") or ""
+        difference = config_difference(started, dump_yaml(pipeline.config))
+        if exp.kind != "evolve" or difference is not None:
+            raise StoreError(
+                f"{pipeline.healthy} holds another experiment than this pipeline's "
+                f"({difference or 'not an evolve experiment'}): move it away and run the "
+                "command again"
+            )
+        if len(exp.store.finished_runs()) < pipeline.config.runs:
+            return f"{pipeline.healthy} has unfinished runs"
+    return None
+
+
+def _check_grammar(pipeline: Pipeline, done: dict[str, Any]) -> str | None:
+    path = pipeline.healthy / "grammar.json"
+    if not path.is_file():
+        return f"{path} is missing"
+    if done.get("grammar_sha256") not in (None, _digest(path)):
+        return f"{path} changed"
+    return None
+
+
+def _check_adapt(pipeline: Pipeline, _done: dict[str, Any]) -> str | None:
+    if not (pipeline.adapt / DB_NAME).is_file():
+        return f"{pipeline.adapt} has no {DB_NAME}"
+    _check_adapt_sources(pipeline)
+    c = pipeline.config
+    with ExperimentDir.open(pipeline.adapt, check=True) as exp:
+        if len(exp.store.finished_runs()) < len(c.adaptation.damage_levels) * 2 * c.adaptation.runs:
+            return f"{pipeline.adapt} has unfinished runs"
+    return None
+
+
+def _check_adapt_sources(pipeline: Pipeline) -> None:
+    """Refuse an adaptation sweep made from another healthy experiment or G* than the
+    ones OUT/healthy holds now: its report would mix two experiments."""
+    with ExperimentDir.open(pipeline.adapt, check=True) as exp:
+        meta = {key: exp.store.meta(key) for key in SNAPSHOT_KEYS}
+    snapshot = HealthySnapshot.stored(meta)
+    if snapshot is None:
+        return
+    seeds = tuple(p.genotype.to_xml() for p in best_programs(pipeline.healthy, kind="evolve"))
+    grammar = to_json(load_learned_grammar(pipeline.healthy / "grammar.json"))
+    if snapshot.seeds_xml != seeds or snapshot.grammar_json != grammar:
+        raise StoreError(
+            f"{pipeline.adapt} was adapted from another healthy experiment or G* than "
+            f"{pipeline.healthy} holds now: move one of them away and run the command again"
+        )
+
+
+def _check_report(pipeline: Pipeline, _done: dict[str, Any]) -> str | None:
+    for path in (pipeline.out, pipeline.healthy, pipeline.adapt):
+        if not (path / "report.html").is_file():
+            return f"{path / 'report.html'} is missing"
+    return None
+
+
+def _digest(path: Path) -> str:
+    return hashlib.sha256(path.read_bytes()).hexdigest()
+
+
 def _healthy(pipeline: Pipeline, executor: Executor, on_generation: Any, _say: Say) -> None:
     resume = (pipeline.healthy / DB_NAME).exists()
+    (pipeline.out / CHAMPIONS_NAME).unlink(missing_ok=True)  # measured from the old runs
     run_evolve(pipeline.config, pipeline.healthy, executor, resume=resume,
                on_generation=on_generation).close()  # fmt: skip
 
@@ -147,6 +256,8 @@ def _adapt(pipeline: Pipeline, executor: Executor, on_generation: Any, _say: Say
     config = pipeline.config
     damage = {n: evenly_damaged(n, config.physics) for n in config.adaptation.damage_levels}
     resume = (pipeline.adapt / DB_NAME).exists()
+    if resume:
+        _check_adapt_sources(pipeline)
     run_adapt(config, pipeline.healthy, pipeline.adapt, executor, damage, resume=resume,
               on_generation=on_generation).close()  # fmt: skip
 
@@ -221,6 +332,13 @@ headings): {artefacts} of {len(champions)} keep less than {ARTEFACT_KEEP:.0%} of
 </body></html>
 """
 
+
+_STAGE_CHECKS: dict[str, Callable[[Pipeline, dict[str, Any]], str | None]] = {
+    "healthy": _check_healthy,
+    "grammar": _check_grammar,
+    "adapt": _check_adapt,
+    "report": _check_report,
+}
 
 _STAGE_RUNNERS: dict[str, Callable[[Pipeline, Executor, Any, Say], None]] = {
     "healthy": _healthy,

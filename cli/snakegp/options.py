@@ -288,8 +288,16 @@ def resolve_config(
     An experiment directory's own config.yaml (given to --config, or found on
     --resume) is read as what it meant when it was written."""
     extra = with_settings(extra, sets)
-    if resume and config_path is None and out is not None and (out / "config.yaml").is_file():
-        config_path = out / "config.yaml"
+    if resume and config_path is None and out is not None:
+        from snakebot.store.directory import recover_siblings, started_config
+
+        recover_siblings(out)  # a --force killed between its renames put the old one aside
+        if not (out / "config.yaml").is_file() and (started := started_config(out)):
+            from snakebot.config import merge
+
+            return load_config(ExperimentConfig, None, merge(_yaml_mapping(started), extra))
+        if (out / "config.yaml").is_file():
+            config_path = out / "config.yaml"
     if config_path is not None and is_experiment_config(Path(config_path)):
         from snakebot.config import merge, to_mapping
 
@@ -334,6 +342,15 @@ def inherited_config(
     if sets:
         note += f"; --set {', '.join(s.partition('=')[0].strip() for s in sets)}"
     return load_config(ExperimentConfig, None, merge(data, extra)), note
+
+
+def _yaml_mapping(text: str) -> dict[str, Any]:
+    import yaml
+
+    data = yaml.safe_load(text)
+    data = data if isinstance(data, dict) else {}
+    data.setdefault("config_version", 1)  # as load_experiment_config reads one
+    return data
 
 
 def is_experiment_config(path: Path) -> bool:

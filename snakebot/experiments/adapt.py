@@ -33,7 +33,7 @@ from snakebot.gp import Genotype, measure_genotype
 from snakebot.grammar import LearnedGrammar, context_free_grammar, load_learned_grammar
 from snakebot.grammar.files import from_dict, to_json
 from snakebot.physics import check_damaged
-from snakebot.store.directory import ExperimentDir
+from snakebot.store.directory import ExperimentDir, check_apart
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
 ADAPT_BRANCH = 1
@@ -183,12 +183,20 @@ def run_adapt(
     (:func:`check_same_physics`)."""
     for segments in damage.values():
         check_damaged(segments, config.physics)
+    check_apart(healthy, out, "--from")
     if not resume:
         check_same_physics(config, healthy, other_physics)
     grammar_path = grammar_path or healthy / "grammar.json"
     snapshot = None if resume else HealthySnapshot.take(healthy, grammar_path, config)
     exp = ExperimentDir.create(out, "adapt", dump_yaml(config), resume, force)
     if exp.resumed:
+        started = _stored_damage(exp.store.meta("damage"))
+        if started is not None and started != dict(damage):
+            exp.close()
+            raise DamageError(
+                f"{out} was started on damage {_describe(started)}, not {_describe(damage)}: "
+                "resume it with the segments it started with (or without --segments)"
+            )
         snapshot = _resumed_snapshot(exp, healthy, grammar_path)
     else:
         assert snapshot is not None
@@ -214,6 +222,26 @@ def run_adapt(
                         "grammar": str(grammar_path)},
     )  # fmt: skip
     return exp
+
+
+def started_damage(out: Path) -> dict[int, tuple[int, ...]] | None:
+    """The damaged segments of each level an existing sweep in ``out`` started with
+    (None if it has no store or does not say)."""
+    try:
+        with ExperimentDir.open(out) as exp:
+            return _stored_damage(exp.store.meta("damage"))
+    except StoreError:
+        return None
+
+
+def _stored_damage(text: str | None) -> dict[int, tuple[int, ...]] | None:
+    if not text:
+        return None
+    return {int(k): tuple(int(s) for s in v) for k, v in json.loads(text).items()}
+
+
+def _describe(damage: Mapping[int, tuple[int, ...]]) -> str:
+    return "; ".join(f"{level}: segments {','.join(map(str, s))}" for level, s in damage.items())
 
 
 def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> HealthySnapshot:

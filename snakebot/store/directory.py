@@ -12,6 +12,7 @@ from __future__ import annotations
 
 import datetime as dt
 import fcntl
+import glob
 import json
 import os
 import platform
@@ -27,7 +28,7 @@ import yaml
 
 import snakebot
 from snakebot.config import ExperimentConfig, load_config, load_experiment_config, to_mapping
-from snakebot.errors import ConfigError, StoreError
+from snakebot.errors import ConfigError, OutputError, StoreError
 from snakebot.physics import physics_settings
 from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
 from snakebot.store.files import dump_json, write_atomic, write_with
@@ -36,6 +37,13 @@ CONFIG_NAME = "config.yaml"
 MANIFEST_NAME = "manifest.json"
 SUMMARY_NAME = "summary.json"
 LOCK_NAME = ".snakegp.lock"
+#: The store while it is created (renamed to store.sqlite once it holds its meta).
+NEW_DB_NAME = f".{DB_NAME}.new"
+#: What a creation killed before its store existed can leave (a rerun removes it).
+HALF_CREATED = frozenset({
+    CONFIG_NAME, f".{CONFIG_NAME}.tmp", NEW_DB_NAME, f"{NEW_DB_NAME}-wal",
+    f"{NEW_DB_NAME}-shm", f"{NEW_DB_NAME}-journal",
+})  # fmt: skip
 
 
 def default_out(command: str) -> Path:
@@ -73,8 +81,19 @@ OWN_NAMES = frozenset({
     CONFIG_NAME, MANIFEST_NAME, SUMMARY_NAME, DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm",
     f"{DB_NAME}-journal", LOCK_NAME, "best", "figures", "animations", "grammar.json",
     "grammar.csv", "recovery.csv", "recovery.md", "programs.md", "report.html",
-    "gait-analysis.json", "export",
+    "gait-analysis.json", "export", *HALF_CREATED,
 })  # fmt: skip
+
+
+def check_apart(source: Path, out: Path, source_option: str) -> None:
+    """Refuse an --out that is, holds or lies inside the experiment a command reads:
+    writing it (with --force, replacing it) would destroy what it reads."""
+    a, b = source.resolve(), out.resolve()
+    if a == b or a.is_relative_to(b) or b.is_relative_to(a):
+        raise StoreError(
+            f"--out {out} and {source_option} {source} overlap: write the new experiment "
+            f"outside {source} (and not around it)"
+        )
 
 
 @dataclass
@@ -101,6 +120,8 @@ class ExperimentDir:
 
         Replacing builds the new directory aside and swaps it in, so a failure
         leaves the old experiment whole."""
+        path = path.resolve() if path.is_symlink() else path  # replace where it points
+        recover_siblings(path)
         if (path / DB_NAME).exists():
             if resume:
                 return cls._resume(path, kind, config_yaml)
@@ -114,24 +135,43 @@ class ExperimentDir:
             raise StoreError(f"{path} holds no experiment to resume")
         if path.exists() and not path.is_dir():
             raise StoreError(f"{path} is a file, not an experiment directory")
-        if path.exists() and any(path.iterdir()):
-            raise StoreError(f"{path} is not empty and is not an experiment directory")
         try:
             path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise StoreError(f"cannot create {path}: {exc.strerror}") from None
         lock = DirectoryLock.take(path)
-        exp = cls._fill(path, kind, config_yaml)
+        try:
+            left = [p for p in path.iterdir() if p.name != LOCK_NAME]
+            if any(p.name not in HALF_CREATED for p in left):
+                raise StoreError(f"{path} is not empty and is not an experiment directory")
+            for leftover in left:  # a creation killed before its store existed
+                leftover.unlink()
+            exp = cls._fill(path, kind, config_yaml)
+        except BaseException:
+            lock.release()
+            raise
         exp.lock = lock
         return exp
 
     @classmethod
     def _fill(cls, path: Path, kind: str, config_yaml: str) -> ExperimentDir:
+        """Write the config and the store; the store is built under another name and
+        renamed, so a kill leaves a whole store (with its kind and config) or none."""
         write_atomic(path / CONFIG_NAME, config_yaml)
-        store = Store(path / DB_NAME)
-        store.set_meta({"kind": kind, "schema_version": str(SCHEMA_VERSION),
-                        "config": config_yaml})  # fmt: skip
-        return cls(path, kind, store)
+        building = path / NEW_DB_NAME
+        for suffix in ("", "-wal", "-shm", "-journal"):
+            Path(f"{building}{suffix}").unlink(missing_ok=True)
+        store = Store(building)
+        try:
+            store.set_meta({"kind": kind, "schema_version": str(SCHEMA_VERSION),
+                            "config": config_yaml})  # fmt: skip
+        finally:
+            store.close()
+        try:
+            building.replace(path / DB_NAME)
+        except OSError as exc:
+            raise OutputError.of(exc, path / DB_NAME) from None
+        return cls(path, kind, Store(path / DB_NAME))
 
     @classmethod
     def _resume(cls, path: Path, kind: str, config_yaml: str) -> ExperimentDir:
@@ -149,8 +189,8 @@ class ExperimentDir:
             store.close()
             raise StoreError(
                 f"{path}: {difference} differs from the config the experiment started with; "
-                "resume without --config and overrides (other than --workers, --batch-size, "
-                "--parallel-runs, --dask), or undo the edit of its config.yaml"
+                "resume without --config and without overrides other than --workers, "
+                "--parallel-runs and --dask"
             )
         manifest_path = path / MANIFEST_NAME
         if manifest_path.is_file():
@@ -312,6 +352,16 @@ class ExperimentDir:
 EXECUTION_KEYS = ("workers", "batch_size", "parallel_runs")
 
 
+def started_config(path: Path) -> str | None:
+    """The config an experiment started with, as its store keeps it (None: no store, or
+    a store of schema 1 that kept it in config.yaml only)."""
+    try:
+        with ExperimentDir.open(path) as exp:
+            return exp.store.meta("config")
+    except StoreError:
+        return None
+
+
 def config_difference(started: str, now_yaml: str) -> str | None:
     """The first config key (dotted) whose value differs between two effective configs,
     besides the execution keys; None if they describe the same experiment."""
@@ -367,20 +417,65 @@ def _read_json(path: Path) -> dict[str, Any]:
     return data
 
 
-class DirectoryLock:
-    """An exclusive lock on an experiment directory for the life of this process."""
+def recover_siblings(path: Path) -> None:
+    """Undo what a killed ``--force`` left beside ``path``: its new experiment half
+    built (removed) or, killed between its two renames, the old experiment moved
+    aside (put back; removed if the new one is in place)."""
+    if not path.parent.is_dir():
+        return
+    for sibling in path.parent.glob(f".{glob.escape(path.name)}.*-*"):
+        what, _, pid = sibling.name[len(path.name) + 2 :].rpartition("-")
+        if what not in ("new", "old") or not pid.isdigit() or _alive(int(pid)):
+            continue
+        if what == "old" and not path.exists() and not path.is_symlink():
+            sibling.rename(path)
+        elif sibling.is_symlink() or not sibling.is_dir():
+            sibling.unlink()
+        else:
+            shutil.rmtree(sibling, ignore_errors=True)
 
-    def __init__(self, path: Path, fd: int) -> None:
+
+def _alive(pid: int) -> bool:
+    if pid == os.getpid():
+        return True
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True
+    return True
+
+
+class DirectoryLock:
+    """An exclusive lock on an experiment directory for the life of this process.
+
+    A lock taken with ``lend=True`` may be taken again by the same process:
+    ``snakegp reproduce`` holds its stage directories for the whole pipeline and
+    lends them to its stages (a second ``flock`` on another descriptor of the same
+    file would refuse its own process)."""
+
+    #: (device, inode) of each lock file this process holds -> [descriptor, holders,
+    #: lent]
+    _held: dict[tuple[int, int], list[int]] = {}
+
+    def __init__(self, path: Path, key: tuple[int, int]) -> None:
         self.path = path
-        self._fd: int | None = fd
+        self._key: tuple[int, int] | None = key
 
     @classmethod
-    def take(cls, directory: Path) -> DirectoryLock:
+    def take(cls, directory: Path, lend: bool = False) -> DirectoryLock:
         path = directory / LOCK_NAME
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
         except OSError as exc:
             raise StoreError(f"cannot lock {directory}: {exc.strerror}") from None
+        info = os.fstat(fd)
+        key = (info.st_dev, info.st_ino)
+        if key in cls._held and cls._held[key][2]:
+            os.close(fd)
+            cls._held[key][1] += 1
+            return cls(path, key)
         try:
             fcntl.flock(fd, fcntl.LOCK_EX | fcntl.LOCK_NB)
         except BlockingIOError:
@@ -389,12 +484,18 @@ class DirectoryLock:
             raise StoreError(f"{directory} is in use by snakegp (pid {holder})") from None
         os.ftruncate(fd, 0)
         os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
-        return cls(path, fd)
+        cls._held[key] = [fd, 1, lend]
+        return cls(path, key)
 
     def release(self) -> None:
-        if self._fd is not None:
-            os.close(self._fd)
-            self._fd = None
+        key, self._key = self._key, None
+        held = self._held.get(key) if key is not None else None
+        if held is None:
+            return
+        held[1] -= 1
+        if held[1] == 0:
+            os.close(held[0])
+            del self._held[key]  # type: ignore[arg-type]
 
     def __del__(self) -> None:
         self.release()

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from snakebot.errors import DamageError
-from snakebot.experiments.adapt import chosen_damage, evenly_damaged, run_adapt
+from snakebot.experiments.adapt import chosen_damage, evenly_damaged, run_adapt, started_damage
 from snakebot.report import build_report
 from snakebot.report.adapt import recovery_table, sweep_stats
 from snakebot.store.directory import default_out
@@ -85,6 +85,8 @@ def adapt(
         damage = {len(chosen): chosen_damage(chosen, config.physics)}
     else:
         damage = {n: evenly_damaged(n, config.physics) for n in config.adaptation.damage_levels}
+        if resume:  # the segments the sweep was started with, chosen by hand or not
+            damage = started_damage(out) or damage
     for level, chosen_segments in damage.items():
         click.echo(f"damage {level}: segments {', '.join(map(str, chosen_segments))}")
     out = out or default_out("adapt")
