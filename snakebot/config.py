@@ -485,6 +485,11 @@ class _StrictLoader(yaml.SafeLoader):
         seen: set[Any] = set()
         for key_node, _value_node in node.value:
             key = self.construct_object(key_node, deep=True)
+            if not isinstance(key, str | int | float | bool | None):  # `? [a, b]: ...`
+                raise ConfigError(
+                    f"has a key that is a {type(key).__name__}, not a name "
+                    f"(line {key_node.start_mark.line + 1})"
+                )
             if key in seen:
                 raise ConfigError(
                     f"has the key {_show(key)} twice (line {key_node.start_mark.line + 1})"

@@ -154,6 +154,23 @@ def default_workers() -> int:
         return max(1, os.cpu_count() or 1)
 
 
+#: Local worker processes per core at most: a trial is CPU-bound, so more buy
+#: nothing, and each process holds an interpreter and ODE (~100 MB).
+WORKERS_PER_CORE = 4
+
+
+def check_local_workers(workers: int, option: str = "--workers") -> int:
+    """``workers`` local processes, or an ExecutionError above WORKERS_PER_CORE per core
+    this process may use (checked before any process starts)."""
+    limit = WORKERS_PER_CORE * default_workers()
+    if workers > limit:
+        raise ExecutionError(
+            f"{option} {workers}: this machine lets snakegp use {default_workers()} "
+            f"core(s); at most {limit} local worker processes ({WORKERS_PER_CORE} per core)"
+        )
+    return workers
+
+
 class DaskExecutor:
     """Batches of trials on a Dask cluster: ``"local"`` starts a LocalCluster on
     127.0.0.1 with one single-threaded worker process per core (``workers`` of
@@ -260,8 +277,10 @@ def make_executor(
     """``workers`` processes (0: one per core; a single worker runs in-process), or
     a Dask cluster when ``dask`` is an address or ``"local"``."""
     if dask:
+        if dask == "local":
+            check_local_workers(workers)
         return DaskExecutor(dask, workers)
-    n = workers or default_workers()
+    n = check_local_workers(workers or default_workers())
     return InlineExecutor() if n == 1 else ProcessExecutor(n)
 
 

@@ -219,8 +219,8 @@ def _check_adapt_sources(pipeline: Pipeline) -> None:
     if snapshot is None:
         return
     seeds = tuple(p.genotype.to_xml() for p in best_programs(pipeline.healthy, kind="evolve"))
-    grammar = to_json(load_learned_grammar(pipeline.healthy / "grammar.json"))
-    if snapshot.seeds_xml != seeds or snapshot.grammar_json != grammar:
+    grammar = _tables(to_json(load_learned_grammar(pipeline.healthy / "grammar.json")))
+    if snapshot.seeds_xml != seeds or _tables(snapshot.grammar_json) != grammar:
         raise StoreError(
             f"{pipeline.adapt} was adapted from another healthy experiment or G* than "
             f"{pipeline.healthy} holds now: move one of them away and run the command again"
@@ -232,6 +232,13 @@ def _check_report(pipeline: Pipeline, _done: dict[str, Any]) -> str | None:
         if not (path / "report.html").is_file():
             return f"{path / 'report.html'} is missing"
     return None
+
+
+def _tables(grammar_json: str) -> dict[str, Any]:
+    """A learned grammar but where it was learned (a moved OUT is the same pipeline)."""
+    data = json.loads(grammar_json)
+    data.pop("source", None)
+    return dict(data)
 
 
 def _digest(path: Path) -> str:

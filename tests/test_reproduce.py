@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import json
 import os
+import shutil
 import subprocess
 import sys
 import time
@@ -130,3 +131,74 @@ def test_bad_input_loses_nothing(reference, tmp_path):
     _one_line_error(run("reproduce", "--config", SMOKE, "--out", half),
                     "is not an experiment directory")  # fmt: skip
     assert results(reference) == before
+
+
+# -- issue 24: items 3, 7 and 10 ----------------------------------------------------------
+
+
+def _copy(reference: Path, to: Path) -> Path:
+    shutil.copytree(reference, to)
+    return to
+
+
+def test_stages_are_locked_for_the_whole_pipeline(tmp_path):
+    """Item 3: no other command writes a stage while the pipeline runs, even between its
+    stages (the adaptation sweep's directory is locked before it exists)."""
+    out = tmp_path / "running"
+    cmd = [sys.executable, "-m", "snakegp.main", "reproduce", "--config", str(SMOKE),
+           "--out", str(out), "--workers", "1", "--quiet"]  # fmt: skip
+    proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
+    try:
+        deadline = time.monotonic() + 120
+        while committed_generations(out / "healthy") < 1 and time.monotonic() < deadline:
+            assert proc.poll() is None, "the pipeline ended early"
+            time.sleep(0.02)
+        for stage in ("healthy", "adapt"):
+            other = run("evolve", "--config", SMOKE, "--seed", "4", "--out", out / stage,
+                        "--force", "--quiet")  # fmt: skip
+            _one_line_error(other, "in use by snakegp")
+    finally:
+        proc.kill()
+        proc.wait()
+
+
+def test_a_stage_changed_between_two_runs_is_refused(reference, tmp_path):
+    """Item 3: a healthy experiment replaced between two runs is not reported beside an
+    adaptation made from the old one."""
+    out = _copy(reference, tmp_path / "changed")
+    result = run("evolve", "--config", SMOKE, "--seed", "4", "--out", out / "healthy", "--force",
+                 "--quiet", "--workers", "1")  # fmt: skip
+    assert result.exit_code == 0, result.output
+    page = (out / "report.html").read_bytes()
+    again = run("reproduce", "--config", SMOKE, "--out", out, "--quiet")
+    _one_line_error(again, "holds another experiment than this pipeline's (config key 'seed')")
+    assert (out / "report.html").read_bytes() == page
+
+
+def test_a_deleted_stage_is_made_again(reference, tmp_path):
+    """Item 7: pipeline.json is not trusted; a stage deleted is run again, with identical
+    results, and the stages made from it are checked against it."""
+    out = _copy(reference, tmp_path / "deleted")
+    shutil.rmtree(out / "healthy")
+    result = run("reproduce", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet")
+    assert result.exit_code == 0, result.output
+    assert results(out) == results(reference)
+    for name in ("healthy/report.html", "adapt/report.html", "report.html"):
+        assert (out / name).is_file(), name
+
+
+def test_a_sweep_killed_while_its_store_was_created_is_finished(reference, tmp_path):
+    """Item 10: what a kill while adapt/store.sqlite is created leaves (its store is built
+    under another name, then renamed) is taken up by the same command."""
+    out = _copy(reference, tmp_path / "half")
+    shutil.rmtree(out / "adapt")
+    (out / "adapt").mkdir()
+    (out / "adapt" / "config.yaml").write_text((out / "config.yaml").read_text())
+    (out / "adapt" / ".store.sqlite.new").write_bytes(b"SQLite format 3\x00")
+    done = json.loads((out / "pipeline.json").read_text())
+    for stage in ("adapt", "report"):
+        del done["finished"][stage]
+    (out / "pipeline.json").write_text(json.dumps(done))
+    result = run("reproduce", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet")
+    assert result.exit_code == 0, result.output
+    assert results(out) == results(reference)

@@ -13,15 +13,23 @@ reaches the user as one line on stderr:
 
 from __future__ import annotations
 
+import errno
 import sys
+from pathlib import Path
 from typing import Any
 
 import click
+from click.exceptions import NoArgsIsHelpError
 
-from snakebot.errors import SnakegpError
+from snakebot.errors import OutputError, SnakegpError
 
 #: The exit code of an interrupted command (the shell's 128 + SIGINT).
 INTERRUPTED = 130
+#: What a file system says of a path a user gave: one line, not a traceback.
+FILE_SYSTEM_ERRORS = frozenset({
+    errno.ENAMETOOLONG, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT,
+    errno.ENOTDIR, errno.ELOOP, errno.EISDIR, errno.EEXIST,
+})  # fmt: skip
 
 
 class SnakegpGroup(click.Group):
@@ -33,10 +41,26 @@ class SnakegpGroup(click.Group):
         except SnakegpError as exc:
             click.echo(f"Error: {exc}", err=True)
             ctx.exit(2)
+        except OSError as exc:  # the file system refused a path (too long, read-only, ...)
+            if exc.errno not in FILE_SYSTEM_ERRORS:
+                raise
+            path = Path(exc.filename or ".")
+            written = exc.errno in (errno.ENOSPC, errno.EDQUOT, errno.EROFS, errno.EACCES)
+            message = OutputError.of(exc, path) if written else f"{path}: {exc.strerror}"
+            click.echo(f"Error: {message}", err=True)
+            ctx.exit(2)
 
     def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:  # type: ignore[override]
         try:
-            code = super().main(*args, standalone_mode=False, **kwargs)  # type: ignore[call-overload]
+            try:
+                code = super().main(*args, standalone_mode=False, **kwargs)  # type: ignore[call-overload]
+            except Exception as exc:  # Ctrl-C while a command's module is imported
+                if not _by_ctrl_c(exc):
+                    raise
+                raise KeyboardInterrupt from None
+        except NoArgsIsHelpError as exc:  # `snakegp` alone: the help, as a request
+            click.echo(exc.ctx.get_help() if exc.ctx else "")
+            code = 0
         except click.UsageError as exc:
             where = f" (see `{exc.ctx.command_path} --help`)" if exc.ctx else ""
             click.echo(f"Error: {exc.format_message()}{where}", err=True)
@@ -52,6 +76,16 @@ class SnakegpGroup(click.Group):
         if not standalone_mode:
             return code
         sys.exit(code if isinstance(code, int) else 0)
+
+
+def _by_ctrl_c(exc: BaseException | None) -> bool:
+    """Whether ``exc`` was caused by Ctrl-C (an import interrupted in a ``__set_name__``
+    surfaces as a RuntimeError caused by the KeyboardInterrupt)."""
+    while exc is not None:
+        if isinstance(exc, KeyboardInterrupt):
+            return True
+        exc = exc.__cause__ or exc.__context__
+    return False
 
 
 #: Every command: its name, "module:attribute" and the line ``snakegp --help`` shows

@@ -54,8 +54,10 @@ def parse_float(text: str, option: str, high: float = math.inf) -> float:
 def parse_int_list(text: str | None, what: str, distinct: bool = False) -> tuple[int, ...]:
     """'3,7,11' -> (3, 7, 11); a clear DamageError for anything else (with ``distinct``,
     also for a repeated number)."""
-    if text is None or text.strip() == "":
+    if text is None:
         return ()
+    if text.strip() == "":  # an empty --damaged must not mean "no damage" (or the default)
+        raise DamageError(f"{what} is empty: give e.g. 3,7,11, or leave {what} out")
     out = []
     for part in text.split(","):
         part = part.strip()
@@ -289,13 +291,14 @@ def resolve_config(
     --resume) is read as what it meant when it was written."""
     extra = with_settings(extra, sets)
     if resume and config_path is None and out is not None:
-        from snakebot.store.directory import recover_siblings, started_config
+        from snakebot.store.directory import config_from_text, recover_siblings, started_config
 
         recover_siblings(out)  # a --force killed between its renames put the old one aside
         if not (out / "config.yaml").is_file() and (started := started_config(out)):
-            from snakebot.config import merge
+            from snakebot.config import merge, to_mapping
 
-            return load_config(ExperimentConfig, None, merge(_yaml_mapping(started), extra))
+            base = to_mapping(config_from_text(started))
+            return load_config(ExperimentConfig, None, merge(base, extra))
         if (out / "config.yaml").is_file():
             config_path = out / "config.yaml"
     if config_path is not None and is_experiment_config(Path(config_path)):
@@ -342,15 +345,6 @@ def inherited_config(
     if sets:
         note += f"; --set {', '.join(s.partition('=')[0].strip() for s in sets)}"
     return load_config(ExperimentConfig, None, merge(data, extra)), note
-
-
-def _yaml_mapping(text: str) -> dict[str, Any]:
-    import yaml
-
-    data = yaml.safe_load(text)
-    data = data if isinstance(data, dict) else {}
-    data.setdefault("config_version", 1)  # as load_experiment_config reads one
-    return data
 
 
 def is_experiment_config(path: Path) -> bool:

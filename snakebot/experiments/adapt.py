@@ -115,7 +115,13 @@ class HealthySnapshot:
         }  # fmt: skip
 
     @classmethod
-    def take(cls, healthy: Path, grammar_path: Path, config: ExperimentConfig) -> HealthySnapshot:
+    def take(
+        cls,
+        healthy: Path,
+        grammar_path: Path,
+        config: ExperimentConfig,
+        allow_partial: bool = False,
+    ) -> HealthySnapshot:
         if not healthy.is_dir():
             raise StoreError(f"{healthy}: no such healthy experiment directory")
         if not grammar_path.is_file():
@@ -124,7 +130,7 @@ class HealthySnapshot:
                 f"--from {healthy}` first, or give --grammar FILE"
             )
         grammar = load_learned_grammar(grammar_path)
-        bests = best_programs(healthy, kind="evolve")
+        bests = best_programs(healthy, kind="evolve", allow_partial=allow_partial)
         return cls(
             str(healthy.resolve()),
             tuple(p.key or f"run-{p.run:02d}" for p in bests),
@@ -176,18 +182,22 @@ def run_adapt(
     force: bool = False,
     on_generation: OnGeneration | None = None,
     other_physics: bool = False,
+    allow_partial: bool = False,
 ) -> ExperimentDir:
     """Run (or resume) the adaptation sweep into ``out``; its report is
     :func:`snakebot.report.build_report` of the returned directory. A physics or
     fidelity other than the healthy experiment's is refused unless ``other_physics``
-    (:func:`check_same_physics`)."""
+    (:func:`check_same_physics`); ``allow_partial`` accepts a healthy experiment with
+    unfinished runs (seeding from the finished)."""
     for segments in damage.values():
         check_damaged(segments, config.physics)
     check_apart(healthy, out, "--from")
     if not resume:
         check_same_physics(config, healthy, other_physics)
     grammar_path = grammar_path or healthy / "grammar.json"
-    snapshot = None if resume else HealthySnapshot.take(healthy, grammar_path, config)
+    snapshot = (
+        None if resume else HealthySnapshot.take(healthy, grammar_path, config, allow_partial)
+    )
     exp = ExperimentDir.create(out, "adapt", dump_yaml(config), resume, force)
     if exp.resumed:
         started = _stored_damage(exp.store.meta("damage"))

@@ -11,6 +11,7 @@ the run's damage, which gives the same trial (a trial depends on nothing else).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from pathlib import Path
 
 import numpy as np
 
@@ -20,7 +21,7 @@ from snakebot.errors import StoreError
 from snakebot.evolution.loop import RunOutcome, RunSpec
 from snakebot.gp import Genotype, angle_tables, genotype_file_text, load_genotype
 from snakebot.physics import Recording, record
-from snakebot.store.directory import ExperimentDir
+from snakebot.store.directory import ExperimentDir, genotype_digest
 from snakebot.store.records import RunRecord
 
 
@@ -34,9 +35,22 @@ def record_best(
         run_key,
         {kind: genotype_file_text(genotype, f".{kind}") for kind in ("xml", "sexp")},
         {"trajectory": rec.trajectory, "ground_contacts": rec.ground_contacts,
-         "joint_angles": rec.joint_angles, "damaged": np.array(damaged, int)},
+         "joint_angles": rec.joint_angles, "damaged": np.array(damaged, int),
+         "genotype_sha256": np.array(genotype_digest(genotype.to_xml()))},
     )  # fmt: skip
     return rec
+
+
+def saved_recording(
+    exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig
+) -> dict[str, np.ndarray] | None:
+    """A finished run's saved recording if it is sound and of this run (its shape, its
+    damage, its genotype); None otherwise (a reader then simulates it again)."""
+    shape = (physics.control_steps + 1, physics.segments)
+    saved = exp.load_recording(run.key, shape, best_genotype(exp, run).to_xml())
+    if saved is None or tuple(int(s) for s in saved["damaged"]) != tuple(run.damaged):
+        return None
+    return saved
 
 
 def gait_of(
@@ -107,14 +121,20 @@ def restore_best_files(exp: ExperimentDir) -> list[str]:
     restored = []
     for run in exp.store.finished_runs():
         paths = exp.best_paths(run.key)
-        missing = [kind for kind in ("xml", "sexp") if not paths[kind].is_file()]
-        if missing:
-            genotype = best_genotype(exp, run)
-            exp.write_best_files(
-                run.key, {kind: genotype_file_text(genotype, f".{kind}") for kind in missing}, None
-            )
-            restored += [exp.relative(paths[kind]) for kind in missing]
+        genotype = best_genotype(exp, run)
+        texts = {kind: genotype_file_text(genotype, f".{kind}") for kind in ("xml", "sexp")}
+        wrong = {kind: text for kind, text in texts.items() if _text(paths[kind]) != text}
+        if wrong:  # missing, damaged, or another genotype's
+            exp.write_best_files(run.key, wrong, None)
+            restored += [exp.relative(paths[kind]) for kind in wrong]
     return restored
+
+
+def _text(path: Path) -> str | None:
+    try:
+        return path.read_text(encoding="utf-8")
+    except (OSError, UnicodeDecodeError):
+        return None
 
 
 def run_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> str:
@@ -131,7 +151,7 @@ def run_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> str:
 def recorded_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> str | None:
     """The gait class of a finished run from its saved recording (no simulation); None
     when the recording is missing."""
-    saved = exp.load_recording(run.key)
+    saved = saved_recording(exp, run, physics)
     if saved is None:
         return None
     return gait_of(
@@ -174,7 +194,7 @@ def load_bests_of_runs(exp: ExperimentDir, physics: PhysicsConfig) -> list[BestO
 
 def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> BestOfRun:
     genotype = best_genotype(exp, run)
-    saved = exp.load_recording(run.key)
+    saved = saved_recording(exp, run, physics)
     if saved is not None:
         trajectory, contacts = saved["trajectory"], saved["ground_contacts"].astype(bool)
         direction = float(run.result.get("direction_deg", np.nan))

@@ -1,9 +1,11 @@
 """The best-of-run programs of a healthy (evolve) experiment directory.
 
-The one reader of another experiment's ``summary.json``: ``learn-grammar``
-learns G* from these programs, ``adapt`` seeds its runs with them. Each run
-of the summary names its best-of-run genotype file (``best_xml`` or
-``best_sexp``, relative to the directory) and its fitness.
+``learn-grammar`` learns G* from these programs, ``adapt`` seeds its runs with
+them. They come from the experiment's store (its best/ files and summary.json
+may be deleted, damaged or another experiment's); an experiment with unfinished
+runs is refused unless ``allow_partial``. A directory without a store (made by
+hand) is read from its ``summary.json``, whose runs name their best-of-run
+genotype file (``best_xml`` or ``best_sexp``, inside the directory) and fitness.
 """
 
 from __future__ import annotations
@@ -14,11 +16,13 @@ from pathlib import Path
 from typing import Any
 
 from snakebot.errors import StoreError
+from snakebot.experiments.best_of_run import best_genotype
 from snakebot.gp import Genotype, load_genotype
 from snakebot.grammar import LearnedGrammar, SourceProgram
 from snakebot.grammar.cfg import RuleSet
 from snakebot.grammar.learned import check_options
-from snakebot.store.database import DB_NAME, Store
+from snakebot.store.database import DB_NAME
+from snakebot.store.directory import ExperimentDir
 
 SUMMARY_NAME = "summary.json"
 
@@ -35,15 +39,18 @@ class ListedProgram:
 
 
 def best_programs(
-    directory: str | Path, rules: RuleSet | None = None, kind: str | None = None
+    directory: str | Path,
+    rules: RuleSet | None = None,
+    kind: str | None = None,
+    allow_partial: bool = False,
 ) -> list[ListedProgram]:
-    """The best-of-run programs listed in ``DIR/summary.json``, in its order; with
-    ``kind``, the summary must say it is of that kind of experiment."""
+    """The best-of-run programs of an experiment, in run order; with ``kind``, it must
+    be that kind of experiment."""
     directory = Path(directory)
+    if (directory / DB_NAME).is_file():
+        return _stored_programs(directory, rules, kind, allow_partial)
     summary_path = directory / SUMMARY_NAME
     runs = _summary_runs(directory, summary_path, kind)
-    if (directory / DB_NAME).is_file():  # the programs came from there: it must be sound
-        Store.open(directory, readonly=True, check=True).close()
     programs: list[ListedProgram] = []
     for index, run in enumerate(runs):
         if not isinstance(run, dict):
@@ -58,6 +65,8 @@ def best_programs(
         relative = run.get("best_xml") or run.get("best_sexp")
         if not isinstance(relative, str):
             raise StoreError(f"{summary_path}: runs[{index}] names no best_xml or best_sexp file")
+        if not (directory / relative).resolve().is_relative_to(directory.resolve()):
+            raise StoreError(f"{summary_path}: runs[{index}] names a file outside {directory}")
         run_id = run.get("run", index)
         key = run.get("key")
         programs.append(ListedProgram(
@@ -68,6 +77,39 @@ def best_programs(
     if not programs:
         raise StoreError(f"{directory} has no finished run with a best-of-run genotype")
     return programs
+
+
+def _stored_programs(
+    directory: Path, rules: RuleSet | None, kind: str | None, allow_partial: bool
+) -> list[ListedProgram]:
+    with ExperimentDir.open(directory, check=True) as exp:
+        if kind is not None and exp.kind != kind:
+            raise StoreError(f"{directory} is not an {kind} experiment")
+        config = exp.config()  # refuses a store that is not its directory's
+        runs = exp.store.runs()
+        finished = [run for run in runs if run.finished]
+        expected = config.runs if exp.kind == "evolve" else len(runs)
+        if not finished or (len(finished) < expected and not allow_partial):
+            done = {run.key for run in finished}
+            missing = [run.key for run in runs if run.key not in done]
+            more = expected - len(runs)
+            what = ", ".join(missing) + (f" and {more} not started" if more > 0 else "")
+            raise StoreError(
+                f"{directory} is not finished: {len(finished)} of {expected} runs have a "
+                f"best-of-run ({what or 'none'} missing); continue it with `snakegp {exp.kind} "
+                f"--out {directory} --resume`"
+                + (", or give --allow-partial to use the finished runs" if finished else "")
+            )
+        programs = []
+        for run in finished:
+            genotype = best_genotype(exp, run)
+            if rules is not None:
+                genotype = Genotype.from_xml(genotype.to_xml(), rules, label=run.key)
+            programs.append(ListedProgram(
+                run.ordinal, run.key, float(run.best_fitness or 0.0),
+                exp.relative(exp.best_paths(run.key)["xml"]), genotype,
+            ))  # fmt: skip
+        return programs
 
 
 def _summary_runs(directory: Path, summary_path: Path, kind: str | None) -> list[Any]:
@@ -98,12 +140,13 @@ def learn_from_experiment(
     reward: str = "count",
     smoothing: float = 0.0,
     rules: RuleSet | None = None,
+    allow_partial: bool = False,
 ) -> LearnedGrammar:
     """G* learned from the best-of-run programs of an evolve experiment directory."""
     check_options(context_depth, reward, smoothing)
     programs = [
         SourceProgram.of(p.genotype, p.fitness, p.run, p.file)
-        for p in best_programs(directory, rules)
+        for p in best_programs(directory, rules, allow_partial=allow_partial)
     ]
     return LearnedGrammar.learn(
         programs, context_depth=context_depth, reward=reward, smoothing=smoothing,

@@ -112,7 +112,13 @@ def from_dict(data: Any, rules: RuleSet | None = None, label: str = "grammar") -
             value = e["arv"]
             if isinstance(value, bool) or not isinstance(value, int | float):
                 raise ConfigError(f"arv must be a number, got {value!r}")
-            arv.setdefault(key, {})[e["rule"]] = float(value)
+            rules_of = arv.setdefault(key, {})
+            if e["rule"] in rules_of:  # two values for one entry: which one is meant?
+                raise ConfigError(
+                    f"rule {e['rule']} appears twice for {e['lhs']} in context "
+                    f"{list(e['context'])} of {e['expression']}"
+                )
+            rules_of[e["rule"]] = float(value)
         programs = [
             SourceProgram(
                 str(p["horizontal"]),

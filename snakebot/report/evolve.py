@@ -6,7 +6,7 @@ from __future__ import annotations
 from typing import Any
 
 from snakebot.analysis.gait_class import GAIT_CLASSES
-from snakebot.experiments.best_of_run import run_gait
+from snakebot.experiments.best_of_run import run_gait, saved_recording
 from snakebot.report.tables import Column, Table
 from snakebot.store.directory import ExperimentDir
 from snakebot.store.records import RunRecord
@@ -69,9 +69,10 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
     runs = exp.store.runs()
     figures: list[str] = []
     curves = {run.key: [g.best for g in exp.store.generations(run.key)] for run in runs}
+    curves = {key: curve for key, curve in curves.items() if curve}  # killed before generation 0
     gaits = run_gaits(exp)
     for run in runs:
-        recording = exp.load_recording(run.key) if run.finished else None
+        recording = saved_recording(exp, run, config.physics) if run.finished else None
         if recording is not None:
             paths = gait_top_view(
                 recording["trajectory"], config.physics.radius,

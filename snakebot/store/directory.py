@@ -13,12 +13,14 @@ from __future__ import annotations
 import datetime as dt
 import fcntl
 import glob
+import hashlib
 import json
 import os
 import platform
 import shutil
 import subprocess
 import sys
+import zipfile
 from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
@@ -235,14 +237,30 @@ class ExperimentDir:
         """An existing experiment, read-only unless ``readonly`` is False (then locked);
         ``check`` runs SQLite's integrity check first."""
         if not path.is_dir():
-            raise StoreError(f"{path}: no such experiment directory")
+            what = "not a directory" if path.exists() else "no such experiment directory"
+            raise StoreError(f"{path}: {what}")
         lock = None if readonly else DirectoryLock.take(path)
         store = Store.open(path, readonly=readonly, check=check)
         return cls(path, store.meta("kind") or "evolve", store, lock=lock)
 
     def config(self) -> ExperimentConfig:
-        """The config the experiment runs with (its own config.yaml)."""
-        return load_experiment_config(self.path / CONFIG_NAME)
+        """The config the experiment runs with: its own config.yaml, which must be the
+        one its store was made with (a store copied into another experiment's directory
+        would be reported under that experiment's config); the store's when config.yaml
+        is gone."""
+        path = self.path / CONFIG_NAME
+        started = self.store.meta("config")
+        if started is None:  # a store of schema 1 kept its config in config.yaml only
+            return load_experiment_config(path)
+        if not path.is_file():
+            return config_from_text(started)
+        difference = config_difference(started, _read_text(path))
+        if difference is not None:
+            raise StoreError(
+                f"{path} is not the config its store was made with ({difference} differs): "
+                f"the store belongs to another experiment"
+            )
+        return load_experiment_config(path)
 
     def close(self) -> None:
         """Close the store and release the directory's lock."""
@@ -327,17 +345,22 @@ class ExperimentDir:
             arrays = recording
             write_with(paths["recording"], lambda fh: np.savez_compressed(fh, **arrays))  # type: ignore[arg-type]
 
-    def load_recording(self, run_key: str) -> dict[str, np.ndarray] | None:
-        """A best-of-run's recorded trial; None when it is missing or unreadable (the
-        caller can simulate it again)."""
+    def load_recording(
+        self, run_key: str, shape: tuple[int, int] | None = None, genotype_xml: str | None = None
+    ) -> dict[str, np.ndarray] | None:
+        """A best-of-run's recorded trial; None when it is missing, unreadable or not
+        sound (the caller can simulate it again): every array, of the (steps + 1,
+        segments) ``shape`` if given, finite, and of ``genotype_xml`` if given and the
+        file says whose it is (a recording copied from another run would not be)."""
         path = self.best_paths(run_key)["recording"]
         if not path.is_file():
             return None
         try:
             with np.load(path) as data:
-                return {k: data[k] for k in data.files}
-        except (OSError, ValueError, EOFError):
+                saved = {k: data[k] for k in data.files}
+        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
             return None
+        return saved if _sound_recording(saved, shape, genotype_xml) else None
 
     def relative(self, path: Path) -> str:
         return str(path.relative_to(self.path))
@@ -360,6 +383,44 @@ def started_config(path: Path) -> str | None:
             return exp.store.meta("config")
     except StoreError:
         return None
+
+
+def genotype_digest(genotype_xml: str) -> str:
+    """What a recording says of the genotype it records."""
+    return hashlib.sha256(genotype_xml.encode("utf-8")).hexdigest()
+
+
+def _sound_recording(
+    saved: dict[str, np.ndarray], shape: tuple[int, int] | None, genotype_xml: str | None
+) -> bool:
+    try:
+        trajectory, contacts = saved["trajectory"], saved["ground_contacts"]
+        damaged = saved["damaged"]
+    except KeyError:
+        return False
+    if trajectory.ndim != 3 or trajectory.shape[2] != 3 or trajectory.dtype.kind != "f":
+        return False
+    if (
+        contacts.shape != trajectory.shape[:2]
+        or damaged.ndim != 1
+        or damaged.dtype.kind not in "iu"
+    ):
+        return False
+    if shape is not None and trajectory.shape[:2] != shape:
+        return False
+    if not np.isfinite(trajectory).all():
+        return False
+    whose = saved.get("genotype_sha256")
+    return whose is None or genotype_xml is None or str(whose) == genotype_digest(genotype_xml)
+
+
+def config_from_text(config_yaml: str) -> ExperimentConfig:
+    """An effective config as a store keeps it (read as load_experiment_config reads
+    config.yaml)."""
+    data = yaml.safe_load(config_yaml)
+    data = dict(data) if isinstance(data, dict) else {}
+    data.setdefault("config_version", 1)
+    return load_config(ExperimentConfig, None, data)
 
 
 def config_difference(started: str, now_yaml: str) -> str | None:

@@ -178,7 +178,10 @@ def test_d23_messages_say_what_is_wrong(healthy, tmp_path):
     result = run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet")
     assert result.exit_code == 0, result.output
     gone.rename(healthy)
-    # An unfinished run is skipped; a summary with none finished says so.
+    # In a directory without a store (made by hand), an unfinished run of its summary is
+    # skipped; a summary with none finished says so.
+    for name in ("store.sqlite", "store.sqlite-wal", "store.sqlite-shm"):
+        (healthy / name).unlink(missing_ok=True)
     summary = json.loads((healthy / "summary.json").read_text())
     for r in summary["runs"]:
         r.pop("best_fitness")

@@ -3,10 +3,13 @@
 from __future__ import annotations
 
 import json
+import shutil
 import subprocess
 import sys
 import time
+from pathlib import Path
 
+import pytest
 from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
 from store_helpers import store_rows
 
@@ -144,3 +147,162 @@ def test_i21_force_on_a_symlinked_out_replaces_where_it_points(healthy, tmp_path
     assert json.loads((healthy / "summary.json").read_text())["finished_runs"] == 1
     leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
     assert leftovers == []
+
+
+# -- item 5: a store or best/ files of another experiment -------------------------------
+
+
+@pytest.fixture(scope="module")
+def seed4(tmp_path_factory):
+    out = tmp_path_factory.mktemp("seed4") / "h4"
+    _ok(run("evolve", "--config", SMOKE, "--seed", "4", "--out", out, "--workers", "1",
+            "--quiet"))  # fmt: skip
+    return out
+
+
+def test_i5_a_store_copied_into_another_experiment_is_refused(healthy, seed4):
+    for name in ("store.sqlite-wal", "store.sqlite-shm"):
+        (healthy / name).unlink(missing_ok=True)
+    shutil.copy(seed4 / "store.sqlite", healthy / "store.sqlite")
+    summary = (healthy / "summary.json").read_bytes()
+    for command in (("report", healthy), ("learn-grammar", "--from", healthy, "-q"),
+                    ("adapt", "--from", healthy, "--config", SMOKE, "--out",
+                     healthy.parent / "a", "--quiet")):  # fmt: skip
+        one_line_error(run(*command), "is not the config its store was made with",
+                       "'seed'")  # fmt: skip
+    assert (healthy / "summary.json").read_bytes() == summary
+    assert not (healthy.parent / "a").exists()
+
+
+def test_i5_best_files_of_another_experiment_are_not_used(healthy, seed4, tmp_path):
+    clean = tmp_path / "clean"
+    shutil.copytree(healthy, clean)
+    _ok(run("learn-grammar", "--from", clean, "--out", tmp_path / "g-clean", "-q"))
+    for name in ("run-00.xml", "run-00.sexp", "run-00.npz"):
+        shutil.copy(seed4 / "best" / name, healthy / "best" / name)
+    _ok(run("learn-grammar", "--from", healthy, "--out", tmp_path / "g", "-q"))
+    entries = [
+        json.loads((tmp_path / f"{n}.json").read_text())["entries"] for n in ("g-clean", "g")
+    ]
+    assert entries[0] == entries[1]
+    _ok(run("report", healthy))
+    for name in ("run-00.xml", "run-00.sexp"):  # put back from the store
+        assert (healthy / "best" / name).read_bytes() == (clean / "best" / name).read_bytes()
+    mine = json.loads((clean / "summary.json").read_text())["runs"][0]
+    assert json.loads((healthy / "summary.json").read_text())["runs"][0] == mine
+    assert _analysis(healthy) == _analysis(clean)
+
+
+# -- item 6: an interrupted healthy experiment ------------------------------------------
+
+
+def _analysis(directory: Path) -> list[dict]:
+    """The gait analysis of every best-of-run (but whether it was simulated again)."""
+    runs = json.loads(_ok(run("analyze", "--from", directory, "--json")).stdout)["runs"]
+    return [{k: v for k, v in r.items() if k != "re_recorded"} for r in runs]
+
+
+def _interrupt(directory: Path, run_key: str) -> None:
+    """What a kill during the last generations of ``run_key`` leaves: the run unfinished."""
+    with ExperimentDir.open(directory, readonly=False) as exp:
+        exp.store._db.execute(
+            "UPDATE runs SET status = 'running', best_fitness = NULL WHERE run_key = ?",
+            (run_key,),
+        )
+
+
+def test_i6_an_unfinished_healthy_experiment_needs_allow_partial(healthy, tmp_path):
+    _interrupt(healthy, "run-01")
+    grammar = (healthy / "grammar.json").read_bytes()
+    one_line_error(run("learn-grammar", "--from", healthy, "-q"), "1 of 2 runs", "run-01",
+                   "--allow-partial")  # fmt: skip
+    one_line_error(_adapt(healthy, tmp_path / "a"), "1 of 2 runs", "--allow-partial")
+    assert (healthy / "grammar.json").read_bytes() == grammar
+    assert not (tmp_path / "a").exists()
+    _ok(run("learn-grammar", "--from", healthy, "-q", "--allow-partial"))
+    assert len(json.loads((healthy / "grammar.json").read_text())["programs"]) == 1
+    _ok(_adapt(healthy, tmp_path / "a", "--allow-partial"))
+
+
+# -- item 13: a damaged recording is simulated again ------------------------------------
+
+
+def _damage_recordings(best: Path, how: str) -> None:
+    import numpy as np
+
+    path = best / "run-00.npz"
+    with np.load(path) as data:
+        arrays = {k: data[k] for k in data.files}
+    if how == "truncated":
+        path.write_bytes(path.read_bytes()[: path.stat().st_size // 2])
+        return
+    if how == "shape":
+        arrays["trajectory"] = arrays["trajectory"][:, :3]
+    elif how == "key":
+        del arrays["ground_contacts"]
+    elif how == "nan":
+        arrays["trajectory"][5, 2, 0] = np.nan
+    np.savez(path, **arrays)
+
+
+@pytest.mark.parametrize("how", ["truncated", "shape", "key", "nan"])
+def test_i13_a_damaged_recording_is_simulated_again(healthy, how, tmp_path):
+    expected = _analysis(healthy)
+    _damage_recordings(healthy / "best", how)
+    _ok(run("report", healthy))
+    assert _analysis(healthy) == expected
+    _ok(run("replay", "--from", healthy, "--run", "run-00", "--frames", "2",
+            "--out", tmp_path / "a.gif"))  # fmt: skip
+    assert (tmp_path / "a.gif").stat().st_size > 0
+
+
+# -- items 22 and 23: small things that lost or mixed data ------------------------------
+
+
+def test_i22_learn_grammar_and_report_use_the_store_for_best_files(healthy):
+    grammar = json.loads((healthy / "grammar.json").read_text())["entries"]
+    (healthy / "best" / "run-00.xml").unlink()
+    (healthy / "best" / "run-01.xml").write_text("<genotype>garbage")
+    _ok(run("learn-grammar", "--from", healthy, "-q"))
+    assert json.loads((healthy / "grammar.json").read_text())["entries"] == grammar
+    _ok(run("report", healthy))
+    from snakebot.gp import load_genotype
+
+    for key in ("run-00", "run-01"):
+        load_genotype(healthy / "best" / f"{key}.xml")  # whole again
+
+
+def test_i22_replay_does_not_overwrite_without_force(healthy, tmp_path):
+    out = tmp_path / "a.gif"
+    out.write_bytes(b"mine")
+    args = ("replay", "--from", healthy, "--run", "run-00", "--frames", "2", "--out", out)
+    one_line_error(run(*args), "exists", "--force")
+    assert out.read_bytes() == b"mine"
+    _ok(run(*args, "--force"))
+    assert out.read_bytes()[:3] == b"GIF"
+
+
+def test_i22_duplicate_grammar_entries_and_an_empty_damage_are_refused(healthy, tmp_path):
+    data = json.loads((healthy / "grammar.json").read_text())
+    data["entries"].append(dict(data["entries"][0], arv=123))
+    bad = tmp_path / "dup.json"
+    bad.write_text(json.dumps(data))
+    one_line_error(run("show-grammar", bad), "appears twice")
+    one_line_error(_adapt(healthy, tmp_path / "a", "--grammar", bad), "appears twice")
+    for command in (("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--damaged", ""),
+                    ("adapt", "--from", healthy, "--config", SMOKE, "--out", tmp_path / "a",
+                     "--damaged", " ")):  # fmt: skip
+        one_line_error(run(*command), "--damaged is empty")
+    assert not (tmp_path / "a").exists()
+
+
+def test_i23_a_summary_never_leads_out_of_its_directory(healthy, tmp_path):
+    hand = tmp_path / "hand"  # a directory made by hand: a summary and its files, no store
+    hand.mkdir()
+    secret = tmp_path / "secret.xml"
+    secret.write_text("top secret line\n")
+    summary = json.loads((healthy / "summary.json").read_text())
+    summary["runs"][0]["best_xml"] = "../secret.xml"
+    (hand / "summary.json").write_text(json.dumps(summary))
+    line = one_line_error(run("learn-grammar", "--from", hand, "-q"), "outside")
+    assert "top secret" not in line

@@ -46,6 +46,10 @@ from snakegp.render import print_adapt_summary
     type=click.Path(dir_okay=False, path_type=Path),
     help="Learned grammar G* (default: grammar.json in the --from directory).",
 )
+@click.option(
+    "--allow-partial", is_flag=True,
+    help="Accept a healthy experiment with unfinished runs (seed from the finished ones).",
+)  # fmt: skip
 @experiment_options
 @click.option("--runs", type=int, help="Runs per damage level and grammar (adaptation.runs).")
 @click.option("--population", type=int, help="Population size (adaptation.population).")
@@ -56,8 +60,8 @@ from snakegp.render import print_adapt_summary
     "re-measured under it).",
 )  # fmt: skip
 def adapt(
-    healthy, damaged, segments, grammar_path, config_path, out, seed, workers, resume, force,
-    quiet, sets, parallel_runs, dask, runs, population, generations, other_physics,
+    healthy, damaged, segments, grammar_path, allow_partial, config_path, out, seed, workers,
+    resume, force, quiet, sets, parallel_runs, dask, runs, population, generations, other_physics,
 ) -> None:  # fmt: skip
     """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*.
 
@@ -97,6 +101,7 @@ def adapt(
         lambda executor, on_generation: run_adapt(
             config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
             on_generation=on_generation, other_physics=other_physics,
+            allow_partial=allow_partial,
         ),
     )  # fmt: skip
     with exp:

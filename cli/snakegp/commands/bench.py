@@ -8,9 +8,9 @@ from pathlib import Path
 import click
 
 from snakebot.bench import run_bench
-from snakebot.config import ExperimentConfig, load_config
+from snakebot.config import MAX_GENERATIONS, MAX_POPULATION, ExperimentConfig, load_config
 from snakebot.errors import ConfigError
-from snakebot.execution import default_workers
+from snakebot.execution import check_local_workers, default_workers
 from snakebot.store.files import dump_json, write_atomic
 from snakegp.options import SET_OPTION, check_output, json_with, parse_int_list, with_settings
 
@@ -91,13 +91,22 @@ def bench(
     config = load_config(ExperimentConfig, config_path, with_settings({}, sets))
     if out is not None:
         check_output(out, force, lambda p: json_with(p, "population"), "a bench result")
-    if programs < 1:
-        raise ConfigError("--programs must be >= 1")
-    if evolve_population < 0 or evolve_generations < 0:
-        raise ConfigError("--evolve-population and --evolve-generations must be >= 0")
+    if not 1 <= programs <= MAX_POPULATION:
+        raise ConfigError(f"--programs must be in 1..{MAX_POPULATION}, got {programs}")
+    if evolve_population != 0 and not 2 <= evolve_population <= MAX_POPULATION:
+        raise ConfigError(  # one individual is no population: its "hit rate" means nothing
+            f"--evolve-population must be 0 (skip) or in 2..{MAX_POPULATION}, "
+            f"got {evolve_population}"
+        )
+    if not 0 <= evolve_generations <= MAX_GENERATIONS:
+        raise ConfigError(
+            f"--evolve-generations must be in 0..{MAX_GENERATIONS}, got {evolve_generations}"
+        )
     counts = parse_int_list(worker_list, "--workers") or tuple(range(1, default_workers() + 1))
     if any(n < 1 for n in counts):
         raise ConfigError("--workers: worker counts must be >= 1")
+    for n in counts:
+        check_local_workers(n)
     if 1 not in counts:
         counts = (1, *counts)  # speed-ups are relative to one worker
     say = (lambda _: None) if as_json else (lambda text: click.echo(f"bench: {text}", err=True))

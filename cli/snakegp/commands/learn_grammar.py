@@ -60,6 +60,10 @@ def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, P
     help="Write FILE.json and FILE.csv instead of DIR/grammar.json and DIR/grammar.csv.",
 )
 @click.option("--table", "show_table", is_flag=True, help="Print the whole table.")
+@click.option(
+    "--allow-partial", is_flag=True,
+    help="Accept an experiment with unfinished runs (learn from the finished ones).",
+)  # fmt: skip
 @click.option("--force", is_flag=True, help="Replace --out files that are not learned grammars.")
 @click.option("--quiet", "-q", is_flag=True, help="Print only where the files went.")
 def learn_grammar(
@@ -69,6 +73,7 @@ def learn_grammar(
     smoothing: str,
     out: str | None,
     show_table: bool,
+    allow_partial: bool,
     force: bool,
     quiet: bool,
 ) -> None:
@@ -81,7 +86,8 @@ def learn_grammar(
     json_path, csv_path = output_paths(directory, out)
     check_output(json_path, force, lambda p: json_with(p, "format", FORMAT), "a learned grammar")
     check_output(csv_path, force, lambda p: first_line_is(p, CSV_HEADER), "a grammar table")
-    grammar = learn_from_experiment(directory, context_depth=depth, reward=reward, smoothing=pseudo)
+    grammar = learn_from_experiment(directory, context_depth=depth, reward=reward,
+                                    smoothing=pseudo, allow_partial=allow_partial)  # fmt: skip
     save_grammar(grammar, json_path, csv_path)
     never, alternatives = grammar.impossible()
     if never:

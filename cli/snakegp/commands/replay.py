@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from snakebot.analysis.animation import check_animation_path, render_animation
+from snakebot.errors import ConfigError
 from snakebot.physics import check_damaged
 from snakegp.options import (
     genotype_from,
@@ -51,23 +52,17 @@ from snakegp.options import (
     metavar="FILE.gif|FILE.mp4",
     help="The animation to write (MP4 needs ffmpeg).",
 )
+@click.option("--force", is_flag=True, help="Replace an existing --out animation.")
 def replay(
-    program,
-    horizontal,
-    vertical,
-    from_dir,
-    run_key,
-    damaged,
-    config_path,
-    sets,
-    fps,
-    max_frames,
-    out,
-) -> None:
+    program, horizontal, vertical, from_dir, run_key, damaged, config_path, sets, fps,
+    max_frames, out, force,
+) -> None:  # fmt: skip
     """Simulate one trial (or load a recorded best-of-run) and write an animation of it."""
     if genotype_given(program, horizontal, vertical) == (from_dir is not None):
         raise click.UsageError("give one of --program, --horizontal/--vertical, --from DIR")
     check_animation_path(out)  # before simulating: a wrong name is a quick error
+    if Path(out).exists() and not force:
+        raise ConfigError(f"{out} exists: choose another --out, or give --force to replace it")
     if from_dir is not None:
         if damaged is not None or config_path is not None or sets:
             raise click.UsageError(

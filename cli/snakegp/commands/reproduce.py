@@ -7,6 +7,7 @@ from pathlib import Path
 import click
 
 from snakebot.config import ExperimentConfig, load_config
+from snakebot.execution import check_local_workers
 from snakebot.pipeline import STAGES, open_pipeline, reproduce
 from snakegp.options import SET_OPTION, run_with_progress, set_resume_hint, with_settings
 
@@ -34,6 +35,8 @@ def reproduce_command(config_path: str, out: Path, workers: int | None, dask: st
     again continues where it stopped (finished stages are kept)."""
     extra = with_settings({} if workers is None else {"workers": workers}, sets)
     config = load_config(ExperimentConfig, config_path, extra)
+    if dask in (None, "local"):  # before OUT is made
+        check_local_workers(config.workers)
     pipeline, lock = open_pipeline(config, out)
     import shlex
 
