@@ -11,6 +11,7 @@ from __future__ import annotations
 
 import errno
 import json
+import os
 import sqlite3
 import threading
 from collections.abc import Iterator, Sequence
@@ -201,6 +202,8 @@ class Store:
                 self._add_missing_columns()
             self._read_columns()
         except sqlite3.Error as exc:
+            if _disk_full(exc, path):
+                raise StoreError(sqlite_error_text(exc, path)) from None
             raise StoreError(f"cannot open the results store {path}: {exc}") from None
 
     def _read_columns(self) -> None:
@@ -506,9 +509,27 @@ def _connect_readonly(path: Path) -> sqlite3.Connection:
         return db
 
 
-def sqlite_error_text(exc: sqlite3.Error, path: Path) -> str:
+#: Below this free space, SQLite's "disk I/O error" is a full disk (its WAL index and
+#: journal writes fail as I/O errors, not as SQLITE_FULL).
+NEARLY_FULL_BYTES = 1 << 20
+
+
+def _disk_full(exc: sqlite3.Error, path: Path) -> bool:
     text = str(exc)
     if "disk is full" in text or "SQLITE_FULL" in text:
+        return True
+    if "disk I/O error" not in text:
+        return False
+    try:
+        fs = os.statvfs(path.parent)
+    except OSError:
+        return False
+    return fs.f_bavail * fs.f_frsize < NEARLY_FULL_BYTES
+
+
+def sqlite_error_text(exc: sqlite3.Error, path: Path) -> str:
+    text = str(exc)
+    if _disk_full(exc, path):
         return str(OutputError.of(OSError(errno.ENOSPC, "No space left on device"), path))
     if isinstance(exc, sqlite3.DatabaseError) and (
         "malformed" in text or "not a database" in text or "disk I/O" in text

@@ -543,8 +543,11 @@ class DirectoryLock:
             holder = os.pread(fd, 32, 0).decode("ascii", "replace").strip() or "?"
             os.close(fd)
             raise StoreError(f"{directory} is in use by snakegp (pid {holder})") from None
-        os.ftruncate(fd, 0)
-        os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        try:
+            os.ftruncate(fd, 0)
+            os.pwrite(fd, f"{os.getpid()}\n".encode(), 0)
+        except OSError:  # a full disk: the pid is for messages only, the flock is held
+            pass
         cls._held[key] = [fd, 1, lend]
         return cls(path, key)
 

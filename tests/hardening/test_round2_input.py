@@ -74,20 +74,26 @@ def test_i11_a_name_too_long_is_one_line(healthy, tmp_path):
 
 
 @pytest.fixture
-def read_only(healthy, tmp_path):
-    """A copy of the healthy experiment on a read-only mount (root only: skipped else)."""
-    mount = tmp_path / "ro"
+def mounted(healthy, tmp_path):
+    """A copy of the healthy experiment on a file system of its own, 20 MB (mounting
+    one needs privileges: skipped without them)."""
+    mount = tmp_path / "fs"
     mount.mkdir()
-    tmpfs = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=64m", "tmpfs", str(mount)],
+    tmpfs = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=20m", "tmpfs", str(mount)],
                            capture_output=True)  # fmt: skip
     if tmpfs.returncode != 0:
         pytest.skip("mounting a file system needs privileges this test run lacks")
     try:
         shutil.copytree(healthy, mount / "h")
-        subprocess.run(["mount", "-o", "remount,ro", str(mount)], check=True)
         yield mount / "h"
     finally:
         subprocess.run(["umount", "-l", str(mount)], check=False)
+
+
+@pytest.fixture
+def read_only(mounted):
+    subprocess.run(["mount", "-o", "remount,ro", str(mounted.parent)], check=True)
+    return mounted
 
 
 def test_i12_a_read_only_experiment_is_one_line(read_only):
@@ -101,6 +107,25 @@ def test_i12_a_read_only_experiment_is_one_line(read_only):
     ):
         one_line_error(run(*command), "read-only")
     assert tree_snapshot(read_only) == before
+
+
+# -- item 18: a full disk during --force --------------------------------------------------
+
+
+def test_i18_a_full_disk_during_force_says_so(mounted):
+    before = tree_snapshot(mounted)
+    fill = mounted.parent / "fill"
+    for keep_kib in (0, 8, 16, 32, 48):  # less than a new store needs
+        fill.unlink(missing_ok=True)
+        free = os.statvfs(mounted).f_bavail * os.statvfs(mounted).f_frsize
+        with fill.open("wb") as fh:
+            fh.truncate(0)
+            fh.write(b"\0" * max(0, free - keep_kib * 1024))
+        result = run("evolve", "--config", SMOKE, "--out", mounted, "--force", "--quiet",
+                     "--workers", "1")  # fmt: skip
+        one_line_error(result, "no space left on")
+        assert tree_snapshot(mounted) == before
+        assert sorted(p.name for p in mounted.parent.iterdir()) == ["fill", "h"]
 
 
 # -- item 14: a run killed before its first generation ----------------------------------
