@@ -141,10 +141,12 @@ class ExperimentDir:
             path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
             raise StoreError(f"cannot create {path}: {exc.strerror}") from None
+        if any(p.name not in HALF_CREATED | {LOCK_NAME} for p in path.iterdir()):
+            raise StoreError(f"{path} is not empty and is not an experiment directory")
         lock = DirectoryLock.take(path)
         try:
             left = [p for p in path.iterdir() if p.name != LOCK_NAME]
-            if any(p.name not in HALF_CREATED for p in left):
+            if any(p.name not in HALF_CREATED for p in left):  # appeared meanwhile
                 raise StoreError(f"{path} is not empty and is not an experiment directory")
             for leftover in left:  # a creation killed before its store existed
                 leftover.unlink()
@@ -427,19 +429,24 @@ def config_difference(started: str, now_yaml: str) -> str | None:
     """The first config key (dotted) whose value differs between two effective configs,
     besides the execution keys; None if they describe the same experiment."""
     a, b = _plain(started), _plain(now_yaml)
+    if a is None or b is None:
+        return "a config that is not valid YAML"
     for key in EXECUTION_KEYS:
         a.pop(key, None)
         b.pop(key, None)
     return _first_difference(a, b, "")
 
 
-def _plain(config_yaml: str) -> dict[str, Any]:
+def _plain(config_yaml: str) -> dict[str, Any] | None:
     """An effective config as plain data, every key it omits with the value of its
     ``config_version`` (none: written before versions, 1): a config written before a
     key existed means what it meant then, so adding a key stops no resume. The
     version itself is dropped once it has given its values: two configs that mean
-    the same experiment are the same whatever their versions."""
-    data = yaml.safe_load(config_yaml) or {}
+    the same experiment are the same whatever their versions. None: not YAML."""
+    try:
+        data = yaml.safe_load(config_yaml) or {}
+    except yaml.YAMLError:  # an edited config.yaml: it is no config of this experiment
+        return None
     if not isinstance(data, dict):
         return {}
     data = {"config_version": 1, **data}

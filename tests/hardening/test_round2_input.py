@@ -218,3 +218,53 @@ def test_config_keys_need_not_be_strings_to_fail_cleanly(tmp_path):
     data[7] = "seven"
     config.write_text(yaml.safe_dump(data))
     one_line_error(run("evolve", "--config", config, "--out", tmp_path / "e", "--quiet"))
+
+
+# -- found in this round's own hostile cases -------------------------------------------
+
+
+def test_own_a_file_where_a_folder_goes_is_one_line(healthy):
+    for folder in ("best", "figures"):
+        copy = healthy.parent / f"h-{folder}"
+        shutil.copytree(healthy, copy)
+        shutil.rmtree(copy / folder)
+        (copy / folder).write_text("mine")
+        one_line_error(run("report", copy), f"{folder}: File exists")
+        assert (copy / folder).read_text() == "mine"
+
+
+def test_own_a_config_that_never_ends_is_refused(tmp_path):
+    # /dev/zero is a path like any other: reading it whole would never end
+    one_line_error(run("evolve", "--config", "/dev/zero", "--out", tmp_path / "e"),
+                   "larger than")  # fmt: skip
+    assert not (tmp_path / "e").exists()
+
+
+def test_own_a_refused_out_is_left_as_it_was(tmp_path):
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    one_line_error(run("evolve", "--config", SMOKE, "--out", foreign, "--quiet"), "not empty")
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]  # no lock file left
+
+
+def test_own_bench_checks_its_out_before_timing(tmp_path):
+    one_line_error(run("bench", "--out", tmp_path / "none" / "b.json", "--programs", "1",
+                       "--dask", "none", "--workers", "1"), "no directory")  # fmt: skip
+
+
+def test_own_a_pipeline_config_that_is_not_yaml(tmp_path):
+    out = tmp_path / "p"
+    out.mkdir()
+    (out / "config.yaml").write_text("{{{")
+    one_line_error(run("reproduce", "--config", SMOKE, "--out", out, "--quiet"),
+                   "not valid YAML")  # fmt: skip
+    assert sorted(p.name for p in out.iterdir()) == ["config.yaml"]
+
+
+def test_own_learn_grammar_into_an_experiment_takes_its_lock(healthy):
+    grammar = (healthy / "grammar.json").read_bytes()
+    with ExperimentDir.open(healthy, readonly=False):  # an evolve or reproduce writing it
+        one_line_error(run("learn-grammar", "--from", healthy, "-q", "--smoothing", "1"),
+                       "in use by snakegp")  # fmt: skip
+    assert (healthy / "grammar.json").read_bytes() == grammar

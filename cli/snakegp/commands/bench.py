@@ -91,6 +91,8 @@ def bench(
     config = load_config(ExperimentConfig, config_path, with_settings({}, sets))
     if out is not None:
         check_output(out, force, lambda p: json_with(p, "population"), "a bench result")
+        if not out.parent.is_dir():  # before the minutes of timing, not after
+            raise ConfigError(f"--out {out}: no directory {out.parent}")
     if not 1 <= programs <= MAX_POPULATION:
         raise ConfigError(f"--programs must be in 1..{MAX_POPULATION}, got {programs}")
     if evolve_population != 0 and not 2 <= evolve_population <= MAX_POPULATION:

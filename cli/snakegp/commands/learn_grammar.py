@@ -11,6 +11,8 @@ from snakebot.grammar import save_grammar
 from snakebot.grammar.files import CSV_HEADER, FORMAT
 from snakebot.grammar.learned import MAX_CONTEXT_DEPTH, MAX_SMOOTHING
 from snakebot.report.grammar import describe, grammar_table
+from snakebot.store.database import DB_NAME
+from snakebot.store.directory import DirectoryLock
 from snakegp.options import check_output, first_line_is, json_with, parse_float, parse_int
 from snakegp.render import console, print_table
 
@@ -86,9 +88,17 @@ def learn_grammar(
     json_path, csv_path = output_paths(directory, out)
     check_output(json_path, force, lambda p: json_with(p, "format", FORMAT), "a learned grammar")
     check_output(csv_path, force, lambda p: first_line_is(p, CSV_HEADER), "a grammar table")
-    grammar = learn_from_experiment(directory, context_depth=depth, reward=reward,
-                                    smoothing=pseudo, allow_partial=allow_partial)  # fmt: skip
-    save_grammar(grammar, json_path, csv_path)
+    # Writing into an experiment: its writer's lock (not while it evolves, nor between
+    # the stages of a reproduce that learns its own G* there).
+    into = Path(directory)
+    lock = DirectoryLock.take(into) if out is None and (into / DB_NAME).is_file() else None
+    try:
+        grammar = learn_from_experiment(directory, context_depth=depth, reward=reward,
+                                        smoothing=pseudo, allow_partial=allow_partial)  # fmt: skip
+        save_grammar(grammar, json_path, csv_path)
+    finally:
+        if lock is not None:
+            lock.release()
     never, alternatives = grammar.impossible()
     if never:
         click.echo(
