@@ -18,10 +18,14 @@ import sys
 from pathlib import Path
 from typing import Any
 
-import click
-from click.exceptions import NoArgsIsHelpError
+try:
+    import click
+    from click.exceptions import NoArgsIsHelpError
 
-from snakebot.errors import OutputError, SnakegpError
+    from snakebot.errors import OutputError, SnakegpError
+except KeyboardInterrupt:  # Ctrl-C while Python starts: one line, not a traceback
+    sys.stderr.write("Interrupted while starting: nothing was done\n")
+    raise SystemExit(130) from None
 
 #: The exit code of an interrupted command (the shell's 128 + SIGINT).
 INTERRUPTED = 130

@@ -105,7 +105,7 @@ def test_i12_a_read_only_experiment_is_one_line(read_only):
         ("learn-grammar", "--from", read_only, "-q"),
         ("analyze", "--from", read_only),
     ):
-        one_line_error(run(*command), "read-only")
+        assert "read-only" in one_line_error(run(*command)).lower()
     assert tree_snapshot(read_only) == before
 
 
@@ -160,7 +160,8 @@ def test_i15_a_complex_yaml_key_is_one_line(tmp_path, text):
 
 
 def test_i16_ctrl_c_during_start_up_is_one_line():
-    cmd = [sys.executable, "-c", "from snakegp.main import main; main()", "--version"]
+    # `evolve --help` spends its time importing the command's module and what it needs
+    cmd = [sys.executable, "-c", "from snakegp.main import main; main()", "evolve", "--help"]
 
     def start():
         # The default SIGINT disposition (a job of a shell without job control ignores it).
@@ -175,12 +176,13 @@ def test_i16_ctrl_c_during_start_up_is_one_line():
     interrupted = 0
     for k in range(8):
         proc = start()
-        time.sleep(took * (0.4 + 0.06 * k))
+        time.sleep(took * (0.3 + 0.08 * k))
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate()
         assert "Traceback" not in err, err
         assert len(err.strip().splitlines()) <= 1, err
-        assert proc.returncode in (0, 130), (proc.returncode, err)
+        # -SIGINT: the signal came while Python was exiting (its handler reset), silently
+        assert proc.returncode in (0, 130, -signal.SIGINT), (proc.returncode, err)
         interrupted += proc.returncode == 130
     assert interrupted >= 1
 
