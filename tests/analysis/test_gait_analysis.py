@@ -127,7 +127,9 @@ def test_a_missing_recording_is_simulated_again(experiment_copy):
     assert not (experiment_copy / "best" / "run-00.npz").exists()  # the experiment is read only
 
 
-def test_damage_comes_from_the_recording(experiment_copy):
+def test_a_recording_of_another_damage_is_simulated_again(experiment_copy):
+    """The store says what each run's damage is; a recording that says otherwise is not
+    that run's trial (issue 24, item 5), so it is simulated again."""
     path = experiment_copy / "best" / "run-01.npz"
     with np.load(path) as saved:
         arrays = {k: saved[k] for k in saved.files}
@@ -135,7 +137,8 @@ def test_damage_comes_from_the_recording(experiment_copy):
     with open(path, "wb") as fh:
         np.savez_compressed(fh, **arrays)
     runs = {r["run"]: r for r in analyze_experiment(ExperimentDir.open(experiment_copy))["runs"]}
-    assert runs["run-01"]["damaged"] == [3, 7] and runs["run-00"]["damaged"] == []
+    assert runs["run-01"]["damaged"] == [] and runs["run-01"]["re_recorded"] is True
+    assert runs["run-00"]["re_recorded"] is False
 
 
 def test_an_experiment_without_finished_runs_is_an_error(tmp_path, smoke_config_path):
