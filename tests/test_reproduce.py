@@ -175,30 +175,18 @@ def test_a_stage_changed_between_two_runs_is_refused(reference, tmp_path):
     assert (out / "report.html").read_bytes() == page
 
 
-def test_a_deleted_stage_is_made_again(reference, tmp_path):
+def test_a_deleted_or_half_created_stage_is_made_again(reference, tmp_path):
     """Item 7: pipeline.json is not trusted; a stage deleted is run again, with identical
-    results, and the stages made from it are checked against it."""
+    results. Item 10: what a kill while adapt/store.sqlite is created leaves (its store
+    is built under another name, then renamed) is taken up by the same command."""
     out = _copy(reference, tmp_path / "deleted")
     shutil.rmtree(out / "healthy")
+    shutil.rmtree(out / "adapt")
+    (out / "adapt").mkdir()
+    (out / "adapt" / "config.yaml").write_text((out / "config.yaml").read_text())
+    (out / "adapt" / ".store.sqlite.new").write_bytes(b"SQLite format 3\x00")
     result = run("reproduce", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet")
     assert result.exit_code == 0, result.output
     assert results(out) == results(reference)
     for name in ("healthy/report.html", "adapt/report.html", "report.html"):
         assert (out / name).is_file(), name
-
-
-def test_a_sweep_killed_while_its_store_was_created_is_finished(reference, tmp_path):
-    """Item 10: what a kill while adapt/store.sqlite is created leaves (its store is built
-    under another name, then renamed) is taken up by the same command."""
-    out = _copy(reference, tmp_path / "half")
-    shutil.rmtree(out / "adapt")
-    (out / "adapt").mkdir()
-    (out / "adapt" / "config.yaml").write_text((out / "config.yaml").read_text())
-    (out / "adapt" / ".store.sqlite.new").write_bytes(b"SQLite format 3\x00")
-    done = json.loads((out / "pipeline.json").read_text())
-    for stage in ("adapt", "report"):
-        del done["finished"][stage]
-    (out / "pipeline.json").write_text(json.dumps(done))
-    result = run("reproduce", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet")
-    assert result.exit_code == 0, result.output
-    assert results(out) == results(reference)

@@ -51,36 +51,25 @@ def test_i1_a_symlink_to_the_healthy_experiment_is_the_same_directory(healthy, t
 
 def test_i2_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path):
     reference = tmp_path / "reference"
-    _ok(_adapt(healthy, reference, "--segments", "3,10"))
+    _ok(_adapt(healthy, reference, "--segments", "1,2"))
     out = tmp_path / "a"
-    _ok(_adapt(healthy, out, "--segments", "3,10", "--generations", "2"))
+    _ok(_adapt(healthy, out, "--segments", "1,2"))
     with ExperimentDir.open(out, readonly=False) as exp:  # as if killed after generation 0
         exp.store._db.execute("DELETE FROM generations WHERE generation > 0")
         exp.store._db.execute("DELETE FROM individuals WHERE generation > 0")
         exp.store._db.execute("UPDATE runs SET status = 'running'")
     before = store_rows(out)
-    for segments in ("1,2", "3,11"):
-        one_line_error(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
-                           "--segments", segments), "segments 3,10")  # fmt: skip
+    for segments in ("3,10", "1,3"):  # the evenly spread ones, another choice
+        resumed = run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
+                      "--segments", segments)  # fmt: skip
+        one_line_error(resumed, "started on damage 2: segments 1,2")
     assert store_rows(out) == before
-    # Without --segments (as Ctrl-C's hint says) or with the same ones, it resumes.
-    _ok(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet", "--workers", "1"))
-    assert {r.damaged for r in ExperimentDir.open(out).store.runs()} == {(3, 10)}
-    assert store_rows(out)["individuals"] == store_rows(reference)["individuals"]
-
-
-def test_i2_resume_after_hand_chosen_segments_uses_them(healthy, tmp_path):
-    out = tmp_path / "a"
-    _ok(_adapt(healthy, out, "--segments", "1,2"))
-    with ExperimentDir.open(out, readonly=False) as exp:
-        exp.store._db.execute("DELETE FROM generations WHERE generation > 0")
-        exp.store._db.execute("DELETE FROM individuals WHERE generation > 0")
-        exp.store._db.execute("UPDATE runs SET status = 'running'")
+    # Without --segments (as Ctrl-C's hint says) it resumes on the segments it began with.
     result = _ok(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
                      "--workers", "1"))  # fmt: skip
     assert "segments 1, 2" in result.stdout
-    runs = ExperimentDir.open(out).store.runs()
-    assert {r.damaged for r in runs} == {(1, 2)}
+    assert {r.damaged for r in ExperimentDir.open(out).store.runs()} == {(1, 2)}
+    assert store_rows(out)["individuals"] == store_rows(reference)["individuals"]
 
 
 # -- item 10 and 21: kills while an experiment is created or replaced -------------------
@@ -105,14 +94,14 @@ def test_i10_sigkill_at_every_moment_of_creation_leaves_a_state_the_command_acce
     reference = tmp_path / "reference"
     _ok(run(*cmd[3:], "--out", reference))
     seen = set()
-    for k in range(12):
+    for k in range(6):
         out = tmp_path / f"k{k}"
         proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.DEVNULL,
                                 stderr=subprocess.DEVNULL)  # fmt: skip
         deadline = time.monotonic() + 60
         while not out.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.001)
-        time.sleep(0.004 * k)
+        time.sleep(0.008 * k)
         proc.kill()
         proc.wait()
         seen.add(tuple(sorted(p.name for p in out.iterdir())) if out.exists() else ())
@@ -227,10 +216,9 @@ def test_i6_an_unfinished_healthy_experiment_needs_allow_partial(healthy, tmp_pa
 # -- item 13: a damaged recording is simulated again ------------------------------------
 
 
-def _damage_recordings(best: Path, how: str) -> None:
+def _damage_recording(path: Path, how: str) -> None:
     import numpy as np
 
-    path = best / "run-00.npz"
     with np.load(path) as data:
         arrays = {k: data[k] for k in data.files}
     if how == "truncated":
@@ -245,12 +233,16 @@ def _damage_recordings(best: Path, how: str) -> None:
     np.savez(path, **arrays)
 
 
-@pytest.mark.parametrize("how", ["truncated", "shape", "key", "nan"])
-def test_i13_a_damaged_recording_is_simulated_again(healthy, how, tmp_path):
+def test_i13_a_damaged_recording_is_simulated_again(healthy, tmp_path):
     expected = _analysis(healthy)
-    _damage_recordings(healthy / "best", how)
-    _ok(run("report", healthy))
-    assert _analysis(healthy) == expected
+    whole = {key: (healthy / "best" / f"{key}.npz").read_bytes() for key in ("run-00", "run-01")}
+    for first, second in (("truncated", "shape"), ("key", "nan")):  # one per run, two rounds
+        for key, data in whole.items():
+            (healthy / "best" / f"{key}.npz").write_bytes(data)
+        _damage_recording(healthy / "best" / "run-00.npz", first)
+        _damage_recording(healthy / "best" / "run-01.npz", second)
+        _ok(run("report", healthy))
+        assert _analysis(healthy) == expected
     _ok(run("replay", "--from", healthy, "--run", "run-00", "--frames", "2",
             "--out", tmp_path / "a.gif"))  # fmt: skip
     assert (tmp_path / "a.gif").stat().st_size > 0

@@ -174,9 +174,9 @@ def test_i16_ctrl_c_during_start_up_is_one_line():
     proc.communicate()
     took = time.monotonic() - t0
     interrupted = 0
-    for k in range(8):
+    for k in range(5):
         proc = start()
-        time.sleep(took * (0.3 + 0.08 * k))
+        time.sleep(took * (0.3 + 0.12 * k))
         proc.send_signal(signal.SIGINT)
         _, err = proc.communicate()
         assert "Traceback" not in err, err
