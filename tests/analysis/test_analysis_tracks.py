@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
@@ -163,9 +164,11 @@ def test_reference_sidewinding_lays_parallel_diagonal_tracks(reference_recording
     assert 53.0 < angle < 58.0  # the README's 55 degrees
 
 
-def test_reference_on_the_smoke_physics(smoke_reference_recording):
-    """61 steps of the reference gait: 4 tracks, the same angle (54.8 measured)."""
-    rec = smoke_reference_recording
+def test_reference_on_the_smoke_physics(smoke_physics):
+    """61 steps of the reference gait under dWorldStep: 4 tracks, the same angle (55.0
+    measured). (QuickStep at the smoke's 10 ms lays 2, at 58 degrees.)"""
+    p = dataclasses.replace(smoke_physics, solver="step")
+    rec = record(*serpenoid_tables(*REFERENCE_SERPENOID, p), p)
     tracks = contact_tracks(rec.trajectory, rec.ground_contacts)
     assert 3 <= len(tracks) <= 5
     assert 52.0 < contact_track_angle(rec.trajectory, rec.ground_contacts) < 58.0
@@ -179,8 +182,9 @@ def test_zero_gait_lays_no_track(zero_recording):
 
 
 def test_a_flat_lateral_wave_and_a_constant_program_lay_no_track(smoke_physics):
-    """No lift (pitch 0), or no change in time: the segments skid or lie, none is laid."""
-    p = smoke_physics
+    """No lift (pitch 0), or no change in time: the segments skid or lie, none is laid
+    (dWorldStep: the recording the thresholds below were measured on)."""
+    p = dataclasses.replace(smoke_physics, solver="step")
     flat = serpenoid_tables(0.5, 0.0, *REFERENCE_SERPENOID[2:], p)
     rec = record(*flat, p)
     assert rec.ground_contacts[1:].mean() > 0.9  # on the ground nearly all the time
