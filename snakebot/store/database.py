@@ -138,7 +138,7 @@ SELECT run_key, ordinal, (SELECT value FROM meta WHERE key = 'kind') AS kind,
        coalesce(json_array_length(json_extract(spec, '$.damaged')), 0) AS damage,
        coalesce((SELECT group_concat(value, ';') FROM json_each(json_extract(spec, '$.damaged'))),
                 '') AS segments,
-       CAST(json_extract(spec, '$.seed') AS TEXT) AS seed,
+       spec -> '$.seed' AS seed,
        coalesce((SELECT group_concat(value, ';')
                  FROM json_each(json_extract(spec, '$.spawn_key'))), '') AS spawn_key,
        json_extract(spec, '$.fh') AS fh,
