@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import json
+import shutil
 from pathlib import Path
 
 import pytest
@@ -34,3 +35,12 @@ def adapt_report(evolve_report, tmp_path_factory) -> dict:
     result = invoke("report", out, "--html", "--no-animations")
     assert result.exit_code == 0, result.output
     return {"dir": out, "output": result.output}
+
+
+@pytest.fixture(params=["evolve", "adapt"])
+def experiment(request, evolve_report, adapt_report, tmp_path):
+    """A copy of the smoke evolve or adapt experiment, for tests that change it."""
+    source = evolve_report["dir"] if request.param == "evolve" else adapt_report["dir"]
+    copy = tmp_path / request.param
+    shutil.copytree(source, copy)
+    return copy

@@ -4,11 +4,9 @@ from __future__ import annotations
 
 import json
 import math
-import shutil
 import sqlite3
 
 import pandas as pd
-import pytest
 from headless import invoke
 
 from snakebot.results import COLUMNS, load
@@ -17,14 +15,6 @@ MEAN_FD_FH = (
     "SELECT grammar, damage, generation, avg(fd_fh) FROM v_generations "
     "GROUP BY grammar, damage, generation ORDER BY grammar, damage, generation"
 )
-
-
-@pytest.fixture(params=["evolve", "adapt"])
-def experiment(request, evolve_report, adapt_report, tmp_path):
-    source = evolve_report["dir"] if request.param == "evolve" else adapt_report["dir"]
-    copy = tmp_path / request.param
-    shutil.copytree(source, copy)
-    return copy
 
 
 def _store(directory, query):

@@ -23,14 +23,6 @@ VIEW_OF = {"runs": "v_runs", "generations": "v_generations", "individuals": "v_i
            "trials": "v_trials"}  # fmt: skip
 
 
-@pytest.fixture(params=["evolve", "adapt"])
-def experiment(request, evolve_report, adapt_report, tmp_path):
-    source = evolve_report["dir"] if request.param == "evolve" else adapt_report["dir"]
-    copy = tmp_path / request.param
-    shutil.copytree(source, copy)
-    return copy
-
-
 def _view(directory: Path, view: str) -> tuple[list[str], list[tuple]]:
     db = sqlite3.connect(directory / "store.sqlite")
     try:
