@@ -43,7 +43,7 @@ struct SimParams {
     double friction_mu = 1.0;      // Coulomb, friction pyramid (dContactApprox1)
     double rolling_friction = 0.01;  // m (rho), 0 disables
     RollingModel rolling_model = RollingModel::Torque;
-    FrictionDirections friction_directions = FrictionDirections::Axes;
+    FrictionDirections friction_directions = FrictionDirections::Slip;
     double contact_erp = 0.2;
     double contact_cfm = 1e-4;
     bool self_collision = true;    // between non-adjacent segments
@@ -51,7 +51,7 @@ struct SimParams {
     double gravity = 9.81;
     double erp = 0.2;
     double cfm = 1e-5;
-    Solver solver = Solver::Step;
+    Solver solver = Solver::QuickStep;
     int substeps = 40;             // physics steps per control step
     int iterations = 20;           // QuickStep only
     unsigned long seed = 0;        // dRandSetSeed before every trial

@@ -131,3 +131,17 @@ def test_recording_shapes(params, reference_tables):
     assert result.joint_angles(15).shape == (181, 14, 2)
     unrecorded = _core.simulate(*reference_tables, params)
     assert not unrecorded.recorded
+
+
+def test_the_core_defaults_are_the_python_defaults():
+    """The core's SimParams defaults (cpp/snakebot_sim.hpp) are PhysicsConfig's: one set
+    of defaults, whichever layer a caller starts from (sim_params always sets every
+    field, so this is about the C++ header telling the truth)."""
+    from snakebot.config import PhysicsConfig
+    from snakebot.physics import sim_params
+
+    core, python = _core.SimParams(), sim_params(PhysicsConfig())
+    names = [n for n in dir(core) if not n.startswith("_") and not callable(getattr(core, n))]
+    assert len(names) >= 25
+    for name in names:
+        assert getattr(core, name) == getattr(python, name), name
