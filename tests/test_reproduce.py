@@ -133,7 +133,7 @@ def test_bad_input_loses_nothing(reference, tmp_path):
     assert results(reference) == before
 
 
-# -- issue 24: items 3, 7 and 10 ----------------------------------------------------------
+# -- hardening: stage locks, deleted stages, half-created stages --------------------------
 
 
 def _copy(reference: Path, to: Path) -> Path:

@@ -129,7 +129,7 @@ def test_a_missing_recording_is_simulated_again(experiment_copy):
 
 def test_a_recording_of_another_damage_is_simulated_again(experiment_copy):
     """The store says what each run's damage is; a recording that says otherwise is not
-    that run's trial (issue 24, item 5), so it is simulated again."""
+    that run's trial (a foreign recording), so it is simulated again."""
     path = experiment_copy / "best" / "run-01.npz"
     with np.load(path) as saved:
         arrays = {k: saved[k] for k in saved.files}

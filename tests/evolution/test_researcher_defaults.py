@@ -1,4 +1,4 @@
-"""What a researcher expects (issue 22): one gait class per run, fidelities apart,
+"""What a researcher expects: one gait class per run, fidelities apart,
 adapt inheriting its healthy experiment, `--set`, `evolve` asking for a config, and
 Ctrl-C before the first commit leaving nothing behind."""
 

@@ -1,4 +1,5 @@
-"""Issue 24, data loss and wedged states (items 1, 2, 3, 5, 6, 7, 10, 21), as a user meets them."""
+"""Hardening, second round: data loss and wedged states (cases i1-i3, i5-i7, i10, i21),
+as a user meets them."""
 
 from __future__ import annotations
 

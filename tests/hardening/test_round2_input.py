@@ -1,4 +1,5 @@
-"""Issue 24: resources, tracebacks and messages (items 9, 11, 12, 14-20), as a user meets them."""
+"""Hardening, second round: resources, tracebacks and messages (cases i9, i11, i12,
+i14-i20), as a user meets them."""
 
 from __future__ import annotations
 
