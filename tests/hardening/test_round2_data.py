@@ -27,7 +27,7 @@ def _adapt(healthy, out, *extra):
                "--quiet", *extra)  # fmt: skip
 
 
-# -- item 1: an --out that is, holds or lies inside --from ------------------------------
+# -- case i1: an --out that is, holds or lies inside --from ------------------------------
 
 
 def test_i1_adapt_never_writes_over_the_experiment_it_reads(healthy):
@@ -47,7 +47,7 @@ def test_i1_a_symlink_to_the_healthy_experiment_is_the_same_directory(healthy, t
     assert tree_snapshot(healthy) == before
 
 
-# -- item 2: --resume with other segments ----------------------------------------------
+# -- case i2: --resume with other segments ----------------------------------------------
 
 
 def test_i2_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path):
@@ -73,7 +73,7 @@ def test_i2_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path):
     assert store_rows(out)["individuals"] == store_rows(reference)["individuals"]
 
 
-# -- item 10 and 21: kills while an experiment is created or replaced -------------------
+# -- cases i10 and i21: kills while an experiment is created or replaced -------------------
 
 
 def test_i10_a_creation_killed_before_its_store_existed_is_finished_by_a_rerun(tmp_path):
@@ -139,7 +139,7 @@ def test_i21_force_on_a_symlinked_out_replaces_where_it_points(healthy, tmp_path
     assert leftovers == []
 
 
-# -- item 5: a store or best/ files of another experiment -------------------------------
+# -- case i5: a store or best/ files of another experiment -------------------------------
 
 
 @pytest.fixture(scope="module")
@@ -183,7 +183,7 @@ def test_i5_best_files_of_another_experiment_are_not_used(healthy, seed4, tmp_pa
     assert _analysis(healthy) == _analysis(clean)
 
 
-# -- item 6: an interrupted healthy experiment ------------------------------------------
+# -- case i6: an interrupted healthy experiment ------------------------------------------
 
 
 def _analysis(directory: Path) -> list[dict]:
@@ -214,7 +214,7 @@ def test_i6_an_unfinished_healthy_experiment_needs_allow_partial(healthy, tmp_pa
     _ok(_adapt(healthy, tmp_path / "a", "--allow-partial"))
 
 
-# -- item 13: a damaged recording is simulated again ------------------------------------
+# -- case i13: a damaged recording is simulated again ------------------------------------
 
 
 def _damage_recording(path: Path, how: str) -> None:

@@ -26,7 +26,7 @@ def _ok(result):
     return result
 
 
-# -- item 9: worker processes and sizes bounded by the machine ---------------------------
+# -- case i9: worker processes and sizes bounded by the machine ---------------------------
 
 
 def test_i9_workers_are_bounded_by_the_cores(tmp_path):
@@ -47,7 +47,7 @@ def test_i9_workers_are_bounded_by_the_cores(tmp_path):
     one_line_error(run("bench", "--evolve-generations", "99999999999"), "--evolve-generations")
 
 
-# -- item 11: names longer than a file system allows ------------------------------------
+# -- case i11: names longer than a file system allows ------------------------------------
 
 
 def test_i11_a_name_too_long_is_one_line(healthy, tmp_path):
@@ -71,7 +71,7 @@ def test_i11_a_name_too_long_is_one_line(healthy, tmp_path):
     assert sorted(p.name for p in tmp_path.iterdir()) == ["h"]
 
 
-# -- item 12: a read-only experiment folder ---------------------------------------------
+# -- case i12: a read-only experiment folder ---------------------------------------------
 
 
 @pytest.fixture
@@ -110,7 +110,7 @@ def test_i12_a_read_only_experiment_is_one_line(read_only):
     assert tree_snapshot(read_only) == before
 
 
-# -- item 18: a full disk during --force --------------------------------------------------
+# -- case i18: a full disk during --force --------------------------------------------------
 
 
 def test_i18_a_full_disk_during_force_says_so(mounted):
@@ -129,7 +129,7 @@ def test_i18_a_full_disk_during_force_says_so(mounted):
         assert sorted(p.name for p in mounted.parent.iterdir()) == ["fill", "h"]
 
 
-# -- item 14: a run killed before its first generation ----------------------------------
+# -- case i14: a run killed before its first generation ----------------------------------
 
 
 def test_i14_report_on_a_run_with_no_generation(healthy):
@@ -143,7 +143,7 @@ def test_i14_report_on_a_run_with_no_generation(healthy):
     assert summary["finished_runs"] == 1
 
 
-# -- item 15: a YAML complex key --------------------------------------------------------
+# -- case i15: a YAML complex key --------------------------------------------------------
 
 
 @pytest.mark.parametrize("text", ["? [a, b]\n: 1\n", "notes:\n  ? {x: 1}\n  : 2\n"])
@@ -157,7 +157,7 @@ def test_i15_a_complex_yaml_key_is_one_line(tmp_path, text):
     assert not (tmp_path / "e").exists()
 
 
-# -- item 16: Ctrl-C while the commands are imported ------------------------------------
+# -- case i16: Ctrl-C while the commands are imported ------------------------------------
 
 
 def test_i16_ctrl_c_during_start_up_is_one_line():
