@@ -249,7 +249,7 @@ def test_i13_a_damaged_recording_is_simulated_again(healthy, tmp_path):
     assert (tmp_path / "a.gif").stat().st_size > 0
 
 
-# -- items 22 and 23: small things that lost or mixed data ------------------------------
+# -- cases i22 and i23: small things that lost or mixed data ------------------------------
 
 
 def test_i22_learn_grammar_and_report_use_the_store_for_best_files(healthy):

@@ -188,7 +188,7 @@ def test_i16_ctrl_c_during_start_up_is_one_line():
     assert interrupted >= 1
 
 
-# -- items 17, 19, 20: messages ---------------------------------------------------------
+# -- cases i17, i19, i20: messages ---------------------------------------------------------
 
 
 def test_i17_resume_names_real_options_and_reads_the_stored_config(healthy):
