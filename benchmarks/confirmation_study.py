@@ -150,7 +150,9 @@ def cost(args: argparse.Namespace, name: str) -> dict[str, Any]:
         "screens": len(screen),
         "confirmations": sum(e.get("confirmed", 0) for e in extras),
         "confirmation_trials": sum(1 for t in trials if "#" in t["fidelity"])
-        or 4 * sum(e.get("confirmed", 0) for e in extras),
+        # without racing, every confirmation measured all of the fidelity's trials
+        or candidate_config(name, args).fidelity.trials
+        * sum(e.get("confirmed", 0) for e in extras),
         "stopped": sum(e.get("stopped", 0) for e in extras),
         "screen_core_s": math.fsum(screen),
         "confirm_core_s": math.fsum(confirm),
