@@ -96,6 +96,13 @@ void bind_sim(py::module_& m) {
         .value("AXES", snakebot::FrictionDirections::Axes)
         .value("SLIP", snakebot::FrictionDirections::Slip);
 
+    py::enum_<snakebot::DamageMode>(m, "DamageMode",
+                                    "What a damaged joint does: limp, held at 0 by its servo, "
+                                    "or locked rigid at 0.")
+        .value("LIMP", snakebot::DamageMode::Limp)
+        .value("HELD", snakebot::DamageMode::Held)
+        .value("LOCKED", snakebot::DamageMode::Locked);
+
     py::class_<SimParams>(m, "SimParams",
                           "Every physical and numerical setting of a trial (see docs/physics.md).")
         .def(py::init<>())
@@ -112,6 +119,7 @@ void bind_sim(py::module_& m) {
         .def_readwrite("contact_erp", &SimParams::contact_erp)
         .def_readwrite("contact_cfm", &SimParams::contact_cfm)
         .def_readwrite("self_collision", &SimParams::self_collision)
+        .def_readwrite("damage_mode", &SimParams::damage_mode)
         .def_readwrite("gravity", &SimParams::gravity)
         .def_readwrite("erp", &SimParams::erp)
         .def_readwrite("cfm", &SimParams::cfm)
@@ -168,7 +176,8 @@ void bind_sim(py::module_& m) {
         py::arg("record") = false,
         "Simulate one trial. pitch (horizontal actuators) and yaw (vertical actuators) are\n"
         "float64 C-contiguous arrays of shape (control_steps, segments - 1), read without\n"
-        "copying; damaged lists limp joints. Releases the GIL while simulating.");
+        "copying; damaged lists the damaged joints (params.damage_mode says what they do).\n"
+        "Releases the GIL while simulating.");
 
     m.def(
         "simulate_batch",

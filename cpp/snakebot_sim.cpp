@@ -157,19 +157,32 @@ public:
     SnakeWorld(const SnakeWorld&) = delete;
     SnakeWorld& operator=(const SnakeWorld&) = delete;
 
-    // A limp joint has no motor (FMax = 0) but keeps its stops.
-    void make_limp(int joint) {
-        dJointSetUniversalParam(joints_[joint], dParamFMax, 0);
-        dJointSetUniversalParam(joints_[joint], dParamFMax2, 0);
+    // A damaged joint (params.damage_mode): limp has no motor (FMax = 0) but keeps
+    // its stops; held keeps its servo, driven to 0 (drive() sees to that); locked
+    // has no motor and both stops of both axes at 0, which ODE enforces as a
+    // two-sided constraint: the joint is rigid in the straight pose.
+    void damage(int joint) {
+        dJointID j = joints_[joint];
+        if (p_.damage_mode == DamageMode::Held) return;
+        dJointSetUniversalParam(j, dParamFMax, 0);
+        dJointSetUniversalParam(j, dParamFMax2, 0);
+        if (p_.damage_mode == DamageMode::Locked) {
+            // LoStop first: ODE refuses a LoStop above the HiStop in force.
+            for (int param : {dParamLoStop, dParamLoStop2, dParamHiStop, dParamHiStop2}) {
+                dJointSetUniversalParam(j, param, 0);
+            }
+        }
     }
 
-    // Position servos: motor velocity = gain * (desired - current).
+    // Position servos: motor velocity = gain * (desired - current). A damaged
+    // joint is driven to 0 when held, and not at all otherwise.
     void drive(const double* desired_pitch, const double* desired_yaw,
-               const std::vector<char>& limp) {
+               const std::vector<char>& damaged) {
+        const bool held = p_.damage_mode == DamageMode::Held;
         for (std::size_t j = 0; j < joints_.size(); ++j) {
-            if (limp[j]) continue;
-            const double yaw = clamp(desired_yaw[j], p_.angle_limit);
-            const double pitch = clamp(desired_pitch[j], p_.angle_limit);
+            if (damaged[j] && !held) continue;
+            const double yaw = damaged[j] ? 0.0 : clamp(desired_yaw[j], p_.angle_limit);
+            const double pitch = damaged[j] ? 0.0 : clamp(desired_pitch[j], p_.angle_limit);
             dJointID joint = joints_[j];
             dJointSetUniversalParam(
                 joint, dParamVel, p_.servo_gain * (yaw - dJointGetUniversalAngle1(joint)));
@@ -368,6 +381,9 @@ void check_params(const SimParams& p) {
     require(p.friction_directions == FrictionDirections::Axes ||
                 p.friction_directions == FrictionDirections::Slip,
             "friction_directions must be axes or slip");
+    require(p.damage_mode == DamageMode::Limp || p.damage_mode == DamageMode::Held ||
+                p.damage_mode == DamageMode::Locked,
+            "damage_mode must be limp, held or locked");
     require(std::isfinite(p.initial_heading) && std::fabs(p.initial_heading) <= 100.0,
             "initial_heading must be a finite angle in [-100, 100] rad");
     require(p.step_memory_reserve >= 0 && p.step_memory_reserve <= (1L << 30),
@@ -387,11 +403,11 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
                            bool record) {
     check_params(p);
     const int joints = p.segments - 1;
-    std::vector<char> limp(joints, 0);
+    std::vector<char> damaged_joint(joints, 0);
     for (int j : damaged) {
         require(j >= 0 && j < joints, "damaged joint " + std::to_string(j) +
                                           " out of range 0.." + std::to_string(joints - 1));
-        limp[j] = 1;
+        damaged_joint[j] = 1;
     }
     for (long i = 0; i < static_cast<long>(p.control_steps) * joints; ++i) {
         require(std::isfinite(pitch[i]) && std::isfinite(yaw[i]),
@@ -430,7 +446,7 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
     try {
         SnakeWorld world(p);
         for (int j = 0; j < joints; ++j) {
-            if (limp[j]) world.make_limp(j);
+            if (damaged_joint[j]) world.damage(j);
         }
         world.centre_of_mass(start);
         accumulate_axis(world);
@@ -443,7 +459,7 @@ TrialResult simulate_trial(const double* pitch, const double* yaw,
             std::fill(touching.begin(), touching.end(), 0);
             for (int s = 0; s < p.substeps; ++s) {
                 world.drive(pitch + static_cast<long>(t) * joints,
-                            yaw + static_cast<long>(t) * joints, limp);
+                            yaw + static_cast<long>(t) * joints, damaged_joint);
                 world.collide(touching);
                 if (!world.step(dt)) {
                     result.valid = false;

@@ -28,6 +28,13 @@ enum class RollingModel { Rows, Torque, None };
 //       the slip whatever its direction (the axes where the slip is below 1e-6 m/s).
 enum class FrictionDirections { Axes, Slip };
 
+// What a damaged joint does (docs/fidelity.md: "complete loss of functionality of
+// both actuators" has several readings):
+// Limp: no motor on either axis (FMax = 0); the stops still hold;
+// Held: the full servo holds both axes at angle 0, whatever the program asks;
+// Locked: rigid at angle 0 on both axes (both stops at 0: ODE's two-sided limit).
+enum class DamageMode { Limp, Held, Locked };
+
 // Every physical and numerical setting of a trial. The defaults match the
 // Python layer's (snakebot.config.PhysicsConfig), which owns the documented
 // defaults and always sets every field; tests/test_binding.py checks them, and
@@ -48,6 +55,7 @@ struct SimParams {
     double contact_erp = 0.2;
     double contact_cfm = 1e-4;
     bool self_collision = true;    // between non-adjacent segments
+    DamageMode damage_mode = DamageMode::Limp;  // what a damaged joint does
     // world
     double gravity = 9.81;
     double erp = 0.2;
@@ -97,7 +105,8 @@ void check_params(const SimParams& params);
 
 // Simulates one trial. pitch and yaw are row-major (control_steps x joints)
 // tables of desired angles (joints = segments - 1); desired angles beyond the
-// limit are clamped. damaged holds joint indices whose actuators are limp.
+// limit are clamped. damaged holds the indices of the damaged joints
+// (params.damage_mode says what they do).
 // Never throws for a physical failure: the result is marked invalid instead.
 // Thread-safe: trials are serialised on a process-wide lock, because ODE's
 // random seed is process-global.

@@ -18,6 +18,11 @@ class FrictionDirections(Enum):
     AXES = ...
     SLIP = ...
 
+class DamageMode(Enum):
+    LIMP = ...
+    HELD = ...
+    LOCKED = ...
+
 class SimParams:
     # The defaults of cpp/snakebot_sim.hpp, which are PhysicsConfig's
     # (tests/test_binding.py checks all of them field by field).
@@ -34,6 +39,7 @@ class SimParams:
     contact_erp: float = 0.2
     contact_cfm: float = 1e-4
     self_collision: bool = True
+    damage_mode: DamageMode = DamageMode.LIMP
     gravity: float = 9.81
     erp: float = 0.2
     cfm: float = 1e-5

@@ -52,6 +52,16 @@ class PhysicsConfig:
     contact_erp: float = 0.2
     contact_cfm: float = 1e-4
     self_collision: bool = True
+    # Readings of the paper where it is silent (docs/fidelity.md). What a damaged joint
+    # does: "limp" (no motor, stops hold), "held" (its servo holds it at 0) or "locked"
+    # (rigid at 0).
+    damage_mode: Literal["limp", "held", "locked"] = "limp"
+    # The unit of the programs' variable `time`: "step" (the control step index 0..179)
+    # or "second" (k x control_dt). Applied to the programs, not in the core.
+    time_unit: Literal["step", "second"] = "step"
+    # How a desired angle beyond the stops is brought within them: "clamp" to
+    # [-limit, limit], or "tanh", limit x tanh(x / limit) (smooth, near x for small x).
+    angle_saturation: Literal["clamp", "tanh"] = "clamp"
     gravity: float = 9.81
     erp: float = 0.2
     cfm: float = 1e-5

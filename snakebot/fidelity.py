@@ -210,10 +210,18 @@ LEGACY_PHYSICS_VALUES: dict[str, Any] = {
     "step_memory_reserve": 65536,
     "initial_heading": 0.0,
     "friction_directions": "axes",
+    "damage_mode": "limp",
+    "time_unit": "step",
+    "angle_saturation": "clamp",
 }
 #: Fields added to PhysicsConfig after config_version 2, with the value that means
 #: the physics of before (a cache salt leaves them out at that value).
-ADDED_PHYSICS_VALUES: dict[str, Any] = {"friction_directions": "axes"}
+ADDED_PHYSICS_VALUES: dict[str, Any] = {
+    "friction_directions": "axes",
+    "damage_mode": "limp",
+    "time_unit": "step",
+    "angle_saturation": "clamp",
+}
 
 
 def _legacy_physics(physics: PhysicsConfig) -> bool:

@@ -83,6 +83,16 @@ _FRICTION_DIRECTIONS = {
     "slip": _core.FrictionDirections.SLIP,
 }
 
+_DAMAGE_MODES = {
+    "limp": _core.DamageMode.LIMP,
+    "held": _core.DamageMode.HELD,
+    "locked": _core.DamageMode.LOCKED,
+}
+
+#: PhysicsConfig fields that shape the angle tables (snakebot.gp.phenotype) and never
+#: reach the core, which runs the tables it is given.
+TABLE_FIELDS = ("time_unit", "angle_saturation")
+
 
 @functools.lru_cache(maxsize=32)
 def sim_params(physics: PhysicsConfig) -> _core.SimParams:
@@ -95,6 +105,10 @@ def sim_params(physics: PhysicsConfig) -> _core.SimParams:
             params.rolling_model = _ROLLING_MODELS[value]
         elif name == "friction_directions":
             params.friction_directions = _FRICTION_DIRECTIONS[value]
+        elif name == "damage_mode":
+            params.damage_mode = _DAMAGE_MODES[value]
+        elif name in TABLE_FIELDS:
+            continue
         elif name == "ode_seed":
             params.seed = value
         else:

@@ -142,7 +142,7 @@ def test_recording_shapes(params, reference_tables):
 CORE_NAMES = {"ode_seed": "seed"}
 
 
-CORE_ENUMS = (_core.Solver, _core.RollingModel, _core.FrictionDirections)
+CORE_ENUMS = (_core.Solver, _core.RollingModel, _core.FrictionDirections, _core.DamageMode)
 
 
 def plain(value):
@@ -179,10 +179,12 @@ def test_every_layer_has_the_same_physics_defaults():
     import dataclasses
 
     from snakebot.config import PhysicsConfig
-    from snakebot.physics import sim_params
+    from snakebot.physics import TABLE_FIELDS, sim_params
 
+    # The fields that shape the angle tables stay in Python (snakebot.gp.phenotype).
     config = {CORE_NAMES.get(f.name, f.name): getattr(PhysicsConfig(), f.name)
-              for f in dataclasses.fields(PhysicsConfig)}  # fmt: skip
+              for f in dataclasses.fields(PhysicsConfig)
+              if f.name not in TABLE_FIELDS}  # fmt: skip
     core = core_fields(_core.SimParams())
     converted = core_fields(sim_params(PhysicsConfig()))
     stub = stub_defaults()

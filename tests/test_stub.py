@@ -31,6 +31,7 @@ def test_stub_class_members_match():
             "Solver",
             "RollingModel",
             "FrictionDirections",
+            "DamageMode",
         ):
             continue
         stubbed = set()
@@ -46,6 +47,7 @@ def test_stub_class_members_match():
 def test_enum_values_match():
     assert set(_core.Solver.__members__) == {"STEP", "QUICKSTEP"}
     assert set(_core.RollingModel.__members__) == {"ROWS", "TORQUE", "NONE"}
+    assert set(_core.DamageMode.__members__) == {"LIMP", "HELD", "LOCKED"}
 
 
 def test_bound_functions_have_docstrings():

@@ -191,7 +191,9 @@ def _refuse_damaged(ctx: click.Context, _param: click.Parameter, value: str | No
 _TRIAL_OPTIONS = [
     # segment indices, as `adapt --segments` takes them (`adapt --damaged` is a count)
     click.option(
-        "--segments", metavar="S,S,...", help="Damaged segments by index (their joints go limp)."
+        "--segments",
+        metavar="S,S,...",
+        help="Damaged segments by index (their joints do what physics.damage_mode says).",
     ),
     click.option(
         "--damaged",

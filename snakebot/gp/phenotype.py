@@ -6,7 +6,8 @@ genotype for a physics (its control steps, joints and joint limit).
 :func:`recorded_trial` the one way to a program's recorded trial and gait class
 (what ``snakegp simulate``, ``replay`` and ``analyze`` show of a program).
 
-``time`` is the control step index 0..steps-1 along axis 0, ``segment_id`` the
+``time`` is the control step index 0..steps-1 along axis 0 (times ``time_step``:
+the control step in seconds under ``physics.time_unit: second``), ``segment_id`` the
 joint index 0..joints-1 along axis 1. Values are numpy arrays that broadcast
 (``time`` is (steps, 1), ``segment_id`` (1, joints)); constant subtrees are
 computed once as Python floats; the final tables have the full shape.
@@ -15,8 +16,8 @@ Protected operators (docs/gp.md): ``x / y`` is 1 where |y| < 1e-6; ``sqrt x`` is
 sqrt(|x|); the result of every ``+ - * / sqr`` is clipped to [-1e6, 1e6], so
 every intermediate value is finite (no inf, no NaN can arise). ``ADF`` in the
 vertical expression is the horizontal expression's protected, unclamped value
-at the same (time, segment_id). The tables are finally clamped to
-[-limit, limit].
+at the same (time, segment_id). The tables are finally brought within
+[-limit, limit]: clamped, or by limit x tanh(x / limit) (``physics.angle_saturation``).
 """
 
 from __future__ import annotations
@@ -205,12 +206,17 @@ def _number(symbol: str) -> Valued | None:
 
 
 @lru_cache(maxsize=16)
-def _grid(steps: int, joints: int) -> dict[str, Valued]:
+def _grid(steps: int, joints: int, time_step: float = 1.0) -> dict[str, Valued]:
     time = np.arange(steps, dtype=np.float64).reshape(steps, 1)
+    if time_step != 1.0:
+        time = time * time_step
     segment = np.arange(joints, dtype=np.float64).reshape(1, joints)
     time.flags.writeable = False
     segment.flags.writeable = False
-    return {"time": (time, float(steps - 1)), "segment_id": (segment, float(joints - 1))}
+    return {
+        "time": (time, float(steps - 1) * abs(time_step)),
+        "segment_id": (segment, float(joints - 1)),
+    }
 
 
 def _value(node: Node, env: dict[str, Valued]) -> Valued:
@@ -251,10 +257,13 @@ def _check_grid(steps: int, joints: int) -> None:
             raise ConfigError(f"evaluation grid: {name} must be an integer >= 1, got {value!r}")
 
 
-def raw_values(genotype: Genotype, steps: int = 180, joints: int = 14) -> tuple[Array, Array]:
-    """Both expressions' protected, unclamped values, broadcastable to (steps, joints)."""
+def raw_values(
+    genotype: Genotype, steps: int = 180, joints: int = 14, time_step: float = 1.0
+) -> tuple[Array, Array]:
+    """Both expressions' protected, unclamped values, broadcastable to (steps, joints);
+    ``time`` advances by ``time_step`` per control step."""
     _check_grid(steps, joints)
-    grid = _grid(int(steps), int(joints))
+    grid = _grid(int(steps), int(joints), float(time_step))
     with np.errstate(all="ignore"):
         h = _value(genotype.horizontal, grid)
         v = _value(genotype.vertical, {**grid, ADF: h})
@@ -272,22 +281,35 @@ def grid_tables(
     steps: int = 180,
     joints: int = 14,
     limit: float = math.pi / 4,
+    time_step: float = 1.0,
+    saturation: str = "clamp",
 ) -> tuple[Array, Array]:
     """The (pitch, yaw) angle tables: float64, C-contiguous, shape (steps, joints).
 
     pitch comes from the horizontal actuator's expression, yaw from the vertical
-    one; both are clamped to [-limit, limit]. Bit-for-bit deterministic.
+    one; both are brought within [-limit, limit] by ``saturation`` (``clamp``, or
+    ``tanh``: limit x tanh(x / limit)); ``time`` advances by ``time_step`` per
+    control step. Bit-for-bit deterministic.
     """
     if not (isinstance(limit, int | float) and math.isfinite(limit) and limit > 0):
         raise ConfigError(f"evaluation: the joint limit must be a number > 0, got {limit!r}")
-    h, v = raw_values(genotype, steps, joints)
+    saturate = _SATURATIONS.get(saturation)
+    if saturate is None:
+        raise ConfigError(f"evaluation: the saturation must be clamp or tanh, got {saturation!r}")
+    h, v = raw_values(genotype, steps, joints, time_step)
     shape = (int(steps), int(joints))
-    return _clamped(h, shape, limit), _clamped(v, shape, limit)
+    return saturate(h, shape, limit), saturate(v, shape, limit)
 
 
 def angle_tables(genotype: Genotype, physics: PhysicsConfig) -> tuple[Array, Array]:
     """The (pitch, yaw) tables a trial of ``genotype`` under ``physics`` runs."""
-    return grid_tables(genotype, physics.control_steps, physics.joints, physics.angle_limit)
+    return grid_tables(genotype, physics.control_steps, physics.joints, physics.angle_limit,
+                       time_step(physics), physics.angle_saturation)  # fmt: skip
+
+
+def time_step(physics: PhysicsConfig) -> float:
+    """How far the programs' ``time`` advances per control step (``physics.time_unit``)."""
+    return physics.control_dt if physics.time_unit == "second" else 1.0
 
 
 def measure_genotype(
@@ -328,6 +350,23 @@ def _clamped(value: Value, shape: tuple[int, int], limit: float) -> Array:
     out = np.empty(shape, dtype=np.float64)
     np.maximum(value, -limit, out=out)
     return np.minimum(out, limit, out=out)
+
+
+def _tanh(value: Value, shape: tuple[int, int], limit: float) -> Array:
+    # limit x tanh(x / limit): slope 1 at 0, so small angles are as asked, and never
+    # beyond the stops; the clamp guards the last rounding at tanh = +-1.
+    out = np.empty(shape, dtype=np.float64)
+    out[...] = value
+    np.divide(out, limit, out=out)
+    np.tanh(out, out=out)
+    np.multiply(out, limit, out=out)
+    return _clamped(out, shape, limit)
+
+
+_SATURATIONS: dict[str, Callable[[Value, tuple[int, int], float], Array]] = {
+    "clamp": _clamped,
+    "tanh": _tanh,
+}
 
 
 def tree_values(
