@@ -533,6 +533,47 @@ def print_tables(data: dict[str, Any]) -> None:
         print("choice:", data["choice"])
 
 
+FIGURE_RESPONSES = (
+    "passed target (of runs)",
+    "sidewinding (share)",
+    "travelling wave (share)",
+    "artefact, any check (share)",
+    "gen-0 Fd/Fh at 1, limp",
+    "core-s per evaluation",
+)
+
+
+def effects_figure(data: dict[str, Any], path: Path) -> None:
+    """Main effects and interaction chains of the main responses, one panel each."""
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    effects = data["effects"]
+    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
+    for ax, name in zip(axes.flat, FIGURE_RESPONSES, strict=True):
+        terms = list(effects[name])
+        values = [effects[name][t] for t in terms]
+        colours = ["tab:blue" if len(t) == 1 else "tab:grey" for t in terms]
+        ax.bar(range(len(terms)), values, color=colours)
+        ax.axhline(0, color="black", linewidth=0.6)
+        ax.set_xticks(range(len(terms)))
+        ax.set_xticklabels(terms, rotation=60, fontsize=8)
+        ax.set_title(name, fontsize=10)
+    factors = "; ".join(
+        f"{k} {v['name']}: {v['low']} -> {v['high']}" for k, v in data["factors"].items()
+    )
+    fig.suptitle(
+        f"Gait study, 2^(6-2) design, {data['runs_per_configuration']} runs per configuration: "
+        "effect of each factor's high level (blue: main effects; grey: two-factor chains)\n"
+        + factors,
+        fontsize=9,
+    )
+    fig.savefig(path, dpi=110)
+    plt.close(fig)
+
+
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/gait-study"))
@@ -546,6 +587,7 @@ def main() -> None:
     parser.add_argument("--generations", type=int, help="smoke checks of this script only")
     parser.add_argument("--report", action="store_true", help="only print the tables")
     parser.add_argument("--json", type=Path)
+    parser.add_argument("--figure", type=Path, help="the effects figure (PNG)")
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     if not args.report:
@@ -556,6 +598,8 @@ def main() -> None:
     print_tables(data)
     if args.json:
         args.json.write_text(json.dumps(data, indent=1) + "\n")
+    if args.figure and "effects" in data:
+        effects_figure(data, args.figure)
 
 
 if __name__ == "__main__":
