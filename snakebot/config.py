@@ -326,6 +326,13 @@ class FidelityConfig:
     racing: bool = True
     racing_spread: float = 0.2  # per-trial std / mean of a confirmation's trials
     racing_z: float = 2.0
+    # What a best crossing evolution.target_fitness must hold at before a run stops:
+    # "reference" measures it again at the reference (dWorldStep 1.25 ms, 4 headings;
+    # snakebot.fidelity.reference_fidelity), which is its fitness from then on, and the
+    # run goes on unless it is still above the target there; "full" stops on the full
+    # fidelity alone (config versions 1-4). With "reference" every best-of-run is also
+    # measured at the reference, and its run's result records it.
+    stop_confirmation: Literal["full", "reference"] = "reference"
 
     @property
     def screening(self) -> bool:
@@ -370,6 +377,9 @@ class AdaptationConfig:
 
     damage_levels: tuple[int, ...] = (1, 2, 4, 8)
     runs: int = 20  # per (damage level, grammar)
+    # Run indices first_run .. first_run + runs - 1 (each with the seed of run k of a
+    # sweep of that level): fresh runs that share nothing with runs 0..first_run-1.
+    first_run: int = 0
     population: int = 0  # 0: evolution.population
     mutation_probability: float = 0.1
     max_generations: int = 30
@@ -392,6 +402,11 @@ class AdaptationConfig:
         for level in self.damage_levels:
             _require(level >= 0, f"{where}.damage_levels", "must hold counts >= 0")
         _require(1 <= self.runs <= MAX_RUNS, f"{where}.runs", f"must be in 1..{MAX_RUNS}")
+        _require(
+            0 <= self.first_run <= MAX_RUN_NUMBER,
+            f"{where}.first_run",
+            f"must be in 0..{MAX_RUN_NUMBER}",
+        )
         _require(
             self.population == 0 or 2 <= self.population <= MAX_POPULATION,
             f"{where}.population",
@@ -423,7 +438,7 @@ class AdaptationConfig:
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
-    config_version: int = 4  # CONFIG_VERSION: what keys a config omits mean
+    config_version: int = 5  # CONFIG_VERSION: what keys a config omits mean
     name: str = "experiment"
     purpose: Literal["results", "test"] = "results"  # "test": every report says so
     seed: int = 0
@@ -758,9 +773,14 @@ def load_config(
 #: Version 4 added ``adaptation.initialization`` (default: generation 0 drawn from the
 #: grammar under test; before, ramped half-and-half), ``adaptation.seed_champions``
 #: and ``adaptation.crossover``.
-CONFIG_VERSION = 4
+#: Version 5 added ``fidelity.stop_confirmation`` (a run stops only on a best that holds
+#: at the reference; before, on its full-fidelity fitness) and the readings
+#: ``physics.damage_mode``, ``physics.time_unit`` and ``physics.angle_saturation``.
+CONFIG_VERSION = 5
+#: What versions 1-4 meant by a run's stop on the target fitness.
+_FULL_STOP: dict[str, dict[str, Any]] = {"fidelity": {"stop_confirmation": "full"}}
 #: What versions 1-3 meant by the adaptation's initial population.
-_RAMPED: dict[str, dict[str, Any]] = {"adaptation": {"initialization": "ramped"}}
+_RAMPED: dict[str, dict[str, Any]] = merge(_FULL_STOP, {"adaptation": {"initialization": "ramped"}})
 #: What version 2 meant by the keys whose defaults version 3 changed or added.
 _VERSION_2_VALUES: dict[str, dict[str, Any]] = merge(_RAMPED, {
     "physics": {"solver": "step", "friction_directions": "axes"},
@@ -774,6 +794,7 @@ LEGACY_VALUES: dict[int, dict[str, Any]] = {
     }),
     2: _VERSION_2_VALUES,
     3: _RAMPED,
+    4: _FULL_STOP,
 }  # fmt: skip
 
 

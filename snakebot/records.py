@@ -59,7 +59,7 @@ class IndividualRecord:
     reason: str
     direction_deg: float
     displacement_m: float
-    fidelity: str = "full"  # the fidelity of this fitness: "full" or "screen"
+    fidelity: str = "full"  # the fidelity of this fitness: "full", "screen" or "reference"
     parents: tuple[int, ...] = ()  # indices in the previous generation, the main parent first
     shape: TreeShape | None = None
     # a mutation's point: (expression, preorder index of the new subtree's root)

@@ -53,6 +53,9 @@ class Evaluator:
     batch_size: int
     screen: Fidelity | None = None
     racing: Racing | None = None
+    # The fidelity a best crossing the target must hold at before its run stops
+    # (fidelity.stop_confirmation: reference), or None to stop on the full fidelity.
+    reference: Fidelity | None = None
     caches: dict[str, dict[str, TrialResult]] = field(default_factory=dict)
     fresh: list[tuple[str, str, TrialResult]] = field(default_factory=list)
 
@@ -62,6 +65,8 @@ class Evaluator:
         self._salt = self.first.cache_salt(self.damaged)
         for level in self.levels:
             self.caches.setdefault(level.name, {})
+        if self.reference is not None:
+            self.caches.setdefault(self.reference.name, {})
 
     @property
     def first(self) -> Fidelity:

@@ -89,6 +89,8 @@ class RunOutcome:
     generations: int  # the last generation's number
     direction_deg: float
     displacement_m: float
+    best_fidelity: str = "full"  # the fidelity of best_fitness ("reference": held there)
+    reference_fitness: float | None = None  # the best at the stop confirmation's reference
 
 
 @dataclass
@@ -280,6 +282,27 @@ def vary(pop: Population, rng: np.random.Generator, ops: Operators, room: int) -
     return out
 
 
+def confirm_target(pop: Population, evaluator: Evaluator, target: float, n: int) -> int:
+    """With a stop confirmation (``evaluator.reference``): while the best of ``pop`` is
+    above ``target`` and not yet measured at the reference, measure it there, which is
+    its fitness from then on, and confirm the new top ``n`` (:func:`confirm_top`). So a
+    best above the target has held at the reference, and a run stops only on one that
+    did; a best that did not is ranked by its reference fitness. Returns how many were
+    simulated."""
+    reference = evaluator.reference
+    if reference is None:
+        return 0
+    simulated = 0
+    while True:
+        top = pop.ranking()[0]
+        if pop.results[top].fitness <= target or pop.fidelity[top] == reference.name:
+            return simulated
+        measured = evaluator.evaluate_tables([evaluator.tables(pop.genotypes[top])], reference)
+        pop.results[top] = measured.results[0]
+        pop.fidelity[top] = reference.name
+        simulated += measured.simulated + confirm_top(pop, evaluator, n)
+
+
 def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> int:
     """Measure at full fidelity every individual that ranks among the top ``n``
     until the top ``n`` are all full-fidelity (with racing: or stopped, and so
@@ -287,8 +310,12 @@ def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> int:
     if evaluator.screen is None:
         return 0
     full = evaluator.full.name
+    # measured at the stop confirmation's reference: past full fidelity already
+    done = {full} if evaluator.reference is None else {full, evaluator.reference.name}
     simulated = 0
-    while todo := [i for i in pop.ranking()[:n] if pop.fidelity[i] != full and not pop.stopped[i]]:
+    while todo := [
+        i for i in pop.ranking()[:n] if pop.fidelity[i] not in done and not pop.stopped[i]
+    ]:
         confirmed = evaluator.confirm([pop.genotypes[i] for i in todo], pop.threshold(n, full))
         for i, result in zip(todo, confirmed.results, strict=True):
             if result is None:
@@ -351,7 +378,9 @@ def _measured(
     its top confirmed at full fidelity."""
     measured = evaluator.evaluate(offspring.genotypes)
     pop.extend(offspring, measured)
-    simulated = measured.simulated + confirm_top(pop, evaluator, max(ops.evo.elitism, 1))
+    top_n = max(ops.evo.elitism, 1)
+    simulated = measured.simulated + confirm_top(pop, evaluator, top_n)
+    simulated += confirm_target(pop, evaluator, ops.evo.target_fitness, top_n)
     trials = evaluator.take_fresh(number)
     extra: dict[str, Any] = {}
     if evaluator.screen is not None:  # how many fitnesses were measured at full fidelity
@@ -404,8 +433,21 @@ def run_evolution(
     result = pop.results[top]
     return RunOutcome(
         spec.key, reason, result.fitness, best_generation, top, pop.genotypes[top].to_xml(),
-        generation.number, result.direction_deg, result.displacement_m,
+        generation.number, result.direction_deg, result.displacement_m, pop.fidelity[top],
+        _at_reference(pop, top, evaluator),
     )  # fmt: skip
+
+
+def _at_reference(pop: Population, i: int, evaluator: Evaluator) -> float | None:
+    """Individual ``i``'s fitness at the evaluator's stop confirmation (None without one):
+    every best-of-run is measured there, whichever way its run ended."""
+    reference = evaluator.reference
+    if reference is None:
+        return None
+    if pop.fidelity[i] == reference.name:
+        return pop.results[i].fitness
+    tables = evaluator.tables(pop.genotypes[i])
+    return evaluator.evaluate_tables([tables], reference).results[0].fitness
 
 
 # -- a grammar that learns during the run (G*+) -------------------------------------------
@@ -531,7 +573,9 @@ def fidelity_stats(fitness: np.ndarray, fidelity: Sequence[str]) -> dict[str, An
     None where a level has no individual)."""
     out: dict[str, Any] = {}
     levels = np.array(fidelity)
-    for level in ("full", "screen"):
+    # "reference" (a best measured again before its run stopped) only where it occurs,
+    # so the records of the runs without it stay as they were.
+    for level in ("full", "screen", "reference")[: 3 if "reference" in fidelity else 2]:
         values = fitness[levels == level] if len(levels) else fitness[:0]
         out[f"n_{level}"] = int(values.size)
         for name, value in (("best", np.max), ("mean", np.mean), ("std", np.std),

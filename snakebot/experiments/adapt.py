@@ -185,7 +185,8 @@ def adapt_specs(
     arms = [arm for arm in ARMS if arm in config.adaptation.arms]
     for level, segments in damage.items():
         for arm in arms:
-            for k in range(config.adaptation.runs):
+            first = config.adaptation.first_run
+            for k in range(first, first + config.adaptation.runs):
                 specs.append(RunSpec(
                     key=f"d{level}-{ARM_KEYS[arm]}-run-{k:02d}", ordinal=len(specs),
                     seed=config.seed, spawn_key=(ADAPT_BRANCH, level, k), damaged=segments,

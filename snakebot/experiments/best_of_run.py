@@ -18,6 +18,7 @@ from __future__ import annotations
 
 from dataclasses import dataclass
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -96,8 +97,16 @@ def finish_run(
         outcome.best_index, outcome.generations,
         {"best_xml": exp.relative(paths["xml"]), "best_sexp": exp.relative(paths["sexp"]),
          "direction_deg": outcome.direction_deg, "displacement_m": outcome.displacement_m,
-         "gait": gait},
+         "gait": gait, **_confirmation(outcome)},
     )  # fmt: skip
+
+
+def _confirmation(outcome: RunOutcome) -> dict[str, Any]:
+    """At which fidelity the best-of-run's fitness was measured, and its fitness at the
+    reference, for the runs measured there (fidelity.stop_confirmation: reference)."""
+    if outcome.reference_fitness is None:
+        return {}
+    return {"fidelity": outcome.best_fidelity, "reference_fitness": outcome.reference_fitness}
 
 
 @dataclass(frozen=True)

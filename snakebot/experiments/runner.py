@@ -27,7 +27,7 @@ from snakebot.evolution.operators import Operators
 from snakebot.evolution.sweep import parallel_runs, run_sweep
 from snakebot.execution import Executor
 from snakebot.experiments.best_of_run import finish_run
-from snakebot.fidelity import full_fidelity, racing, screen_fidelity
+from snakebot.fidelity import full_fidelity, racing, reference_fidelity, screen_fidelity
 from snakebot.store.database import Store
 from snakebot.store.directory import ExperimentDir
 
@@ -51,9 +51,13 @@ class StoreRecorder:
 
 def run_evaluator(config: ExperimentConfig, executor: Executor, spec: RunSpec) -> Evaluator:
     """A fresh evaluator for one run of the experiment: its fidelities (screen, full,
-    racing) on ``executor``, on the run's body (damage)."""
+    racing, and the reference a stop must hold at) on ``executor``, on the run's body
+    (damage)."""
+    reference = None
+    if config.fidelity.stop_confirmation == "reference" and spec.stop_early:
+        reference = reference_fidelity(config.physics)
     return Evaluator(executor, full_fidelity(config), spec.damaged, config.batch_size,
-                     screen_fidelity(config), racing(config))  # fmt: skip
+                     screen_fidelity(config), racing(config), reference)  # fmt: skip
 
 
 def run_experiment(

@@ -209,3 +209,18 @@ def test_bad_input(smoke_evolve, tmp_path):
     )
     assert result.exit_code == 2 and "no such healthy experiment" in result.output
     assert not (tmp_path / "y").exists()
+
+
+def test_first_run_makes_the_later_runs_of_a_sweep_alone(smoke_evolve, smoke_adapt, tmp_path):
+    """adaptation.first_run 1 with one run per arm is run 1 of the two-run sweep, bit
+    for bit: fresh runs (a confirmation's) share no seed with runs 0..first_run-1."""
+    out = tmp_path / "later"
+    later = ["--set", "adaptation.runs=1", "--set", "adaptation.first_run=1"]
+    result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out, *later)
+    assert result.exit_code == 0, result.output
+    keys = [k for (k,) in rows(out, "SELECT run_key FROM runs ORDER BY ordinal")]
+    assert keys == ["d2-G-run-01", "d2-Gstar-run-01"]
+    query = ("SELECT generation, idx, genotype_xml, fitness FROM individuals "
+             "WHERE run_key = ? ORDER BY generation, idx")  # fmt: skip
+    for key in keys:
+        assert rows(out, query, key) == rows(smoke_adapt, query, key)
