@@ -23,6 +23,7 @@ from typing import Any, Literal, TypeVar, get_args, get_origin
 import yaml
 
 from snakebot.errors import ConfigError
+from snakebot.reading import LIMITS, read_text
 
 T = TypeVar("T")
 
@@ -619,22 +620,7 @@ _StrictLoader.add_implicit_resolver(
 def load_yaml(path: str | Path) -> dict[str, Any]:
     """Read a YAML mapping, turning every failure into a ConfigError naming the file."""
     path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            raw = fh.read(MAX_CONFIG_BYTES + 1)  # bounded: /dev/zero is a path too
-    except IsADirectoryError:
-        raise ConfigError(f"config file {path} is a directory") from None
-    except OSError as exc:
-        raise ConfigError(f"cannot read config file {path}: {exc.strerror or exc}") from None
-    if len(raw) > MAX_CONFIG_BYTES:
-        raise ConfigError(f"config file {path} is larger than {MAX_CONFIG_BYTES // 1024} KiB")
-    try:
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        found = "UTF-16" if raw[:2] in (b"\xff\xfe", b"\xfe\xff") else "not UTF-8"
-        raise ConfigError(
-            f"config file {path} is {found} text; save it as UTF-8 (the encoding configs use)"
-        ) from None
+    text = read_text(path, "config", ConfigError)  # a regular file, at most 1 MiB
     try:
         data = yaml.load(text, Loader=_StrictLoader)  # noqa: S506 - a safe loader
     except ConfigError as exc:
@@ -699,7 +685,7 @@ def _show(value: Any) -> str:
 
 _SHORT = reprlib.Repr()
 _SHORT.maxlevel, _SHORT.maxlist, _SHORT.maxdict, _SHORT.maxstring = 2, 4, 4, 60
-MAX_CONFIG_BYTES = 1 << 20
+MAX_CONFIG_BYTES = LIMITS["config"]
 
 
 def merge(base: Mapping[str, Any], overrides: Mapping[str, Any]) -> dict[str, Any]:

@@ -43,6 +43,7 @@ from snakebot.fidelity import reference_fidelity
 from snakebot.gp import measure_genotype
 from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
+from snakebot.reading import read_bytes, read_text
 from snakebot.report import write_reports
 from snakebot.report.adapt import banner, sweep_stats
 from snakebot.store.database import DB_NAME
@@ -111,7 +112,7 @@ def open_pipeline(config: ExperimentConfig, out: Path) -> tuple[Pipeline, Pipeli
             raise StoreError(
                 f"{out} holds something other than a reproduce run: give an empty or new --out"
             )
-        started = (out / CONFIG_NAME).read_text(encoding="utf-8")
+        started = read_text(out / CONFIG_NAME, "config", StoreError)
         if (difference := config_difference(started, config_yaml)) is not None:
             raise StoreError(
                 f"{out}: {difference} differs from the config this pipeline started with; "
@@ -252,7 +253,7 @@ def _tables(grammar_json: str) -> dict[str, Any]:
 
 
 def _digest(path: Path) -> str:
-    return hashlib.sha256(path.read_bytes()).hexdigest()
+    return hashlib.sha256(read_bytes(path, "learned grammar", StoreError)).hexdigest()
 
 
 def _healthy(pipeline: Pipeline, executor: Executor, on_generation: Any, _say: Say) -> None:
@@ -369,10 +370,10 @@ _STAGE_RUNNERS: dict[str, Callable[[Pipeline, Executor, Any, Say], None]] = {
 
 def _read(path: Path) -> dict[str, Any]:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except FileNotFoundError:
-        return {}
-    except (OSError, ValueError) as exc:
+        if not path.exists():
+            return {}
+        data = json.loads(read_text(path, "JSON", StoreError, kind="json"))
+    except (ValueError, RecursionError) as exc:
         raise StoreError(f"cannot read {path}: {exc}") from None
     return data if isinstance(data, dict) else {}
 

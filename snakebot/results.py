@@ -24,6 +24,7 @@ from pathlib import Path
 from typing import Any
 
 from snakebot.errors import ConfigError
+from snakebot.reading import read_text
 from snakebot.records import RunRecord
 from snakebot.store.database import FIDELITY_STAT_COLUMNS, SIZE_COLUMNS
 from snakebot.store.directory import ExperimentDir
@@ -208,7 +209,7 @@ def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
             frame = pd.read_parquet(file)
         elif file.suffix == ".jsonl":
             frame = pd.DataFrame(
-                [json.loads(line) for line in file.read_text("utf-8").splitlines()],
+                [json.loads(line) for line in read_text(file, "JSON", kind="json").splitlines()],
                 columns=list(columns),
             )
         else:

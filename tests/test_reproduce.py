@@ -117,7 +117,7 @@ def _one_line_error(result, fragment):
 
 def test_bad_input_loses_nothing(reference, tmp_path):
     _one_line_error(run("reproduce", "--config", tmp_path / "none.yaml", "--out", tmp_path / "o"),
-                    "cannot read config file")  # fmt: skip
+                    "no such config file")  # fmt: skip
     bad = tmp_path / "bad.yaml"
     bad.write_text("runs: zero\n")
     _one_line_error(run("reproduce", "--config", bad, "--out", tmp_path / "o"), "'runs'")

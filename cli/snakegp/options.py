@@ -141,18 +141,23 @@ def json_with(path: Path, key: str, value: object = None) -> bool:
     """Whether ``path`` is a JSON object with ``key`` (equal to ``value`` if given)."""
     import json
 
+    from snakebot.errors import SnakegpError
+    from snakebot.reading import read_text
+
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, ValueError, RecursionError):
+        data = json.loads(read_text(path, "JSON", kind="json"))
+    except (SnakegpError, ValueError, RecursionError):
         return False
     return isinstance(data, dict) and key in data and (value is None or data[key] == value)
 
 
 def first_line_is(path: Path, line: str) -> bool:
-    try:
-        with path.open(encoding="utf-8") as fh:
-            return fh.readline().rstrip("\n") == line
-    except (OSError, UnicodeDecodeError):
+    from snakebot.errors import SnakegpError
+    from snakebot.reading import read_text
+
+    try:  # the reader: a FIFO or a device given as --out must not block nor fill memory
+        return read_text(path, "text").partition("\n")[0] == line
+    except SnakegpError:
         return False
 
 

@@ -46,6 +46,7 @@ from snakebot.grammar.cfg import Grammar
 from snakebot.grammar.files import from_dict, to_json
 from snakebot.grammar.online import OnlineGrammar
 from snakebot.physics import check_damaged
+from snakebot.reading import read_bytes, read_text
 from snakebot.store.directory import ExperimentDir, check_apart, experiment_config_yaml
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
@@ -328,7 +329,9 @@ def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> 
             f"{exp.path} was started before sweeps kept their inputs, and its grammar "
             "(grammar.json there or in the healthy directory) is gone: it cannot resume"
         )
-    if copy.read_bytes() != grammar_path.read_bytes():
+    if read_bytes(copy, "learned grammar", StoreError) != read_bytes(
+        grammar_path, "learned grammar", StoreError
+    ):
         raise StoreError(
             f"{grammar_path} changed since {exp.path} started (it no longer matches the copy "
             "there): resuming would mix two grammars"
@@ -342,7 +345,9 @@ def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> 
         )
     fh = float(meta.get("fh") or "nan")
     runs = tuple(json.loads(meta.get("healthy_runs") or "[]"))
-    return HealthySnapshot(str(healthy.resolve()), runs, seeds, fh, copy.read_text("utf-8"))
+    return HealthySnapshot(
+        str(healthy.resolve()), runs, seeds, fh, read_text(copy, "learned grammar", StoreError)
+    )
 
 
 def _first_seeds(exp: ExperimentDir) -> tuple[str, ...]:

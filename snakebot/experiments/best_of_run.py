@@ -23,7 +23,7 @@ import numpy as np
 
 from snakebot.analysis.gait_class import GAIT_CLASSES, trial_gait
 from snakebot.config import ExperimentConfig, PhysicsConfig
-from snakebot.errors import StoreError
+from snakebot.errors import SnakegpError, StoreError
 from snakebot.evolution.loop import RunOutcome, RunSpec
 from snakebot.experiments.grammars import experiment_rules
 from snakebot.gp import (
@@ -33,6 +33,7 @@ from snakebot.gp import (
     load_genotype,
 )
 from snakebot.physics import Recording, record
+from snakebot.reading import read_text
 from snakebot.records import RunRecord
 from snakebot.store.directory import ExperimentDir, genotype_digest
 
@@ -151,8 +152,8 @@ def restore_best_files(exp: ExperimentDir) -> list[str]:
 
 def _text(path: Path) -> str | None:
     try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
+        return read_text(path, "genotype")
+    except SnakegpError:
         return None
 
 

@@ -22,6 +22,7 @@ from snakebot.gp import Genotype, load_genotype
 from snakebot.grammar import LearnedGrammar, SourceProgram
 from snakebot.grammar.cfg import RuleSet, default_rules
 from snakebot.grammar.learned import check_options
+from snakebot.reading import read_text
 from snakebot.store.database import DB_NAME
 from snakebot.store.directory import ExperimentDir
 
@@ -132,8 +133,8 @@ def _summary_runs(directory: Path, summary_path: Path, kind: str | None) -> list
             f"{directory}: no {SUMMARY_NAME} (is it a finished evolve experiment directory?)"
         )
     try:
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        summary = json.loads(read_text(summary_path, "JSON", StoreError, kind="json"))
+    except (json.JSONDecodeError, RecursionError) as exc:
         raise StoreError(f"{summary_path}: cannot read it as JSON ({exc})") from None
     if kind is not None and isinstance(summary, dict) and summary.get("kind") != kind:
         raise StoreError(f"{directory} is not an {kind} experiment")

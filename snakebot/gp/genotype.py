@@ -15,6 +15,7 @@ from snakebot.gp.formats import (
 )
 from snakebot.gp.tree import Node, Step, check_derivable, to_sexpr
 from snakebot.grammar.cfg import EXPRESSIONS, HORIZONTAL, VERTICAL, RuleSet, default_rules
+from snakebot.reading import read_text
 
 XML_VERSION = "1"
 
@@ -194,18 +195,7 @@ def genotype_from_sexprs(
 def load_genotype(path: str | Path, rules: RuleSet | None = None) -> Genotype:
     """Read a genotype file: ``.xml`` or ``.sexp`` by extension, else by content."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise GenotypeError(f"{path}: no such genotype file") from None
-    except IsADirectoryError:
-        raise GenotypeError(f"{path}: is a directory, not a genotype file") from None
-    except UnicodeDecodeError:
-        raw = path.read_bytes()[:2]
-        found = "UTF-16 text" if raw in (b"\xff\xfe", b"\xfe\xff") else "not UTF-8 text"
-        raise GenotypeError(f"{path}: {found}; genotype files are UTF-8") from None
-    except OSError as exc:
-        raise GenotypeError(f"{path}: cannot read ({exc.strerror})") from None
+    text = read_text(path, "genotype", GenotypeError)  # a regular file, bounded
     suffix = path.suffix.lower()
     is_xml = suffix == ".xml" or (suffix != ".sexp" and text.lstrip().startswith("<"))
     rules = rules if rules is not None else default_rules()

@@ -23,6 +23,7 @@ from typing import Any, Protocol, runtime_checkable
 import numpy as np
 
 from snakebot.errors import ConfigError
+from snakebot.reading import LIMITS, read_text
 
 HORIZONTAL = "horizontal"
 VERTICAL = "vertical"
@@ -345,25 +346,13 @@ def _expand_ids(spec: str, count: int, where: str) -> list[str]:
 
 
 #: The largest grammar file read (a grammar is a page of rules; /dev/zero is a path too).
-MAX_BNF_BYTES = 1 << 20
+MAX_BNF_BYTES = LIMITS["grammar"]
 
 
 def read_bnf(path: str | Path) -> str:
-    """The text of a BNF grammar file, or a one-line ConfigError naming it."""
-    path = Path(path)
-    try:
-        with path.open("rb") as fh:
-            raw = fh.read(MAX_BNF_BYTES + 1)
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, not a grammar file") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read the grammar file ({exc.strerror})") from None
-    if len(raw) > MAX_BNF_BYTES:
-        raise ConfigError(f"{path}: larger than {MAX_BNF_BYTES // 1024} KiB, not a grammar file")
-    try:
-        return raw.decode("utf-8")
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not UTF-8 text (a grammar file is UTF-8)") from None
+    """The text of a BNF grammar file (a regular file of at most 1 MiB, UTF-8, a
+    byte-order mark dropped), or a one-line ConfigError naming it."""
+    return read_text(path, "grammar", ConfigError)
 
 
 def load_rules(path: str | Path) -> RuleSet:

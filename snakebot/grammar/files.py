@@ -17,6 +17,7 @@ from typing import Any
 from snakebot.errors import ConfigError, SnakegpError
 from snakebot.grammar.cfg import RuleSet, default_rules, rules_from_text
 from snakebot.grammar.learned import START, Key, LearnedGrammar, SourceProgram, check_options
+from snakebot.reading import read_text
 
 FORMAT = "snakegp-learned-grammar"
 VERSION = 1
@@ -181,16 +182,7 @@ def load_learned_grammar(path: str | Path, rules: RuleSet | None = None) -> Lear
     """Read a grammar.json written by :func:`save_grammar` (over ``rules``, which must be
     the grammar it was learned over; default: that grammar)."""
     path = Path(path)
-    try:
-        text = path.read_text(encoding="utf-8")
-    except FileNotFoundError:
-        raise ConfigError(f"{path}: no such learned grammar file") from None
-    except IsADirectoryError:
-        raise ConfigError(f"{path}: is a directory, not a learned grammar file") from None
-    except UnicodeDecodeError:
-        raise ConfigError(f"{path}: not UTF-8 text (a grammar.json is UTF-8 JSON)") from None
-    except OSError as exc:
-        raise ConfigError(f"{path}: cannot read ({exc.strerror})") from None
+    text = read_text(path, "learned grammar", ConfigError)
     try:
         data = json.loads(text)
     except json.JSONDecodeError as exc:

@@ -24,6 +24,8 @@ from html import escape
 from pathlib import Path
 from typing import Any
 
+from snakebot.errors import SnakegpError
+from snakebot.reading import read_bytes, read_text
 from snakebot.report.adapt import (
     banner,
     extension_tables,
@@ -152,7 +154,10 @@ def _manifest_section(exp: ExperimentDir, seed: int) -> list[str]:
         out += ["<h3>Physics</h3>", _table(["setting", "value"] * 3, _in_columns(physics, 3))]
     config_path = exp.path / CONFIG_NAME
     if config_path.is_file():
-        text = config_path.read_text(encoding="utf-8")
+        try:
+            text = read_text(config_path, "config")
+        except SnakegpError as exc:
+            text = str(exc)
         out.append(f"<details><summary>config.yaml</summary><pre>{escape(text)}</pre></details>")
     return out
 
@@ -298,7 +303,7 @@ def figures_by_run(
 def _figure(directory: Path, path: Path, kind: str = "figure") -> str:
     """An image file as an <img> with a data URI, captioned with its path in DIR."""
     mime = _FIGURE_TYPES.get(path.suffix.lower(), "image/gif")
-    data = base64.b64encode(path.read_bytes()).decode("ascii")
+    data = base64.b64encode(read_bytes(path, "figure")).decode("ascii")
     name = escape(str(path.relative_to(directory)))
     return (
         f'<figure class="{kind}"><img src="data:{mime};base64,{data}" alt="{name}">'
@@ -312,8 +317,8 @@ def _media(figures: Iterable[str]) -> str:
 
 def _read_json(path: Path) -> dict[str, Any] | None:
     try:
-        data = json.loads(path.read_text(encoding="utf-8"))
-    except (OSError, json.JSONDecodeError):
+        data = json.loads(read_text(path, "JSON", kind="json"))
+    except (SnakegpError, json.JSONDecodeError, RecursionError):
         return None
     return data if isinstance(data, dict) else None
 

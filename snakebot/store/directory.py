@@ -16,6 +16,7 @@ import datetime as dt
 import fcntl
 import glob
 import hashlib
+import io
 import json
 import os
 import platform
@@ -39,8 +40,9 @@ from snakebot.config import (
     resolve_paths,
     to_mapping,
 )
-from snakebot.errors import ConfigError, OutputError, StoreError
+from snakebot.errors import ConfigError, OutputError, SnakegpError, StoreError
 from snakebot.physics import physics_settings
+from snakebot.reading import read_bytes, read_text
 from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
 from snakebot.store.files import dump_json, write_atomic, write_with
 
@@ -232,7 +234,7 @@ class ExperimentDir:
             raise StoreError(f"{path} holds a '{stored_kind}' experiment, not '{kind}'")
         started = store.meta("config")
         if started is None:  # a store of schema 1 kept its config in config.yaml only
-            started = _read_text(path / CONFIG_NAME)
+            started = _read_text(path / CONFIG_NAME, "config")
         difference = config_difference(started, config_yaml)
         if difference is not None:
             store.close()
@@ -315,7 +317,7 @@ class ExperimentDir:
             return load_experiment_config(path)
         if not path.is_file():
             return config_from_text(started, self.path)
-        difference = config_difference(started, _read_text(path))
+        difference = config_difference(started, _read_text(path, "config"))
         if difference is not None:
             raise StoreError(
                 f"{path} is not the config its store was made with ({difference} differs): "
@@ -425,9 +427,10 @@ class ExperimentDir:
         if not path.is_file():
             return None
         try:
-            with np.load(path) as data:
+            raw = read_bytes(path, "recording")
+            with np.load(io.BytesIO(raw)) as data:
                 saved = {k: data[k] for k in data.files}
-        except (OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
+        except (SnakegpError, OSError, ValueError, EOFError, KeyError, zipfile.BadZipFile):
             return None
         return saved if _sound_recording(saved, shape, genotype_xml) else None
 
@@ -539,23 +542,21 @@ def _first_difference(a: Any, b: Any, prefix: str) -> str | None:
     return None if a == b else f"config key '{prefix.rstrip('.')}'"
 
 
-def _read_text(path: Path) -> str:
-    try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError) as exc:
-        raise StoreError(f"cannot read {path}: {exc}") from None
+def _read_text(path: Path, what: str = "text") -> str:
+    kind = {"JSON": "json", "config": "config"}.get(what, "text")
+    return read_text(path, what, StoreError, kind=kind)
 
 
 def _maybe_text(path: Path) -> str | None:
     try:
-        return path.read_text(encoding="utf-8")
-    except (OSError, UnicodeDecodeError):
+        return read_text(path, "text")
+    except SnakegpError:
         return None
 
 
 def _read_json(path: Path) -> dict[str, Any]:
     try:
-        data = json.loads(_read_text(path))
+        data = json.loads(_read_text(path, "JSON"))
     except json.JSONDecodeError as exc:
         raise StoreError(f"{path} is not valid JSON ({exc.msg})") from None
     if not isinstance(data, dict):

@@ -156,5 +156,5 @@ def test_a_bad_grammar_file_is_one_line_and_writes_nothing(tmp_path):
     assert f"{bad}:{number}:" in line
     assert not out.exists()
     result = invoke("evolve", "--config", SMOKE, "--bnf", tmp_path / "none.bnf", "--out", out)
-    one_line_error(result, "cannot read the grammar file")
+    one_line_error(result, "no such grammar file")
     assert not out.exists()

@@ -121,13 +121,13 @@ def test_no_statement_rule_names_the_file(tmp_path):
 
 
 def test_unreadable_grammar_files(tmp_path):
-    with pytest.raises(ConfigError, match="cannot read the grammar file"):
+    with pytest.raises(ConfigError, match="no such grammar file"):
         load_grammar_file(tmp_path / "missing.bnf")
     with pytest.raises(ConfigError, match="is a directory"):
         load_grammar_file(tmp_path)
     binary = tmp_path / "b.bnf"
     binary.write_bytes(b"\xff\xfe(\x00")
-    with pytest.raises(ConfigError, match="not UTF-8"):
+    with pytest.raises(ConfigError, match="UTF-16 text; save it as UTF-8"):
         load_grammar_file(binary)
 
 
