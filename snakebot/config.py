@@ -8,14 +8,13 @@ naming the offending key (``physics.substeps``); after that the code trusts it.
 from __future__ import annotations
 
 import dataclasses
-import importlib
 import math
 import os
 import re
 import reprlib
 import types
 import typing
-from collections.abc import Callable, Mapping, Sequence
+from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, Literal, TypeVar, get_args, get_origin
@@ -250,41 +249,23 @@ BUILT_IN_OPERATORS: dict[str, tuple[str, ...]] = {
 
 
 def check_operator(kind: str, value: str, key: str) -> None:
-    """Refuse an operator ``value`` of ``kind`` that is neither built in nor an
-    importable callable (ConfigError naming ``key``)."""
-    if value not in BUILT_IN_OPERATORS[kind]:
-        import_operator(value, key)
+    """Refuse an operator ``value`` of ``kind`` that is neither built in nor of the form
+    ``package.module:function`` (ConfigError naming ``key``).
 
-
-def import_operator(value: str, key: str) -> Callable[..., Any]:
-    """The callable ``package.module:function`` names (importing its module); a
-    one-line ConfigError naming ``key`` if it is malformed, cannot be imported, is
-    missing or is not callable."""
-    module_name, _, attribute = value.partition(":")
+    Only the form: reading a config never imports what it names, so reading someone
+    else's experiment runs none of its code. The commands that make offspring import
+    it, once the config is accepted (:func:`snakebot.evolution.operators.load_operator`,
+    which also checks it is a function of the operator's signature)."""
+    if value in BUILT_IN_OPERATORS[kind]:
+        return
+    module_name, _, attribute = value.partition(":") if isinstance(value, str) else ("", "", "")
     names = [*module_name.split("."), *attribute.split(".")]
     if not attribute or not all(n.isidentifier() for n in names):
-        kind = key.rpartition(".")[2]
         choices = ", ".join(BUILT_IN_OPERATORS.get(kind, ()))
         raise ConfigError(
             f"config key '{key}' must be a built-in {kind} ({choices}) or "
             f"package.module:function, got {_show(value)}"
         )
-    try:
-        found: Any = importlib.import_module(module_name)
-    except Exception as exc:  # whatever a researcher's module raises on import
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
-        raise ConfigError(
-            f"config key '{key}': cannot import module '{module_name}' ({reason})"
-        ) from None
-    for name in attribute.split("."):
-        if not hasattr(found, name):
-            raise ConfigError(f"config key '{key}': {module_name} has no attribute '{attribute}'")
-        found = getattr(found, name)
-    if not callable(found):
-        raise ConfigError(
-            f"config key '{key}': {value} is a {type(found).__name__}, not a function"
-        )
-    return found  # type: ignore[no-any-return]
 
 
 #: The heading step of chaos samples, in degrees: 1e-9 rad, a rounding error of the
@@ -606,6 +587,22 @@ class _StrictLoader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+#: The most digits of an integer a config may hold (2^128 has 39): Python refuses to
+#: convert more than 4300, and a number that long is a mistake anyway.
+MAX_DIGITS = 100
+
+
+def _construct_int(loader: _StrictLoader, node: Any) -> int:
+    digits = sum(c.isdigit() for c in str(node.value))
+    if digits > MAX_DIGITS:  # counted before int() is asked to convert it
+        raise ConfigError(
+            f"has an integer of {digits} digits (line {node.start_mark.line + 1}); at most "
+            f"{MAX_DIGITS}"
+        )
+    return loader.construct_yaml_int(node)  # type: ignore[no-any-return]
+
+
+_StrictLoader.add_constructor("tag:yaml.org,2002:int", _construct_int)  # type: ignore[arg-type]
 _StrictLoader.add_constructor(
     "tag:yaml.org,2002:map",
     lambda loader, node: loader.construct_mapping(node, deep=True),  # type: ignore[arg-type]
@@ -651,12 +648,19 @@ def parse_setting(item: str) -> tuple[list[str], Any]:
             f"--set {_show(item)}: expected SECTION.KEY=VALUE, e.g. evolution.population=50"
         )
     key = ".".join(names)
+    if not text.strip():
+        raise ConfigError(f"--set {key}: no value after '='")
     try:
-        value = yaml.load(text, Loader=_StrictLoader) if text.strip() else None  # noqa: S506
-    except (ConfigError, yaml.YAMLError, RecursionError):
+        value = yaml.load(text, Loader=_StrictLoader)  # noqa: S506
+    except ConfigError as exc:  # e.g. an integer of 5000 digits
+        raise ConfigError(f"--set {key}: the value {exc}") from None
+    except (yaml.YAMLError, RecursionError):
         raise ConfigError(f"--set {key}: {_show(text)} is not a YAML value") from None
     if value is None:
-        raise ConfigError(f"--set {key}: no value after '='")
+        raise ConfigError(
+            f"--set {key}: {text.strip()[:20]} is no value; give one (or leave --set {key} "
+            "out for the config's own)"
+        )
     return names, value
 
 

@@ -28,6 +28,11 @@ class StoreError(SnakegpError):
     """An experiment directory is missing, incompatible, or already holds an experiment."""
 
 
+class OperatorError(SnakegpError):
+    """A researcher's operator (named in the config) raised, or returned something its
+    kind must not (a wrong count, an index out of range, a tree beyond the limits)."""
+
+
 class DamageError(SnakegpError, ValueError):
     """A damaged-segment specification is malformed or out of range."""
 

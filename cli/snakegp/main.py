@@ -55,6 +55,7 @@ class SnakegpGroup(click.Group):
             ctx.exit(2)
 
     def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:  # type: ignore[override]
+        _tolerant_streams()
         try:
             try:
                 code = super().main(*args, standalone_mode=False, **kwargs)  # type: ignore[call-overload]
@@ -80,6 +81,19 @@ class SnakegpGroup(click.Group):
         if not standalone_mode:
             return code
         sys.exit(code if isinstance(code, int) else 0)
+
+
+def _tolerant_streams() -> None:
+    """A console that cannot encode a character (PYTHONIOENCODING=ascii and a path
+    named in another script) shows it escaped: what was done must not end in a
+    UnicodeEncodeError after the work is saved."""
+    for stream in (sys.stdout, sys.stderr):
+        reconfigure = getattr(stream, "reconfigure", None)
+        if reconfigure is not None:
+            try:
+                reconfigure(errors="backslashreplace")
+            except (ValueError, OSError):  # a stream that cannot change: leave it
+                pass
 
 
 def _by_ctrl_c(exc: BaseException | None) -> bool:

@@ -33,7 +33,8 @@ def parse_int(text: str, option: str, low: int, high: int) -> int:
     try:
         value = int(text)
     except ValueError:
-        raise ConfigError(f"{option} must be an integer in {low}..{high}, got {text!r}") from None
+        shown = repr(text) if len(text) <= 30 else f"{text[:20]!r}... ({len(text)} characters)"
+        raise ConfigError(f"{option} must be an integer in {low}..{high}, got {shown}") from None
     if not low <= value <= high:
         raise ConfigError(f"{option} must be an integer in {low}..{high}, got {value}")
     return value
@@ -435,15 +436,19 @@ _RESUME_HINT: list[str] = []
 #: The experiment directory of the running command and what it held before it started
 #: (None: it did not exist), for what Ctrl-C says and cleans (:func:`interrupted`).
 _STARTED: list[tuple[Path, frozenset[str] | None]] = []
+#: Whether the running command replaces the experiment in its directory (--force).
+_REPLACING: list[bool] = [False]
 
 
-def set_resume_hint(command: str, out: Path | None = None) -> None:
+def set_resume_hint(command: str, out: Path | None = None, replacing: bool = False) -> None:
     """The command that continues what is running, for the message Ctrl-C prints; with
-    ``out``, the experiment directory it writes (called before anything is written)."""
+    ``out``, the experiment directory it writes (called before anything is written),
+    and whether it replaces the one there (``--force``)."""
     _RESUME_HINT[:] = [command]
     if out is not None:
         held = frozenset(p.name for p in out.iterdir()) if out.is_dir() else None
         _STARTED[:] = [(out, held)]
+        _REPLACING[0] = replacing and held is not None and DB_NAME in held
 
 
 def resume_hint() -> str | None:
@@ -454,6 +459,16 @@ def interrupted() -> str:
     """What Ctrl-C says: what is kept and how to continue; when nothing was committed
     yet, that nothing was saved, after removing what the command had begun to write."""
     hint = resume_hint()
+    if _STARTED and _REPLACING[0]:
+        from snakebot.store.directory import REPLACED
+
+        out = _STARTED[0][0]
+        if out not in REPLACED and out.resolve() not in REPLACED:
+            # the new experiment was built aside and removed; the old one was not touched
+            return (
+                "Interrupted before the new experiment committed a generation: nothing of it "
+                f"was saved, and the experiment in {out} is kept as it was"
+            )
     if _STARTED and not _committed(*_STARTED[0]):
         out, held = _STARTED[0]
         if not held:

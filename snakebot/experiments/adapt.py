@@ -38,7 +38,7 @@ from snakebot.evolution.operators import Operators
 from snakebot.execution import Executor
 from snakebot.experiments.grammars import configured_rules, grammar_copy
 from snakebot.experiments.healthy import best_programs, directory_rules
-from snakebot.experiments.runner import run_experiment
+from snakebot.experiments.runner import operator_records, run_experiment
 from snakebot.fidelity import full_fidelity
 from snakebot.gp import Genotype, measure_genotype
 from snakebot.grammar import ContextFreeGrammar, LearnedGrammar, RuleSet, load_learned_grammar
@@ -148,7 +148,7 @@ class HealthySnapshot:
     ) -> HealthySnapshot:
         if not healthy.is_dir():
             raise StoreError(f"{healthy}: no such healthy experiment directory")
-        if not grammar_path.is_file():
+        if not grammar_path.exists():  # anything else there, the reader names (/dev/null)
             raise StoreError(
                 f"no learned grammar at {grammar_path}: run `snakegp learn-grammar "
                 f"--from {healthy}` first, or give --grammar FILE"
@@ -257,14 +257,41 @@ def run_adapt(
     if not resume:
         check_same_physics(config, healthy, other_physics)
         check_same_grammar(rules, healthy)
+    given_grammar = grammar_path
     grammar_path = grammar_path or healthy / "grammar.json"
     snapshot = (
         None if resume
         else HealthySnapshot.take(healthy, grammar_path, config, allow_partial, rules)
     )  # fmt: skip
+    evo = adaptation_settings(config)
+    # Operators: digested without running them, imported once the config is accepted
+    # (a new sweep's before anything is made; a resumed one's after the comparison).
+    records = operator_records(evo, INITIALIZATION_KEY)
+    if not resume:
+        Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
     exp = ExperimentDir.create(
-        out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules)
-    )
+        out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules),
+        records,
+    )  # fmt: skip
+    try:
+        return _run_sweep(exp, config, healthy, executor, damage, grammar_path, snapshot,
+                          rules, evo, on_generation, given_grammar)  # fmt: skip
+    except BaseException:
+        exp.abandon()  # a new sweep that committed nothing leaves nothing
+        raise
+
+
+#: Where an adaptation's initialization operator is named.
+INITIALIZATION_KEY = "adaptation.initialization"
+
+
+def _run_sweep(
+    exp: ExperimentDir, config: ExperimentConfig, healthy: Path, executor: Executor,
+    damage: Mapping[int, tuple[int, ...]], grammar_path: Path,
+    snapshot: HealthySnapshot | None, rules: RuleSet, evo: EvolutionConfig,
+    on_generation: OnGeneration | None, given_grammar: Path | None = None,
+) -> ExperimentDir:  # fmt: skip
+    out = exp.path
     if exp.resumed:
         started = _stored_damage(exp.store.meta("damage"))
         if started is not None and started != dict(damage):
@@ -274,18 +301,27 @@ def run_adapt(
                 "resume it with the segments it started with (or without --segments)"
             )
         snapshot = _resumed_snapshot(exp, healthy, grammar_path)
+        if given_grammar is not None:  # a --grammar on resume must be the G* it started with
+            given = to_json(load_learned_grammar(given_grammar, rules))
+            if given != snapshot.grammar_json:
+                exp.close()
+                raise StoreError(
+                    f"{out}: --grammar {given_grammar} is not the G* the sweep started with "
+                    "(kept in its store): resume without --grammar"
+                )
+        # its config, damage, inputs and operators' code accepted: now import them
+        Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
     else:
         assert snapshot is not None
         damage_json = json.dumps({str(k): list(v) for k, v in damage.items()})
         exp.store.set_meta({**snapshot.meta(), "damage": damage_json})
         exp.write_text("grammar.json", snapshot.grammar_json)
     specs = adapt_specs(config, damage, snapshot)
-    evo = adaptation_settings(config)
     gstar = snapshot.grammar(rules)
 
     def operators_for(spec: RunSpec) -> Operators:
         grammar = arm_grammar(spec.grammar, rules, gstar, config.adaptation)
-        return Operators.chosen(grammar, evo, config.gp)
+        return Operators.chosen(grammar, evo, config.gp, INITIALIZATION_KEY)
 
     run_experiment(
         exp, config, specs, executor, operators_for, on_generation,

@@ -10,7 +10,7 @@ from snakebot.evolution.loop import OnGeneration, RunOutcome, RunSpec
 from snakebot.evolution.operators import Operators
 from snakebot.execution import Executor
 from snakebot.experiments.grammars import configured_rules, grammar_copy
-from snakebot.experiments.runner import run_experiment
+from snakebot.experiments.runner import operator_records, run_experiment
 from snakebot.grammar import ContextFreeGrammar
 from snakebot.store.directory import ExperimentDir, experiment_config_yaml
 
@@ -42,10 +42,22 @@ def run_evolve(
     :func:`snakebot.report.build_report` of the returned directory. A grammar file
     (``grammar_file``) is checked before anything is written, and kept in the store."""
     rules = configured_rules(config)
+    # A researcher's operators: found and digested without running them; imported
+    # (running their module) only once the config is accepted: a new experiment's
+    # before anything is made, a resumed one's after its config and code compared.
+    records = operator_records(config.evolution)
+    grammar = ContextFreeGrammar(rules)
+    ops = None if resume else Operators.chosen(grammar, config.evolution, config.gp)
     exp = ExperimentDir.create(
-        out, "evolve", experiment_config_yaml(config), resume, force, grammar_copy(rules)
-    )
-    ops = Operators.chosen(ContextFreeGrammar(rules), config.evolution, config.gp)
-    run_experiment(exp, config, evolve_specs(config), executor, lambda _spec: ops,
-                   on_generation, on_run)  # fmt: skip
+        out, "evolve", experiment_config_yaml(config), resume, force, grammar_copy(rules),
+        records,
+    )  # fmt: skip
+    try:
+        ops = ops or Operators.chosen(grammar, config.evolution, config.gp)
+        chosen = ops
+        run_experiment(exp, config, evolve_specs(config), executor, lambda _spec: chosen,
+                       on_generation, on_run)  # fmt: skip
+    except BaseException:
+        exp.abandon()  # a new experiment that committed nothing leaves nothing
+        raise
     return exp

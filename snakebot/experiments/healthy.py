@@ -87,7 +87,10 @@ def _stored_programs(
 ) -> list[ListedProgram]:
     with ExperimentDir.open(directory, check=True) as exp:
         if kind is not None and exp.kind != kind:
-            raise StoreError(f"{directory} is not an {kind} experiment")
+            raise StoreError(
+                f"{directory} is an {exp.kind} experiment, not an {kind} one (the healthy "
+                "experiment whose best-of-run programs G* is learned from and adapt seeds with)"
+            )
         config = exp.config()  # refuses a store that is not its directory's
         runs = exp.store.runs()
         finished = [run for run in runs if run.finished]
@@ -96,10 +99,11 @@ def _stored_programs(
             done = {run.key for run in finished}
             missing = [run.key for run in runs if run.key not in done]
             more = expected - len(runs)
-            what = ", ".join(missing) + (f" and {more} not started" if more > 0 else "")
+            parts = [f"{', '.join(missing)} unfinished"] if missing else []
+            parts += [f"{more} not started"] if more > 0 else []
             raise StoreError(
                 f"{directory} is not finished: {len(finished)} of {expected} runs have a "
-                f"best-of-run ({what or 'none'} missing); continue it with `snakegp {exp.kind} "
+                f"best-of-run ({'; '.join(parts) or 'none'}); continue it with `snakegp {exp.kind} "
                 f"--out {directory} --resume`"
                 + (", or give --allow-partial to use the finished runs" if finished else "")
             )
@@ -160,7 +164,7 @@ def learn_from_experiment(
         rules = directory_rules(Path(directory))
     programs = [
         SourceProgram.of(p.genotype, p.fitness, p.run, p.file)
-        for p in best_programs(directory, rules, allow_partial=allow_partial)
+        for p in best_programs(directory, rules, kind="evolve", allow_partial=allow_partial)
     ]
     return LearnedGrammar.learn(
         programs, context_depth=context_depth, reward=reward, smoothing=smoothing,

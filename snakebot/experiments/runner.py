@@ -13,7 +13,7 @@ from __future__ import annotations
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from snakebot.config import ExperimentConfig
+from snakebot.config import EvolutionConfig, ExperimentConfig
 from snakebot.evolution.fitness import Evaluator
 from snakebot.evolution.loop import (
     Callback,
@@ -23,7 +23,7 @@ from snakebot.evolution.loop import (
     RunOutcome,
     RunSpec,
 )
-from snakebot.evolution.operators import Operators
+from snakebot.evolution.operators import Operators, operator_sources
 from snakebot.evolution.sweep import parallel_runs, run_sweep
 from snakebot.execution import Executor
 from snakebot.experiments.best_of_run import finish_run
@@ -37,8 +37,9 @@ class StoreRecorder:
     starts, then each generation, its individuals and the fitnesses measured for it,
     in one transaction."""
 
-    def __init__(self, store: Store) -> None:
+    def __init__(self, store: Store, committed: Callable[[], None] | None = None) -> None:
         self.store = store
+        self.committed = committed  # told after every commit (ExperimentDir.settle)
 
     def started(self, spec: RunSpec) -> None:
         self.store.ensure_run(spec.key, spec.ordinal, spec.as_dict())
@@ -47,6 +48,8 @@ class StoreRecorder:
         self.store.commit_generation(
             spec.key, generation.record, generation.individuals(), generation.trials
         )
+        if self.committed is not None:
+            self.committed()
 
 
 def run_evaluator(config: ExperimentConfig, executor: Executor, spec: RunSpec) -> Evaluator:
@@ -54,6 +57,17 @@ def run_evaluator(config: ExperimentConfig, executor: Executor, spec: RunSpec) -
     racing) on ``executor``, on the run's body (damage)."""
     return Evaluator(executor, full_fidelity(config), spec.damaged, config.batch_size,
                      screen_fidelity(config), racing(config))  # fmt: skip
+
+
+def operator_records(
+    evo: EvolutionConfig, initialization_key: str = "evolution.initialization"
+) -> dict[str, dict[str, Any]]:
+    """What an experiment records of the operators ``evo`` names (key -> name, module
+    file, sha256, source text), found without running their code."""
+    return {
+        source.key: {**source.record(), "text": source.text}
+        for source in operator_sources(evo, initialization_key)
+    }
 
 
 def run_experiment(
@@ -79,7 +93,7 @@ def run_experiment(
         if on_run:
             on_run(spec, outcome)
 
-    observers: list[Observer] = [StoreRecorder(exp.store)]
+    observers: list[Observer] = [StoreRecorder(exp.store, exp.settle)]
     if on_generation:
         observers.append(Callback(on_generation))
     run_sweep(todo, lambda spec: run_evaluator(config, executor, spec), operators_for, parallel,

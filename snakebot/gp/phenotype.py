@@ -171,6 +171,14 @@ def check_meanings(rules: RuleSet) -> None:
     """Raise a one-line :class:`ConfigError` (the file and line of the rule) unless every
     function, variable and constant of ``rules`` has a meaning here, and ADF is kept to
     the vertical expression: what a grammar file must give the evaluator."""
+    for alt in rules.all_rules:  # a constant must be a finite float (1e309 is not)
+        for symbol in alt.rhs:
+            number = decimal_of(symbol)
+            if number is not None and not math.isfinite(float(number)):
+                raise ConfigError(
+                    f"{rules.where(alt.rule_id)}: the constant {symbol[:40]} is not a finite "
+                    "number of double precision (at most about 1.8e308 in size)"
+                )
     c = codec(rules)
     names = {1: tuple(UNARY), 2: tuple(BINARY)}
     for (symbol, arity), (_stm, _x, op_alt) in c.functions.items():

@@ -122,6 +122,11 @@ class RuleSet:
                     where = self.where(alt.rule_id)
                     if len(alt.rhs) != 1:
                         raise ConfigError(f"{where}: rule {alt.rule_id}: a range must stand alone")
+                    if max(len(match.group(1)), len(match.group(2))) > 9:  # before int()
+                        raise ConfigError(
+                            f"{where}: rule {alt.rule_id}: the range {sym[:40]} has a bound "
+                            "beyond 999999999"
+                        )
                     lo, hi = int(match.group(1)), int(match.group(2))
                     if lo > hi:
                         raise ConfigError(f"{where}: rule {alt.rule_id}: empty range {sym}")
@@ -304,6 +309,8 @@ def parse_bnf(text: str, source: str = "<bnf>", name: str | None = None) -> Rule
             raise ConfigError(f"{where}: expected '(ids) LHS ::= alternative | ...', got {line!r}")
         lhs = match.group("lhs")
         options = [o.strip() for o in match.group("rhs").split("|")]
+        if any(len(part) > 9 for part in re.split(r"[.\-]", match.group("ids"))):
+            raise ConfigError(f"{where}: a rule id with a number beyond 999999999")
         ids = _expand_ids(match.group("ids"), len(options), where)
         for rule_id, option in zip(ids, options, strict=True):
             symbols = option.split()
@@ -339,6 +346,12 @@ def _expand_ids(spec: str, count: int, where: str) -> list[str]:
         or not lo.isdigit() or not hi.isdigit()
     ):  # fmt: skip
         raise ConfigError(f"{where}: bad rule ids ({spec}); write e.g. (2.1-2.5)")
+    if max(len(lo), len(hi)) > 9:  # checked before int(): 5000 digits are an error, not a hang
+        raise ConfigError(f"{where}: rule ids ({spec[:40]}) number beyond 999999999")
+    if int(hi) - int(lo) + 1 != count:  # before the list: (2.1-2.999999999) is one line
+        raise ConfigError(
+            f"{where}: ids ({spec}) number {max(int(hi) - int(lo) + 1, 0)} but the rule has {count}"
+        )
     ids = [f"{head}.{i}" for i in range(int(lo), int(hi) + 1)]
     if len(ids) != count:
         raise ConfigError(f"{where}: ids ({spec}) number {len(ids)} but the rule has {count}")

@@ -14,7 +14,7 @@ import json
 import os
 import sqlite3
 import threading
-from collections.abc import Iterator, Sequence
+from collections.abc import Callable, Iterator, Sequence
 from contextlib import contextmanager
 from dataclasses import asdict
 from pathlib import Path
@@ -269,6 +269,21 @@ class Store:
     def close(self) -> None:
         with self._lock:
             self._db.close()
+
+    def moved(self, move: Callable[[], Path]) -> None:
+        """Run ``move()`` (which renames the store's directory and returns the store's
+        new path) with the connection closed, then reopen it there; every other use of
+        the store waits meanwhile (it holds the store's lock). A failed move reopens
+        the store where it was."""
+        with self._lock:
+            self._db.close()
+            try:
+                self.path = move()
+            finally:
+                self._db = sqlite3.connect(self.path, isolation_level=None,
+                                           check_same_thread=False)  # fmt: skip
+                self._db.execute("PRAGMA journal_mode=WAL")
+                self._db.execute("PRAGMA synchronous=FULL")
 
     # -- meta -------------------------------------------------------------------------
     def set_meta(self, items: dict[str, str]) -> None:

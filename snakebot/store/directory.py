@@ -8,6 +8,8 @@ DIR/figures/           PNG and SVG
 DIR/summary.json       for scripts
 DIR/grammar.bnf        the grammar file the experiment was made with (a copy; its store
                        keeps the text too), when it is not the packaged one
+DIR/operators/         a copy of the module of each operator the config names
+                       (package.module:function); its store keeps the file and digest
 """
 
 from __future__ import annotations
@@ -20,9 +22,11 @@ import io
 import json
 import os
 import platform
+import re
 import shutil
 import subprocess
 import sys
+import threading
 import zipfile
 from dataclasses import dataclass, replace
 from pathlib import Path
@@ -54,6 +58,11 @@ LOCK_NAME = ".snakegp.lock"
 GRAMMAR_NAME = "grammar.bnf"
 #: The store's meta keys of that grammar: its text, its file's name, its digest.
 GRAMMAR_META = ("bnf", "bnf_name", "bnf_sha256")
+#: The store's meta key of the operators a config names: config key -> name, module
+#: file and sha256 of its source (JSON), what a resume compares.
+OPERATORS_META = "operators"
+#: The directory of the copies of those modules.
+OPERATORS_DIR = "operators"
 #: The store while it is created (renamed to store.sqlite once it holds its meta).
 NEW_DB_NAME = f".{DB_NAME}.new"
 #: What a creation killed before its store existed can leave (a rerun removes it).
@@ -98,7 +107,7 @@ OWN_NAMES = frozenset({
     CONFIG_NAME, MANIFEST_NAME, SUMMARY_NAME, DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm",
     f"{DB_NAME}-journal", LOCK_NAME, "best", "figures", "animations", "grammar.json",
     "grammar.csv", "recovery.csv", "recovery.md", "programs.md", "report.html",
-    "gait-analysis.json", "export", *HALF_CREATED,
+    "gait-analysis.json", "export", OPERATORS_DIR, *HALF_CREATED,
 })  # fmt: skip
 
 
@@ -146,34 +155,46 @@ class ExperimentDir:
     store: Store
     resumed: bool = False
     lock: DirectoryLock | None = None
+    #: With --force: the experiment this one replaces once it has committed a
+    #: generation (:meth:`settle`), and that directory's lock; until then this one is
+    #: built aside and the old one stays whole.
+    replaces: tuple[Path, DirectoryLock] | None = None
+    #: Whether this command made the experiment (a failure before its first commit
+    #: removes it: :meth:`abandon`) and whether it made the directory too.
+    created: bool = False
+    made_directory: bool = False
 
     @classmethod
     def create(
         cls, path: Path, kind: str, config_yaml: str, resume: bool, force: bool,
         grammar: GrammarCopy | None = None,
+        operators: dict[str, dict[str, Any]] | None = None,
     ) -> ExperimentDir:  # fmt: skip
         """A new experiment in ``path`` (with ``force``, in place of the one there), or
         with ``resume`` the one there, after checking it is the same experiment (its
         config and, with ``grammar``, the digest of its grammar file; None: the
-        packaged grammar, of which nothing is stored).
+        packaged grammar, of which nothing is stored; and the digests of the
+        ``operators`` the config names: key -> name, file, sha256, text).
 
-        Replacing builds the new directory aside and swaps it in, so a failure
-        leaves the old experiment whole."""
+        Replacing builds the new experiment aside and swaps it in once it has
+        committed its first generation (:meth:`settle`), so a failure or Ctrl-C
+        before that leaves the old experiment whole."""
         path = path.resolve() if path.is_symlink() else path  # replace where it points
         recover_siblings(path)
         if (path / DB_NAME).exists():
             if resume:
-                return cls._resume(path, kind, config_yaml, grammar)
+                return cls._resume(path, kind, config_yaml, grammar, operators)
             if not force:
                 raise StoreError(
                     f"{path} already holds an experiment: use --resume to continue it or "
                     "--force to replace it"
                 )
-            return cls._replace(path, kind, config_yaml, grammar)
+            return cls._replace(path, kind, config_yaml, grammar, operators)
         if resume:
             raise StoreError(f"{path} holds no experiment to resume")
         if path.exists() and not path.is_dir():
             raise StoreError(f"{path} is a file, not an experiment directory")
+        made = not path.exists()
         try:
             path.mkdir(parents=True, exist_ok=True)
         except OSError as exc:
@@ -187,17 +208,18 @@ class ExperimentDir:
                 raise StoreError(f"{path} is not empty and is not an experiment directory")
             for leftover in left:  # a creation killed before its store existed
                 leftover.unlink()
-            exp = cls._fill(path, kind, config_yaml, grammar)
+            exp = cls._fill(path, kind, config_yaml, grammar, operators)
         except BaseException:
             lock.release()
             raise
-        exp.lock = lock
+        exp.lock, exp.created, exp.made_directory = lock, True, made
         return exp
 
     @classmethod
     def _fill(
-        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None
-    ) -> ExperimentDir:
+        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
+        operators: dict[str, dict[str, Any]] | None = None,
+    ) -> ExperimentDir:  # fmt: skip
         """Write the config (and the grammar's copy) and the store; the store is built
         under another name and renamed, so a kill leaves a whole store (with its kind,
         config and grammar) or none."""
@@ -207,6 +229,8 @@ class ExperimentDir:
             write_atomic(path / GRAMMAR_NAME, grammar.text)
             kept = dict(zip(GRAMMAR_META, (grammar.text, grammar.name, grammar.digest),
                             strict=True))  # fmt: skip
+        if operators:
+            kept[OPERATORS_META] = json.dumps(operators, sort_keys=True)
         building = path / NEW_DB_NAME
         for suffix in ("", "-wal", "-shm", "-journal"):
             Path(f"{building}{suffix}").unlink(missing_ok=True)
@@ -220,12 +244,14 @@ class ExperimentDir:
             building.replace(path / DB_NAME)
         except OSError as exc:
             raise OutputError.of(exc, path / DB_NAME) from None
+        write_operator_copies(path, operators)
         return cls(path, kind, Store(path / DB_NAME))
 
     @classmethod
     def _resume(
-        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None
-    ) -> ExperimentDir:
+        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
+        operators: dict[str, dict[str, Any]] | None = None,
+    ) -> ExperimentDir:  # fmt: skip
         lock = DirectoryLock.take(path)
         store = Store.open(path, check=True)
         stored_kind = store.meta("kind")
@@ -253,6 +279,11 @@ class ExperimentDir:
                 f"started with ({kept}, kept in its store): resume without --config and "
                 "--bnf"
             )
+        changed = operator_difference(store.meta(OPERATORS_META), operators or {})
+        if changed is not None:
+            store.close()
+            lock.release()
+            raise StoreError(f"{path}: {changed}; resume with the code it started with")
         if grammar is not None and _maybe_text(path / GRAMMAR_NAME) != store.meta("bnf"):
             write_atomic(path / GRAMMAR_NAME, store.meta("bnf") or "")  # put the copy back
         manifest_path = path / MANIFEST_NAME
@@ -264,10 +295,11 @@ class ExperimentDir:
 
     @classmethod
     def _replace(
-        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None
-    ) -> ExperimentDir:
+        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
+        operators: dict[str, dict[str, Any]] | None = None,
+    ) -> ExperimentDir:  # fmt: skip
         lock = DirectoryLock.take(path)
-        foreign = sorted(p.name for p in path.iterdir() if p.name not in OWN_NAMES)
+        foreign = sorted(p.name for p in path.iterdir() if not own_name(p.name))
         if foreign:
             lock.release()
             raise StoreError(
@@ -276,24 +308,80 @@ class ExperimentDir:
                 "move them away first"
             )
         aside = path.with_name(f".{path.name}.new-{os.getpid()}")
-        trash = path.with_name(f".{path.name}.old-{os.getpid()}")
         shutil.rmtree(aside, ignore_errors=True)
+        new_lock: DirectoryLock | None = None
         try:
             aside.mkdir()
             new_lock = DirectoryLock.take(aside)
-            cls._fill(aside, kind, config_yaml, grammar).store.close()
-            path.rename(trash)
-            aside.rename(path)
+            exp = cls._fill(aside, kind, config_yaml, grammar, operators)
         except BaseException:
-            if trash.exists() and not path.exists():
-                trash.rename(path)
+            if new_lock is not None:
+                new_lock.release()
             shutil.rmtree(aside, ignore_errors=True)
             lock.release()
             raise
-        lock.release()
-        shutil.rmtree(trash, ignore_errors=True)
-        new_lock.path = path / LOCK_NAME
-        return cls(path, kind, Store.open(path), lock=new_lock)
+        exp.lock, exp.replaces, exp.created = new_lock, (path, lock), True
+        return exp
+
+    def settle(self) -> None:
+        """Called after every committed generation: the first one of an experiment that
+        replaces another (--force) swaps it in, the old one moved aside and removed.
+        A kill between the two renames is undone by the next command
+        (:func:`recover_siblings`)."""
+        with _SWAP:
+            if self.replaces is None:
+                return
+            target, old_lock = self.replaces
+            trash = target.with_name(f".{target.name}.old-{os.getpid()}")
+
+            def move() -> Path:
+                target.rename(trash)
+                try:
+                    self.path.rename(target)
+                except BaseException:
+                    trash.rename(target)
+                    raise
+                return target / DB_NAME
+
+            try:
+                self.store.moved(move)
+            except OSError as exc:
+                raise OutputError.of(exc, target) from None
+            self.path, self.replaces = target, None
+            if self.lock is not None:
+                self.lock.path = target / LOCK_NAME
+            old_lock.release()
+            REPLACED.add(target)
+            shutil.rmtree(trash, ignore_errors=True)
+
+    def abandon(self) -> None:
+        """After a failure (or Ctrl-C) of the command that made this experiment, before
+        it committed a generation: remove what it made, so nothing half-made is left
+        and an experiment it was to replace stays as it was. Anything committed, or
+        an experiment this command did not make, is kept (it can be resumed)."""
+        with _SWAP:
+            if not self.created:
+                return
+            try:
+                committed = self.store.counts() != (0, 0)
+            except BaseException:  # noqa: B036 - a store that cannot say: keep it
+                committed = True
+            if committed and self.replaces is None:
+                return
+            self.store.close()
+            if self.lock is not None:
+                self.lock.release()
+            if self.replaces is not None:
+                self.replaces[1].release()
+                self.replaces = None
+                shutil.rmtree(self.path, ignore_errors=True)
+            elif self.made_directory:
+                shutil.rmtree(self.path, ignore_errors=True)
+            else:  # a directory the user gave, empty: leave it empty
+                for entry in self.path.iterdir():
+                    if own_name(entry.name):
+                        _remove(entry)
+            self.created = False
 
     @classmethod
     def open(cls, path: Path, readonly: bool = True, check: bool = False) -> ExperimentDir:
@@ -334,7 +422,11 @@ class ExperimentDir:
         return GrammarCopy(name or GRAMMAR_NAME, text, digest or "")
 
     def close(self) -> None:
-        """Close the store and release the directory's lock."""
+        """Close the store and release the directory's lock (an experiment that was to
+        replace another and committed nothing is removed: :meth:`abandon`)."""
+        if self.replaces is not None:
+            self.abandon()
+            return
         self.store.close()
         if self.lock is not None:
             self.lock.release()
@@ -562,6 +654,77 @@ def _read_json(path: Path) -> dict[str, Any]:
     if not isinstance(data, dict):
         raise StoreError(f"{path} does not hold a JSON object")
     return data
+
+
+#: Experiments this process replaced (--force) by one that committed a generation: what
+#: Ctrl-C says depends on it.
+REPLACED: set[Path] = set()
+_SWAP = threading.RLock()
+
+#: The temporary names snakegp gives beside a file or directory it writes whole:
+#: ``.NAME.tmp`` (a file written aside), ``.NAME.new-PID``/``.NAME.old-PID`` (a
+#: directory built aside, an old one moved aside), as store.files makes them.
+_OWN_TEMPORARY = re.compile(r"^\.(?P<name>.+)\.(?:tmp|(?:new|old)-\d+)$")
+
+
+def own_name(name: str) -> bool:
+    """Whether snakegp writes an entry of this name in an experiment directory: one of
+    :data:`OWN_NAMES`, or the temporary name of one (what a killed or failed write
+    leaves, e.g. ``.export.new-PID``)."""
+    if name in OWN_NAMES:
+        return True
+    match = _OWN_TEMPORARY.match(name)
+    return bool(match and match.group("name") in OWN_NAMES)
+
+
+def _remove(path: Path) -> None:
+    if path.is_dir() and not path.is_symlink():
+        shutil.rmtree(path, ignore_errors=True)
+    else:
+        path.unlink(missing_ok=True)
+
+
+def write_operator_copies(path: Path, operators: dict[str, dict[str, Any]] | None) -> None:
+    """DIR/operators/MODULE.py: a copy of each named operator's module (the store keeps
+    its file, digest and text; the copy is for reading)."""
+    texts = {
+        record["name"].partition(":")[0]: record["text"]
+        for record in (operators or {}).values()
+        if isinstance(record.get("text"), str)
+    }
+    if not texts:
+        return
+    folder = path / OPERATORS_DIR
+    try:
+        folder.mkdir(exist_ok=True)
+    except OSError as exc:
+        raise OutputError.of(exc, folder) from None
+    for module, text in texts.items():
+        write_atomic(folder / f"{module}.py", text)
+
+
+def operator_difference(stored: str | None, given: dict[str, dict[str, Any]]) -> str | None:
+    """What differs between the operators an experiment recorded (its store's JSON) and
+    those a resume would run (None: the same code; an experiment made before operators
+    were recorded has nothing to compare)."""
+    if stored is None:
+        return None
+    try:
+        started = json.loads(stored)
+    except ValueError:
+        return "its store's record of the operators it started with is unreadable"
+    for key in sorted(set(started) | set(given)):
+        before, now_ = started.get(key), given.get(key)
+        if before is None or now_ is None:
+            return f"{key} is not the operator the experiment started with"
+        if before.get("sha256") != now_.get("sha256"):
+            return (
+                f"{key} ({now_.get('name')}): {now_.get('file')} (sha256 "
+                f"{str(now_.get('sha256'))[:12]}) is not the code the experiment started "
+                f"with (sha256 {str(before.get('sha256'))[:12]}, a copy in "
+                f"{OPERATORS_DIR}/)"
+            )
+    return None
 
 
 def recover_siblings(path: Path) -> None:

@@ -189,13 +189,19 @@ def test_a_config_without_the_operator_keys_means_todays_operators():
         ("mutation", "gaussian", "must be a built-in mutation (grammar)"),
         ("selection", "no_such_module_here:pick", "cannot import module 'no_such_module_here'"),
         ("crossover", "test_open_step:no_such_crossover", "has no attribute 'no_such_crossover'"),
-        ("mutation", "test_open_step:MUTATED", "is a list, not a function"),
+        ("mutation", "test_open_step:MUTATED", "is a list, not a Python function"),
         ("initialization", "os.path:", "package.module:function"),
+        ("mutation", "os:system", "is a builtin_function_or_method, not a Python function"),
+        ("selection", "builtins:len", "not a Python function"),
+        ("selection", "test_open_step:vertical_mutation", "cannot take the 3 arguments"),
     ],
 )
 def test_an_operator_that_cannot_be_had_is_a_config_error_naming_the_key(key, value, fragment):
+    # The config checks the form only (reading a config runs no code); the operators
+    # are had, imported and their signature checked, by what makes offspring.
     with pytest.raises(ConfigError) as caught:
-        smoke(**{key: value})
+        config = smoke(**{key: value})
+        Operators.chosen(context_free_grammar(), config.evolution, config.gp)
     assert f"'evolution.{key}'" in str(caught.value) and fragment in str(caught.value)
 
 
@@ -219,7 +225,7 @@ def test_evolve_refuses_an_unknown_operator_before_making_anything(tmp_path):
     assert len(lines) == 1 and "evolution.mutation" in lines[0]
     assert not out.exists()
     with pytest.raises(ConfigError, match="'adaptation.initialization'"):
-        load_config(ExperimentConfig, SMOKE, {"adaptation": {"initialization": "nowhere:init"}})
+        load_config(ExperimentConfig, SMOKE, {"adaptation": {"initialization": "nowhere"}})
 
 
 def test_a_researchers_mutation_named_in_the_config_is_the_one_evolve_uses(tmp_path):

@@ -114,7 +114,7 @@ def adapt(
             else f"damage {level}: none, the control (the healthy body)"
         )
     out = out or default_out("adapt")
-    set_resume_hint(resume_command("adapt", out, "--from", str(healthy)), out)
+    set_resume_hint(resume_command("adapt", out, "--from", str(healthy)), out, replacing=force)
     total_runs = sweep_size(config, len(damage))
     exp = run_with_progress(
         config.workers, dask, total_runs, config.adaptation.max_generations, quiet,

@@ -55,7 +55,7 @@ def evolve(
     )  # fmt: skip
     config = resolve_config(config_path, out, resume, extra, sets)
     out = out or default_out("evolve")
-    set_resume_hint(resume_command("evolve", out), out)
+    set_resume_hint(resume_command("evolve", out), out, replacing=force)
     exp = run_with_progress(
         config.workers, dask, config.runs, config.evolution.max_generations, quiet,
         lambda executor, on_generation: run_evolve(

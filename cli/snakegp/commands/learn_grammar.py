@@ -6,6 +6,7 @@ from pathlib import Path
 
 import click
 
+from snakebot.errors import ConfigError
 from snakebot.experiments.healthy import learn_from_experiment
 from snakebot.grammar import save_grammar
 from snakebot.grammar.files import CSV_HEADER, FORMAT
@@ -23,6 +24,19 @@ def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, P
     if base.suffix.lower() in (".json", ".csv"):
         base = base.with_suffix("")
     return base.with_name(base.name + ".json"), base.with_name(base.name + ".csv")
+
+
+def check_not_anothers(source: Path, json_path: Path) -> None:
+    """Refuse an --out inside an experiment directory other than --from's: its
+    grammar.json may be the G* a sweep used or another experiment's own."""
+    for folder in [json_path.parent, *json_path.parent.parents]:
+        if (folder / DB_NAME).is_file():
+            if folder.resolve() != source.resolve():
+                raise ConfigError(
+                    f"--out {json_path.with_suffix('')} lies in the experiment {folder}, not "
+                    f"in --from {source}: write G* into its own experiment or outside any"
+                )
+            return
 
 
 @click.command("learn-grammar")
@@ -85,13 +99,17 @@ def learn_grammar(
     `snakegp show-grammar` prints any part later)."""
     depth = parse_int(context_depth, "--context-depth", 0, MAX_CONTEXT_DEPTH)
     pseudo = parse_float(smoothing, "--smoothing", MAX_SMOOTHING)
+    if out is not None and not out.strip():
+        raise ConfigError("--out is empty: give a file name (FILE writes FILE.json and FILE.csv)")
     json_path, csv_path = output_paths(directory, out)
+    check_not_anothers(Path(directory), json_path)
     check_output(json_path, force, lambda p: json_with(p, "format", FORMAT), "a learned grammar")
     check_output(csv_path, force, lambda p: first_line_is(p, CSV_HEADER), "a grammar table")
     # Writing into an experiment: its writer's lock (not while it evolves, nor between
     # the stages of a reproduce that learns its own G* there).
     into = Path(directory)
-    lock = DirectoryLock.take(into) if out is None and (into / DB_NAME).is_file() else None
+    inside = json_path.parent.resolve() == into.resolve()
+    lock = DirectoryLock.take(into) if inside and (into / DB_NAME).is_file() else None
     try:
         grammar = learn_from_experiment(directory, context_depth=depth, reward=reward,
                                         smoothing=pseudo, allow_partial=allow_partial)  # fmt: skip
