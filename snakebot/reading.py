@@ -45,7 +45,7 @@ def read_bytes(
     except FileNotFoundError:
         raise error(f"{path}: no such {what} file") from None
     except (OSError, RuntimeError) as exc:  # a symlink loop is a RuntimeError
-        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else "cannot resolve"
+        reason = exc.strerror if isinstance(exc, OSError) and exc.strerror else "a symlink loop"
         raise error(f"{path}: cannot read the {what} file ({reason})") from None
     if stat.S_ISDIR(info.st_mode):
         raise error(f"{path}: is a directory, not a {what} file")

@@ -26,6 +26,7 @@ import importlib.machinery
 import importlib.util
 import inspect
 import numbers
+import sys
 from collections.abc import Callable, Sequence
 from dataclasses import dataclass, field
 from typing import Any, Protocol
@@ -205,6 +206,10 @@ def operator_source(value: str, key: str) -> OperatorSource:
     the import system would find it but without executing anything (no package's
     ``__init__`` runs); a ConfigError naming ``key`` if it is not there."""
     module_name, _attribute = _parts(value, key)
+    loaded = sys.modules.get(module_name)  # imported already (os.path): its file, no code run
+    known = getattr(loaded, "__file__", None)
+    if isinstance(known, str):
+        return _source_of(known, value, key)
     parts = module_name.split(".")
     search: list[str] | None = None
     spec = None
@@ -226,6 +231,10 @@ def operator_source(value: str, key: str) -> OperatorSource:
             f"config key '{key}': module '{module_name}' has no source file (built into "
             "Python): an operator is a Python function in a module of your own"
         )
+    return _source_of(origin, value, key)
+
+
+def _source_of(origin: str, value: str, key: str) -> OperatorSource:
     raw = read_bytes(origin, "operator module", ConfigError, kind="operator")
     try:
         text: str | None = raw.decode("utf-8")

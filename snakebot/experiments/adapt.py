@@ -269,6 +269,8 @@ def run_adapt(
     records = operator_records(evo, INITIALIZATION_KEY)
     if not resume:
         Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
+    if resume and given_grammar is not None:
+        check_resumed_grammar(out, given_grammar, rules)
     exp = ExperimentDir.create(
         out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules),
         records,
@@ -278,7 +280,20 @@ def run_adapt(
                           rules, evo, on_generation, given_grammar)  # fmt: skip
     except BaseException:
         exp.abandon()  # a new sweep that committed nothing leaves nothing
+        exp.close()  # and its lock is free for the resume the message may suggest
         raise
+
+
+def check_resumed_grammar(out: Path, given: Path, rules: RuleSet) -> None:
+    """A --grammar on resume must be the G* the sweep started with (its store's copy);
+    checked before the sweep is opened for writing, so a refusal changes nothing."""
+    with ExperimentDir.open(out) as exp:
+        stored = HealthySnapshot.stored({key: exp.store.meta(key) for key in SNAPSHOT_KEYS})
+    if stored is not None and to_json(load_learned_grammar(given, rules)) != stored.grammar_json:
+        raise StoreError(
+            f"{out}: --grammar {given} is not the G* the sweep started with (kept in its "
+            "store): resume without --grammar"
+        )
 
 
 #: Where an adaptation's initialization operator is named.
@@ -301,14 +316,6 @@ def _run_sweep(
                 "resume it with the segments it started with (or without --segments)"
             )
         snapshot = _resumed_snapshot(exp, healthy, grammar_path)
-        if given_grammar is not None:  # a --grammar on resume must be the G* it started with
-            given = to_json(load_learned_grammar(given_grammar, rules))
-            if given != snapshot.grammar_json:
-                exp.close()
-                raise StoreError(
-                    f"{out}: --grammar {given_grammar} is not the G* the sweep started with "
-                    "(kept in its store): resume without --grammar"
-                )
         # its config, damage, inputs and operators' code accepted: now import them
         Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
     else:

@@ -59,5 +59,6 @@ def run_evolve(
                        on_generation, on_run)  # fmt: skip
     except BaseException:
         exp.abandon()  # a new experiment that committed nothing leaves nothing
+        exp.close()  # and its lock is free for the resume the message may suggest
         raise
     return exp

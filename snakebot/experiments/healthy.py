@@ -160,11 +160,14 @@ def learn_from_experiment(
     """G* learned from the best-of-run programs of an evolve experiment directory, over
     the grammar they were evolved with (the experiment's; ``rules``: that one)."""
     check_options(context_depth, reward, smoothing)
+    # an experiment's store says its kind: G* is learned from an evolve experiment's
+    # best-of-run programs only (an adaptation's are of mixed arms and damages)
+    _kind = "evolve" if (Path(directory) / DB_NAME).is_file() else None
     if rules is None:
         rules = directory_rules(Path(directory))
     programs = [
         SourceProgram.of(p.genotype, p.fitness, p.run, p.file)
-        for p in best_programs(directory, rules, kind="evolve", allow_partial=allow_partial)
+        for p in best_programs(directory, rules, kind=_kind, allow_partial=allow_partial)
     ]
     return LearnedGrammar.learn(
         programs, context_depth=context_depth, reward=reward, smoothing=smoothing,

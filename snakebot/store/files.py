@@ -55,11 +55,13 @@ def replace_directory(target: Path, fill: Callable[[Path], Any]) -> None:
         if target.exists():
             target.rename(old)
         new.rename(target)
-    except OSError as exc:
+    except BaseException as exc:  # noqa: B036 - a full disk inside fill() too: leave nothing
         if old.exists() and not target.exists():
             old.rename(target)
         shutil.rmtree(new, ignore_errors=True)
-        raise OutputError.of(exc, target) from None
+        if isinstance(exc, OSError):
+            raise OutputError.of(exc, target) from None
+        raise
     shutil.rmtree(old, ignore_errors=True)
 
 

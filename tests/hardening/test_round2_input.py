@@ -239,7 +239,7 @@ def test_own_a_file_where_a_folder_goes_is_one_line(healthy):
 def test_own_a_config_that_never_ends_is_refused(tmp_path):
     # /dev/zero is a path like any other: reading it whole would never end
     one_line_error(run("evolve", "--config", "/dev/zero", "--out", tmp_path / "e"),
-                   "larger than")  # fmt: skip
+                   "is a device")  # fmt: skip
     assert not (tmp_path / "e").exists()
 
 
