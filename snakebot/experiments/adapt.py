@@ -38,7 +38,7 @@ from snakebot.evolution.operators import Operators
 from snakebot.execution import Executor
 from snakebot.experiments.grammars import configured_rules, grammar_copy
 from snakebot.experiments.healthy import best_programs, directory_rules
-from snakebot.experiments.runner import run_experiment
+from snakebot.experiments.runner import operator_records, run_experiment
 from snakebot.fidelity import full_fidelity
 from snakebot.gp import Genotype, measure_genotype
 from snakebot.grammar import ContextFreeGrammar, LearnedGrammar, RuleSet, load_learned_grammar
@@ -46,6 +46,7 @@ from snakebot.grammar.cfg import Grammar
 from snakebot.grammar.files import from_dict, to_json
 from snakebot.grammar.online import OnlineGrammar
 from snakebot.physics import check_damaged
+from snakebot.reading import read_bytes, read_text
 from snakebot.store.directory import ExperimentDir, check_apart, experiment_config_yaml
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
@@ -147,7 +148,7 @@ class HealthySnapshot:
     ) -> HealthySnapshot:
         if not healthy.is_dir():
             raise StoreError(f"{healthy}: no such healthy experiment directory")
-        if not grammar_path.is_file():
+        if not grammar_path.exists():  # anything else there, the reader names (/dev/null)
             raise StoreError(
                 f"no learned grammar at {grammar_path}: run `snakegp learn-grammar "
                 f"--from {healthy}` first, or give --grammar FILE"
@@ -257,14 +258,56 @@ def run_adapt(
     if not resume:
         check_same_physics(config, healthy, other_physics)
         check_same_grammar(rules, healthy)
+    given_grammar = grammar_path
     grammar_path = grammar_path or healthy / "grammar.json"
     snapshot = (
         None if resume
         else HealthySnapshot.take(healthy, grammar_path, config, allow_partial, rules)
     )  # fmt: skip
+    evo = adaptation_settings(config)
+    # Operators: digested without running them, imported once the config is accepted
+    # (a new sweep's before anything is made; a resumed one's after the comparison).
+    records = operator_records(evo, INITIALIZATION_KEY)
+    if not resume:
+        Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
+    if resume and given_grammar is not None:
+        check_resumed_grammar(out, given_grammar, rules)
     exp = ExperimentDir.create(
-        out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules)
-    )
+        out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules),
+        records,
+    )  # fmt: skip
+    try:
+        return _run_sweep(exp, config, healthy, executor, damage, grammar_path, snapshot,
+                          rules, evo, on_generation, given_grammar)  # fmt: skip
+    except BaseException:
+        exp.abandon()  # a new sweep that committed nothing leaves nothing
+        exp.close()  # and its lock is free for the resume the message may suggest
+        raise
+
+
+def check_resumed_grammar(out: Path, given: Path, rules: RuleSet) -> None:
+    """A --grammar on resume must be the G* the sweep started with (its store's copy);
+    checked before the sweep is opened for writing, so a refusal changes nothing."""
+    with ExperimentDir.open(out) as exp:
+        stored = HealthySnapshot.stored({key: exp.store.meta(key) for key in SNAPSHOT_KEYS})
+    if stored is not None and to_json(load_learned_grammar(given, rules)) != stored.grammar_json:
+        raise StoreError(
+            f"{out}: --grammar {given} is not the G* the sweep started with (kept in its "
+            "store): resume without --grammar"
+        )
+
+
+#: Where an adaptation's initialization operator is named.
+INITIALIZATION_KEY = "adaptation.initialization"
+
+
+def _run_sweep(
+    exp: ExperimentDir, config: ExperimentConfig, healthy: Path, executor: Executor,
+    damage: Mapping[int, tuple[int, ...]], grammar_path: Path,
+    snapshot: HealthySnapshot | None, rules: RuleSet, evo: EvolutionConfig,
+    on_generation: OnGeneration | None, given_grammar: Path | None = None,
+) -> ExperimentDir:  # fmt: skip
+    out = exp.path
     if exp.resumed:
         started = _stored_damage(exp.store.meta("damage"))
         if started is not None and started != dict(damage):
@@ -274,18 +317,19 @@ def run_adapt(
                 "resume it with the segments it started with (or without --segments)"
             )
         snapshot = _resumed_snapshot(exp, healthy, grammar_path)
+        # its config, damage, inputs and operators' code accepted: now import them
+        Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
     else:
         assert snapshot is not None
         damage_json = json.dumps({str(k): list(v) for k, v in damage.items()})
         exp.store.set_meta({**snapshot.meta(), "damage": damage_json})
         exp.write_text("grammar.json", snapshot.grammar_json)
     specs = adapt_specs(config, damage, snapshot)
-    evo = adaptation_settings(config)
     gstar = snapshot.grammar(rules)
 
     def operators_for(spec: RunSpec) -> Operators:
         grammar = arm_grammar(spec.grammar, rules, gstar, config.adaptation)
-        return Operators.chosen(grammar, evo, config.gp)
+        return Operators.chosen(grammar, evo, config.gp, INITIALIZATION_KEY)
 
     run_experiment(
         exp, config, specs, executor, operators_for, on_generation,
@@ -329,7 +373,9 @@ def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> 
             f"{exp.path} was started before sweeps kept their inputs, and its grammar "
             "(grammar.json there or in the healthy directory) is gone: it cannot resume"
         )
-    if copy.read_bytes() != grammar_path.read_bytes():
+    if read_bytes(copy, "learned grammar", StoreError) != read_bytes(
+        grammar_path, "learned grammar", StoreError
+    ):
         raise StoreError(
             f"{grammar_path} changed since {exp.path} started (it no longer matches the copy "
             "there): resuming would mix two grammars"
@@ -343,7 +389,9 @@ def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> 
         )
     fh = float(meta.get("fh") or "nan")
     runs = tuple(json.loads(meta.get("healthy_runs") or "[]"))
-    return HealthySnapshot(str(healthy.resolve()), runs, seeds, fh, copy.read_text("utf-8"))
+    return HealthySnapshot(
+        str(healthy.resolve()), runs, seeds, fh, read_text(copy, "learned grammar", StoreError)
+    )
 
 
 def _first_seeds(exp: ExperimentDir) -> tuple[str, ...]:

@@ -22,6 +22,7 @@ from snakebot.gp import Genotype, load_genotype
 from snakebot.grammar import LearnedGrammar, SourceProgram
 from snakebot.grammar.cfg import RuleSet, default_rules
 from snakebot.grammar.learned import check_options
+from snakebot.reading import read_text
 from snakebot.store.database import DB_NAME
 from snakebot.store.directory import ExperimentDir
 
@@ -86,7 +87,10 @@ def _stored_programs(
 ) -> list[ListedProgram]:
     with ExperimentDir.open(directory, check=True) as exp:
         if kind is not None and exp.kind != kind:
-            raise StoreError(f"{directory} is not an {kind} experiment")
+            raise StoreError(
+                f"{directory} is an {exp.kind} experiment, not an {kind} one (the healthy "
+                "experiment whose best-of-run programs G* is learned from and adapt seeds with)"
+            )
         config = exp.config()  # refuses a store that is not its directory's
         runs = exp.store.runs()
         finished = [run for run in runs if run.finished]
@@ -95,10 +99,11 @@ def _stored_programs(
             done = {run.key for run in finished}
             missing = [run.key for run in runs if run.key not in done]
             more = expected - len(runs)
-            what = ", ".join(missing) + (f" and {more} not started" if more > 0 else "")
+            parts = [f"{', '.join(missing)} unfinished"] if missing else []
+            parts += [f"{more} not started"] if more > 0 else []
             raise StoreError(
                 f"{directory} is not finished: {len(finished)} of {expected} runs have a "
-                f"best-of-run ({what or 'none'} missing); continue it with `snakegp {exp.kind} "
+                f"best-of-run ({'; '.join(parts) or 'none'}); continue it with `snakegp {exp.kind} "
                 f"--out {directory} --resume`"
                 + (", or give --allow-partial to use the finished runs" if finished else "")
             )
@@ -132,8 +137,8 @@ def _summary_runs(directory: Path, summary_path: Path, kind: str | None) -> list
             f"{directory}: no {SUMMARY_NAME} (is it a finished evolve experiment directory?)"
         )
     try:
-        summary = json.loads(summary_path.read_text(encoding="utf-8"))
-    except (OSError, UnicodeDecodeError, json.JSONDecodeError, RecursionError) as exc:
+        summary = json.loads(read_text(summary_path, "JSON", StoreError, kind="json"))
+    except (json.JSONDecodeError, RecursionError) as exc:
         raise StoreError(f"{summary_path}: cannot read it as JSON ({exc})") from None
     if kind is not None and isinstance(summary, dict) and summary.get("kind") != kind:
         raise StoreError(f"{directory} is not an {kind} experiment")
@@ -155,11 +160,14 @@ def learn_from_experiment(
     """G* learned from the best-of-run programs of an evolve experiment directory, over
     the grammar they were evolved with (the experiment's; ``rules``: that one)."""
     check_options(context_depth, reward, smoothing)
+    # an experiment's store says its kind: G* is learned from an evolve experiment's
+    # best-of-run programs only (an adaptation's are of mixed arms and damages)
+    _kind = "evolve" if (Path(directory) / DB_NAME).is_file() else None
     if rules is None:
         rules = directory_rules(Path(directory))
     programs = [
         SourceProgram.of(p.genotype, p.fitness, p.run, p.file)
-        for p in best_programs(directory, rules, allow_partial=allow_partial)
+        for p in best_programs(directory, rules, kind=_kind, allow_partial=allow_partial)
     ]
     return LearnedGrammar.learn(
         programs, context_depth=context_depth, reward=reward, smoothing=smoothing,
