@@ -24,9 +24,14 @@ from typing import Any, Literal
 import numpy as np
 
 from snakebot.config import ExperimentConfig, PhysicsConfig
-from snakebot.physics import TrialResult, simulate_batch
+from snakebot.errors import ConfigError
+from snakebot.physics import Recording, TrialResult, record, simulate_batch
 
 Aggregate = Literal["mean", "min"]
+#: The engines a trial runs in: the ODE core, or the same body in MuJoCo (an optional
+#: extra, snakebot.mujoco_engine, imported when a MuJoCo trial runs).
+Engine = Literal["ode", "mujoco"]
+ENGINES: tuple[Engine, ...] = ("ode", "mujoco")
 
 #: The study's reference: dWorldStep at this step, over REFERENCE_HEADINGS_DEG.
 REFERENCE_DT_S = 0.00125
@@ -41,6 +46,7 @@ class Fidelity:
     physics: PhysicsConfig
     headings_deg: tuple[float, ...] = (0.0,)
     aggregate: Aggregate = "mean"
+    engine: Engine = "ode"
 
     def trial_physics(self) -> list[PhysicsConfig]:
         """One PhysicsConfig per trial: the physics turned to each heading."""
@@ -58,10 +64,23 @@ class Fidelity:
     def single_trials(self) -> list[Fidelity]:
         """Trial j of this fidelity as a fidelity of its own, named ``NAME#j`` (the
         level racing caches and stores that trial under)."""
-        return [Fidelity(f"{self.name}#{j}", p) for j, p in enumerate(self.trial_physics())]
+        return [
+            Fidelity(f"{self.name}#{j}", p, engine=self.engine)
+            for j, p in enumerate(self.trial_physics())
+        ]
 
     def describe(self) -> dict[str, Any]:
         p = self.physics
+        if self.engine == "mujoco":
+            from snakebot.mujoco_engine import MujocoSettings
+
+            return {
+                "engine": "mujoco",
+                "dt_ms": 1000.0 * MujocoSettings().timestep,
+                "rolling_model": "condim 6" if p.rolling_model != "none" else "none",
+                "headings_deg": list(self.headings_deg),
+                "aggregate": self.aggregate,
+            }
         return {
             "solver": p.solver,
             "dt_ms": 1000.0 * p.control_dt / p.substeps,
@@ -79,9 +98,11 @@ class Fidelity:
             return repr((_LegacyRepr(self.physics), tuple(damaged))).encode()
         # Fields added since config_version 2 appear only when they change the
         # physics, so an experiment of version 2 resumes with the keys it stored.
+        # The engine appears only when it is not ODE, so ODE's keys are those of before.
+        engine = "" if self.engine == "ode" else f", engine={self.engine!r}"
         fidelity = (
             f"Fidelity(name={self.name!r}, physics={_SaltRepr(self.physics)!r}, "
-            f"headings_deg={self.headings_deg!r}, aggregate={self.aggregate!r})"
+            f"headings_deg={self.headings_deg!r}, aggregate={self.aggregate!r}{engine})"
         )
         return f"({fidelity}, {tuple(damaged)!r})".encode()
 
@@ -90,11 +111,40 @@ def measure(
     fidelity: Fidelity, pitches: np.ndarray, yaws: np.ndarray, damaged: Sequence[int]
 ) -> list[TrialResult]:
     """The fitness of each (pitch, yaw) pair of the (trials, steps, joints) arrays."""
-    per_heading = [simulate_batch(pitches, yaws, p, damaged) for p in fidelity.trial_physics()]
+    batch = simulate_batch
+    if fidelity.engine == "mujoco":
+        from snakebot.mujoco_engine import simulate_batch as batch
+    per_heading = [batch(pitches, yaws, p, damaged) for p in fidelity.trial_physics()]
     return [
         combine([trials[i] for trials in per_heading], fidelity.headings_deg, fidelity.aggregate)
         for i in range(len(pitches))
     ]
+
+
+def record_trial(
+    fidelity: Fidelity, pitch: np.ndarray, yaw: np.ndarray, damaged: Sequence[int]
+) -> Recording:
+    """The trial of the tables at heading 0 of ``fidelity``'s physics, recorded in its
+    engine (what figures, animations and gait classes are made from)."""
+    if fidelity.engine == "mujoco":
+        from snakebot import mujoco_engine
+
+        return mujoco_engine.record(pitch, yaw, fidelity.physics, damaged)
+    return record(pitch, yaw, fidelity.physics, damaged)
+
+
+def with_engine(fidelity: Fidelity, engine: str) -> Fidelity:
+    """``fidelity`` run in ``engine`` (``ode`` or ``mujoco``): the same physics, headings
+    and aggregate. A one-line ConfigError for an unknown engine."""
+    if engine not in ENGINES:
+        raise ConfigError(f"engine must be one of {', '.join(ENGINES)}, got {engine!r}")
+    return dataclasses.replace(fidelity, engine=engine)
+
+
+def transfer_fidelity(physics: PhysicsConfig) -> Fidelity:
+    """The second opinion of the champion check: ``physics`` in MuJoCo, the mean of the
+    reference's four headings (docs/physics.md, "The body in MuJoCo")."""
+    return Fidelity("mujoco", physics, REFERENCE_HEADINGS_DEG, "mean", "mujoco")
 
 
 def combine(

@@ -15,7 +15,7 @@ from pathlib import Path
 
 from snakebot.config import ExperimentConfig, load_config, load_experiment_config
 from snakebot.errors import ConfigError
-from snakebot.fidelity import full_fidelity
+from snakebot.fidelity import full_fidelity, with_engine
 from snakebot.gp.genotype import Genotype, genotype_from_sexprs, load_genotype
 from snakebot.gp.language import config_rules
 from snakebot.gp.phenotype import measure_genotype
@@ -26,9 +26,13 @@ Program = Genotype | str | Path | tuple[str, str]
 ConfigLike = ExperimentConfig | str | Path
 
 
-def measure(program: Program, config: ConfigLike, damaged: Sequence[int] = ()) -> float:
+def measure(
+    program: Program, config: ConfigLike, damaged: Sequence[int] = (), engine: str = "ode"
+) -> float:
     """The full-fidelity fitness of ``program`` under ``config`` with segments ``damaged``
     limp: exactly the fitness an experiment with that config records for it.
+    ``engine="mujoco"`` measures the same trials of the same body in MuJoCo instead
+    (``pip install 'snakegp[mujoco]'``): a second opinion, not what a run records.
     ``damaged`` holds segment indices (``(3, 7)``, as ``--segments 3,7``), not a count.
 
     ``program`` is a :class:`~snakebot.gp.Genotype`, a genotype file (.xml, .sexp) or a
@@ -36,9 +40,10 @@ def measure(program: Program, config: ConfigLike, damaged: Sequence[int] = ()) -
     :class:`~snakebot.config.ExperimentConfig`, a YAML config file, or an experiment
     directory (its config.yaml, read as what it meant when it was written)."""
     experiment = as_config(config)
+    fidelity = with_engine(full_fidelity(experiment), engine)
     segments = check_damaged(tuple(damaged), experiment.physics)
     genotype = as_genotype(program, config_rules(experiment))
-    return measure_genotype(full_fidelity(experiment), genotype, segments).fitness
+    return measure_genotype(fidelity, genotype, segments).fitness
 
 
 def as_genotype(program: Program, rules: RuleSet | None = None) -> Genotype:

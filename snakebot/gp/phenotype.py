@@ -32,12 +32,12 @@ import numpy as np
 from snakebot.analysis.gait_class import trial_gait
 from snakebot.config import PhysicsConfig
 from snakebot.errors import ConfigError, GenotypeError
-from snakebot.fidelity import Fidelity, measure
+from snakebot.fidelity import Fidelity, measure, record_trial
 from snakebot.gp.formats import codec, decimal_of
 from snakebot.gp.genotype import Genotype
 from snakebot.gp.tree import INT_SCALE, Node
 from snakebot.grammar.cfg import HORIZONTAL, RuleSet
-from snakebot.physics import Recording, TrialResult, record
+from snakebot.physics import Recording, TrialResult
 
 #: Bound of every intermediate value.
 BOUND = 1e6
@@ -339,7 +339,7 @@ def recorded_trial(
     experiment, :func:`snakebot.fidelity.full_fidelity`: the fitness and direction it
     records) and its motion recorded at heading 0, classified as a run's best-of-run is.
     The segments are indices, checked where they came in (an option, a config)."""
-    recording = record(pitch, yaw, fidelity.physics, damaged)
+    recording = record_trial(fidelity, pitch, yaw, damaged)
     (result,) = measure(fidelity, pitch[None], yaw[None], damaged)
     gait = trial_gait(pitch, yaw, recording.trajectory, recording.ground_contacts,
                       result.direction_deg, result.displacement_m)  # fmt: skip

@@ -7,7 +7,8 @@ import json
 
 import click
 
-from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity
+from snakebot.errors import ConfigError
+from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity, with_engine
 from snakebot.physics import physics_settings, serpenoid_tables
 from snakegp.options import (
     genotype_from,
@@ -33,9 +34,26 @@ from snakegp.options import (
     help="Also measure the fitness at the reference (dWorldStep at 1.25 ms, the mean of four "
     "headings): a fitness that keeps less than 80% there is an artefact of the simulator.",
 )
+@click.option(
+    "--engine",
+    type=click.Choice(["ode", "mujoco"]),
+    default="ode",
+    show_default=True,
+    help="The engine of the trials: the ODE core, or the same body in MuJoCo (a second "
+    "opinion; pip install 'snakegp[mujoco]').",
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the result as JSON.")
 def simulate(
-    serpenoid, horizontal, vertical, program, segments, config_path, sets, check_fidelity, as_json
+    serpenoid,
+    horizontal,
+    vertical,
+    program,
+    segments,
+    config_path,
+    sets,
+    check_fidelity,
+    engine,
+    as_json,
 ) -> None:
     """Simulate a gait and print fitness, displacement, direction and gait class.
 
@@ -53,6 +71,8 @@ def simulate(
         raise click.UsageError(
             "give exactly one of --serpenoid, --horizontal/--vertical, --program"
         )
+    if check_fidelity and engine != "ode":
+        raise ConfigError("--check-fidelity measures ODE's reference: give it without --engine")
     from snakebot.gp import angle_tables, recorded_trial
 
     source: dict[str, object]
@@ -66,7 +86,11 @@ def simulate(
         pitch, yaw = angle_tables(genotype, physics)
         source = {"horizontal": genotype.horizontal_sexpr(), "vertical": genotype.vertical_sexpr()}
     segments = parse_segments(segments, physics)
-    full = full_fidelity(config)
+    full = with_engine(full_fidelity(config), engine)
+    if engine == "mujoco":
+        from snakebot import mujoco_engine
+
+        mujoco_engine.require()  # a one-line error naming how to install it, before any trial
     trial = recorded_trial(full, pitch, yaw, segments)
     result, gait = trial.result, trial.gait
     settings = physics_settings(physics)
@@ -83,6 +107,8 @@ def simulate(
         "physics": settings,
         "fidelity": full.describe(),
     }
+    if engine == "mujoco":
+        out["engine"] = {"name": "mujoco", "version": mujoco_engine.version()}
     if check_fidelity:
         reference = reference_fidelity(physics)
         trials = [
@@ -107,11 +133,18 @@ def simulate(
     click.echo(f"trial          {status}")
     if segments:
         click.echo(f"damaged        {', '.join(map(str, segments))}")
-    click.echo(
-        f"physics        {physics.solver}, {physics.substeps} substeps of "
-        f"{1000 * physics.control_dt / physics.substeps:g} ms, rolling {physics.rolling_model}, "
-        f"ODE {settings['ode_version']}"
-    )
+    if engine == "mujoco":
+        click.echo(
+            f"physics        MuJoCo {mujoco_engine.version()}, "
+            f"{1000 * mujoco_engine.TIMESTEP_S:g} ms steps, rolling friction condim "
+            f"{6 if physics.rolling_model != 'none' else 3}"
+        )
+    else:
+        click.echo(
+            f"physics        {physics.solver}, {physics.substeps} substeps of "
+            f"{1000 * physics.control_dt / physics.substeps:g} ms, rolling "
+            f"{physics.rolling_model}, ODE {settings['ode_version']}"
+        )
     if full.trials > 1:
         click.echo(f"fidelity       {full.aggregate} of {full.trials} trials at headings "
                    f"{', '.join(f'{h:g}' for h in full.headings_deg)} deg")  # fmt: skip
