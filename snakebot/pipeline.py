@@ -5,7 +5,7 @@
     OUT/config.yaml        the effective config (a changed config is refused)
     OUT/healthy/           the evolve experiment, with grammar.json (G*)
     OUT/adapt/             the adaptation sweep at every damage level of the config
-    OUT/champions.json     each healthy best-of-run measured at the reference
+    OUT/champions.json     each healthy best-of-run measured at the reference and in MuJoCo
     OUT/report.html        links both reports, with the champion check and the results
     OUT/pipeline.json      when each stage ended
 
@@ -39,7 +39,7 @@ from snakebot.experiments.adapt import (
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
 from snakebot.experiments.healthy import best_programs, learn_from_experiment
-from snakebot.fidelity import reference_fidelity
+from snakebot.fidelity import reference_fidelity, transfer_fidelity
 from snakebot.gp import measure_genotype
 from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
@@ -289,24 +289,41 @@ def _report(pipeline: Pipeline, _executor: Executor, _on_generation: Any, say: S
 
 
 def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
-    """Each healthy best-of-run's fitness at the reference (OUT/champions.json, made once)."""
+    """Each healthy best-of-run's fitness at the reference and in MuJoCo, each as a share
+    of its recorded fitness (OUT/champions.json, made once). The MuJoCo columns are None
+    where MuJoCo is not installed."""
+    from snakebot import mujoco_engine
+
     path = pipeline.out / CHAMPIONS_NAME
     if path.is_file():
         return list(_read(path).get("champions", []))
     with ExperimentDir.open(pipeline.healthy) as exp:
         physics = exp.config().physics
         reference = reference_fidelity(physics)
+        transfer = transfer_fidelity(physics) if mujoco_engine.available() else None
         rows = []
         for run in exp.store.finished_runs():
-            at_reference = measure_genotype(reference, best_genotype(exp, run))
+            genotype = best_genotype(exp, run)
+            at_reference = measure_genotype(reference, genotype).fitness
             recorded = float(run.best_fitness or 0.0)
-            keeps = at_reference.fitness / recorded if recorded > 0 else None
+            in_mujoco = None if transfer is None else measure_genotype(transfer, genotype).fitness
+            keeps = _share(at_reference, recorded)
+            transfers = None if in_mujoco is None else _share(in_mujoco, recorded)
             rows.append({
-                "run": run.key, "fitness": recorded, "reference": at_reference.fitness,
+                "run": run.key, "fitness": recorded, "reference": at_reference,
                 "keeps": keeps, "artefact": keeps is not None and keeps < ARTEFACT_KEEP,
+                "mujoco": in_mujoco, "mujoco_keeps": transfers,
+                "mujoco_artefact": None if in_mujoco is None
+                else transfers is not None and transfers < ARTEFACT_KEEP,
             })  # fmt: skip
-    write_atomic(path, dump_json({"reference": reference.describe(), "champions": rows}))
+    engines = {"mujoco": None if transfer is None else transfer.describe()}
+    write_atomic(path, dump_json({"reference": reference.describe(), **engines,
+                                  "champions": rows}))  # fmt: skip
     return rows
+
+
+def _share(fitness: float, recorded: float) -> float | None:
+    return fitness / recorded if recorded > 0 else None
 
 
 def overview_html(pipeline: Pipeline, champions: list[dict[str, Any]]) -> str:
@@ -318,12 +335,22 @@ def overview_html(pipeline: Pipeline, champions: list[dict[str, Any]]) -> str:
         fh, levels = sweep_stats(adapt)
     rows = "".join(
         f"<tr><td>{escape(c['run'])}</td><td class=num>{c['fitness']:.1f}</td>"
-        f"<td class=num>{c['reference']:.1f}</td><td class=num>"
-        f"{'' if c['keeps'] is None else format(c['keeps'], '.0%')}</td>"
-        f"<td>{'artefact' if c['artefact'] else ''}</td></tr>"
+        f"<td class=num>{c['reference']:.1f}</td><td class=num>{_percent(c['keeps'])}</td>"
+        f"<td>{'artefact' if c['artefact'] else ''}</td>"
+        f"<td class=num>{'' if c.get('mujoco') is None else format(c['mujoco'], '.1f')}</td>"
+        f"<td class=num>{_percent(c.get('mujoco_keeps'))}</td>"
+        f"<td>{'artefact' if c.get('mujoco_artefact') else ''}</td></tr>"
         for c in champions
     )
     artefacts = sum(c["artefact"] for c in champions)
+    measured = [c for c in champions if c.get("mujoco") is not None]
+    transfer = (
+        f"In MuJoCo (the same body in another engine, the same four headings): "
+        f"{sum(bool(c['mujoco_artefact']) for c in measured)} of {len(measured)} keep less "
+        f"than {ARTEFACT_KEEP:.0%}."
+        if measured
+        else "Not measured in MuJoCo: pip install 'snakegp[mujoco]' to add that column."
+    )
     said = [lv.sentence() for lv in levels]
     said += [text for lv in levels if (text := lv.extension_sentence())]  # G*+, apart
     sentences = "".join(f"<li>{escape(text)}</li>" for text in said)
@@ -331,7 +358,10 @@ def overview_html(pipeline: Pipeline, champions: list[dict[str, Any]]) -> str:
     note = f'<p class="banner">{escape(text)}</p>' if warning else ""
     name = escape(pipeline.config.name)
     headline = escape(str(summary.get("summary", "")))
-    head = "<tr><th>run</th><th>fitness</th><th>at the reference</th><th>keeps</th><th></th></tr>"
+    head = (
+        "<tr><th>run</th><th>fitness</th><th>at the reference</th><th>keeps</th><th></th>"
+        "<th>in MuJoCo</th><th>keeps</th><th></th></tr>"
+    )
     return f"""<!DOCTYPE html>
 <html lang="en"><head><meta charset="utf-8"><title>snakegp reproduce: {name}</title>
 <style>body {{ font-family: sans-serif; max-width: 60rem; margin: 1rem auto; padding: 0 1rem; }}
@@ -343,7 +373,8 @@ td.num {{ text-align: right; }} .banner {{ background: #fff3cd; padding: 0.5rem;
 <p>{headline} (<a href="healthy/report.html">the healthy report</a>).</p>
 <h3>Champions at the reference</h3>
 <p>Each best-of-run measured again at the reference (dWorldStep at 1.25 ms, the mean of four
-headings): {artefacts} of {len(champions)} keep less than {ARTEFACT_KEEP:.0%} of their fitness.</p>
+headings): {artefacts} of {len(champions)} keep less than {ARTEFACT_KEEP:.0%} of their fitness.
+{escape(transfer)}</p>
 <table>{head}{rows}</table>
 <h2>Adaptation to damage (Fh = {fh:.2f})</h2>
 <ul>{sentences}</ul>
@@ -365,6 +396,10 @@ _STAGE_RUNNERS: dict[str, Callable[[Pipeline, Executor, Any, Say], None]] = {
     "adapt": _adapt,
     "report": _report,
 }
+
+
+def _percent(share: float | None) -> str:
+    return "" if share is None else format(share, ".0%")
 
 
 def _read(path: Path) -> dict[str, Any]:

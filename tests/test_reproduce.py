@@ -18,6 +18,7 @@ from click.testing import CliRunner
 from snakegp.main import main
 from store_helpers import committed_generations, store_rows
 
+from snakebot import mujoco_engine
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.experiments.adapt import level_damage, started_damage
 
@@ -61,6 +62,14 @@ def test_reproduce_writes_every_stage(reference):
     assert 'href="healthy/report.html"' in page and 'href="adapt/report.html"' in page
     champions = json.loads((reference / "champions.json").read_text())["champions"]
     assert len(champions) == 2 and all(c["reference"] >= 0 for c in champions)
+    # the transferability column: each champion in MuJoCo, as a share of its fitness
+    if mujoco_engine.available():
+        for c in champions:
+            assert c["mujoco"] >= 0 and c["mujoco_keeps"] == c["mujoco"] / c["fitness"]
+            assert c["mujoco_artefact"] == (c["mujoco_keeps"] < 0.8)
+        assert "in MuJoCo" in page
+    else:
+        assert all(c["mujoco"] is None for c in champions)
     # the segments of each damage level, as `adapt` damages them (level_damage)
     config = load_config(ExperimentConfig, reference / "adapt" / "config.yaml")
     assert started_damage(reference / "adapt") == level_damage(config) == {2: (3, 10)}
