@@ -25,7 +25,8 @@ Stages (each resumes where it stopped; data in --out):
    on the body damaged at 1, 2, 4 and 8 evenly spread segments under each damage
    reading (limp, held, locked), for the generation-0 Fd/Fh of the champions.
 3. ``confirm``: the candidates :func:`candidates` picks from the factorial, and
-   today's default, at the paper's scale (10 runs, seed 2007), then their champions.
+   today's default, at the paper's scale (10 runs, seed 2007), then their champions
+   (``default``: today's default alone, the decisive run's healthy stage bit for bit).
 
 The rule that picks a reading is declared in :func:`rule` and :func:`score` before
 any of the study's runs was made (the history of this file shows it). Nothing about
@@ -268,9 +269,19 @@ def stage_factorial(args: argparse.Namespace, executor: Any) -> None:
         evolve_and_measure(config, factorial_dir(args, levels), executor)
 
 
+TODAY = {k: -1 for k in FACTORS}
+
+
+def stage_default(args: argparse.Namespace, executor: Any) -> None:
+    """Today's default at the paper's scale: the decisive run's healthy stage, bit for
+    bit (its seed, its config_version), measured as the candidates are."""
+    config = experiment_config(physics_of(TODAY), 10, PAPER_SEED, args, config_name(TODAY))
+    evolve_and_measure(config, args.out / "confirm" / config_name(TODAY), executor)
+
+
 def stage_confirm(args: argparse.Namespace, executor: Any) -> None:
     summaries = [summarise(factorial_dir(args, lv), lv) for lv in design()]
-    for levels in [{k: -1 for k in FACTORS}, *candidates(summaries)]:
+    for levels in [TODAY, *candidates(summaries)]:
         name = config_name(levels)
         config = experiment_config(physics_of(levels), 10, PAPER_SEED, args, name)
         evolve_and_measure(config, args.out / "confirm" / name, executor)
@@ -488,7 +499,7 @@ def report(args: argparse.Namespace) -> dict[str, Any]:
         data["effects"] = {name: main_effects(done, f) for name, f in RESPONSES.items()}
         data["candidates"] = [config_name(lv) for lv in candidates(done)]
         confirmed = []
-        for levels in [{k: -1 for k in FACTORS}, *candidates(done)]:
+        for levels in [TODAY, *candidates(done)]:
             s = summarise(args.out / "confirm" / config_name(levels), levels)
             if s["measured"]:
                 s["score"], s["rule"] = score(s), rule(s)
@@ -578,7 +589,7 @@ def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("--out", type=Path, default=Path("runs/gait-study"))
     parser.add_argument(
-        "--stages", nargs="*", default=["factorial"], choices=["factorial", "confirm"]
+        "--stages", nargs="*", default=["factorial"], choices=["factorial", "default", "confirm"]
     )
     parser.add_argument("--runs", type=int, default=4, help="runs per configuration")
     parser.add_argument("--workers", type=int, default=0)
@@ -593,7 +604,12 @@ def main() -> None:
     if not args.report:
         with make_executor(args.workers) as executor:
             for stage in args.stages:
-                {"factorial": stage_factorial, "confirm": stage_confirm}[stage](args, executor)
+                stages = {
+                    "factorial": stage_factorial,
+                    "default": stage_default,
+                    "confirm": stage_confirm,
+                }
+                stages[stage](args, executor)
     data = report(args)
     print_tables(data)
     if args.json:
