@@ -475,7 +475,9 @@ class ExperimentConfig:
         _require(
             all(level <= self.physics.joints for level in levels),
             "adaptation.damage_levels",
-            f"must hold counts in 0..{self.physics.joints} (the segments with a joint)",
+            f"must hold counts in 0..{self.physics.joints} (the segments with a joint): "
+            f"physics.segments is {self.physics.segments}, too short for damage level "
+            f"{max(levels)}; give adaptation.damage_levels for this body too",
         )
         _require(
             len(set(levels)) == len(levels),

@@ -107,7 +107,7 @@ def check_same_grammar(rules: RuleSet, healthy: Path) -> None:
         raise ConfigError(
             f"the adaptation's grammar {rules.name} (sha256 {rules.digest[:12]}) is not that "
             f"of {healthy}, {theirs.name} ({theirs.digest[:12]}): its champions and G* were "
-            "made with that one; leave grammar_file (--bnf) out"
+            "made with that one; leave grammar_file out of the config (and adapt's --bnf)"
         )
 
 

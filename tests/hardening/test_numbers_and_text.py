@@ -91,3 +91,18 @@ def test_grammar_dev_null_says_what_it_is(healthy, tmp_path):
                  "--runs", "1", "--generations", "1", "--workers", "1", "--quiet")  # fmt: skip
     line = one_line_error(result, "/dev/null", "a device")
     assert "no learned grammar" not in line
+
+
+def test_a_short_body_names_its_segments_when_damage_levels_do_not_fit():
+    line = one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5"),
+                          "adaptation.damage_levels", "physics.segments is 5")  # fmt: skip
+    assert "damage level 8" in line
+    fits = run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5",
+               "--set", "adaptation.damage_levels=[1, 2]", "--json")  # fmt: skip
+    assert fits.exit_code == 0, fits.output
+
+
+def test_evolve_without_a_config_quotes_the_measured_time_of_the_paper_protocol():
+    result = run("evolve")
+    assert result.exit_code == 2
+    assert "about 11 minutes" in result.output and "44 minutes" not in result.output

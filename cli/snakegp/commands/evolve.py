@@ -40,13 +40,13 @@ def evolve(
     """Evolve Snakebot gaits with strongly typed GP from the grammar G.
 
     --config is required (a resumed experiment has its own): the built-in defaults are
-    the paper's protocol, which takes most of an hour on 2 cores."""
+    the paper's protocol, about 11 minutes on 2 cores."""
     check_resume_flags(resume, force, out)
     if config_path is None and not resume:
         raise click.UsageError(
             "give --config YAML: experiments/smoke.yaml (a test, under a minute), "
             "experiments/quick.yaml (a few minutes) or experiments/paper.yaml (the paper's "
-            "protocol, about 44 minutes on 2 cores)"
+            "protocol, about 11 minutes on 2 cores)"
         )
     extra = overrides(
         runs=runs, first_run=first_run, seed=seed, workers=workers, parallel_runs=parallel_runs,
