@@ -94,8 +94,8 @@ def test_grammar_dev_null_says_what_it_is(healthy, tmp_path):
 
 
 def test_a_short_body_names_its_segments_when_damage_levels_do_not_fit():
-    line = one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5"),
-                          "adaptation.damage_levels", "physics.segments is 5")  # fmt: skip
+    short = run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5")
+    line = one_line_error(short, "adaptation.damage_levels", "physics.segments is 5")
     assert "damage level 8" in line
     fits = run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5",
                "--set", "adaptation.damage_levels=[1, 2]", "--json")  # fmt: skip
