@@ -381,12 +381,30 @@ def resolve_config(
             return load_config(ExperimentConfig, None, merge(base, extra))
         if (out / "config.yaml").is_file():
             config_path = out / "config.yaml"
+            check_kept_config(out, config_path)
     if config_path is not None and is_experiment_config(Path(config_path)):
         from snakebot.config import merge, to_mapping
 
         base = to_mapping(load_experiment_config(config_path))
         return load_config(ExperimentConfig, None, merge(base, extra))
     return load_config(ExperimentConfig, config_path, extra)
+
+
+def check_kept_config(out: Path, path: Path) -> None:
+    """Refuse to resume from a DIR/config.yaml that is no longer the config the store
+    started with (edited, emptied), naming the file: no --config was given to blame."""
+    from snakebot.errors import StoreError
+    from snakebot.store.directory import config_difference, experiment_config_yaml, started_config
+
+    started = started_config(out)
+    if started is None:
+        return
+    difference = config_difference(started, experiment_config_yaml(load_experiment_config(path)))
+    if difference is not None:
+        raise StoreError(
+            f"{path} is not the config the experiment started with ({difference} differs): "
+            "restore it, or remove it to resume with the config its store keeps"
+        )
 
 
 def inherited_config(

@@ -103,3 +103,23 @@ def test_adapt_resume_with_another_grammar_is_refused(healthy, tmp_path):
                  other.with_suffix(".json"), *QUIET)  # fmt: skip
     one_line_error(result, "--grammar", "not the G* the sweep started with")
     assert files(sweep) == before
+
+
+def test_an_emptied_config_yaml_on_resume_is_named_not_a_config_never_given(tmp_path):
+    out = tmp_path / "exp"
+    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet",
+               "--set", "evolution.max_generations=1", "--set", "runs=1")  # fmt: skip
+    assert made.exit_code == 0, made.output
+    (out / "config.yaml").write_text("")
+
+    def kept(directory):  # SQLite's own -wal/-shm of a reading connection aside
+        return {
+            k: v for k, v in tree_snapshot(directory).items() if not k.endswith(("-wal", "-shm"))
+        }
+
+    before = kept(out)
+    line = one_line_error(run("evolve", "--out", out, "--resume"), "config.yaml", "started with")
+    assert "--config" not in line  # none was given
+    assert kept(out) == before
+    (out / "config.yaml").unlink()  # the store keeps the config the experiment started with
+    assert run("evolve", "--out", out, "--resume", "--quiet").exit_code == 0
