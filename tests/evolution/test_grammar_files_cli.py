@@ -158,3 +158,12 @@ def test_a_bad_grammar_file_is_one_line_and_writes_nothing(tmp_path):
     result = invoke("evolve", "--config", SMOKE, "--bnf", tmp_path / "none.bnf", "--out", out)
     one_line_error(result, "no such grammar file")
     assert not out.exists()
+
+
+def test_show_grammar_compare_across_grammars_says_why_not(serpenoid_evolve, smoke_adapt):
+    if not (serpenoid_evolve / "grammar.json").is_file():
+        run_ok("learn-grammar", "--from", serpenoid_evolve)
+    fig4_table = smoke_adapt / "grammar.json"  # the sweep's copy of its G*, over Fig. 4
+    result = invoke("show-grammar", fig4_table, "--compare", serpenoid_evolve / "grammar.json")
+    line = one_line_error(result, "serpenoid.bnf", "snakebot.bnf", "different grammars")
+    assert "learn G* again" not in line  # adapt's advice, not a comparison's

@@ -6,6 +6,7 @@ import json
 
 import click
 
+from snakebot.errors import ConfigError
 from snakebot.grammar import load_learned_grammar
 from snakebot.grammar.compare import compare
 from snakebot.report.grammar import (
@@ -41,7 +42,14 @@ def show_grammar(file: str, top: str | None, other: str | None, as_json: bool) -
     n = parse_int(top, "--top", 1, 10**9) if top is not None else None
     head: dict[str, object]
     if other is not None:
-        rows = compare(grammar, load_learned_grammar(other, grammar.rules))
+        second = load_learned_grammar(other)
+        if second.rules.digest != grammar.rules.digest:
+            raise ConfigError(
+                f"{other} was learned over the grammar {second.rules.name} and {file} over "
+                f"{grammar.rules.name}: tables over different grammars have no rules in "
+                "common to compare"
+            )
+        rows = compare(grammar, second)
         if n is not None:
             rows = rows[:n]
         title = (
