@@ -432,10 +432,20 @@ def inherited_config(
     note = f"settings from {source} (the --from experiment)"
     if config_path is not None:
         path = Path(config_path)
-        given = (
-            to_mapping(load_experiment_config(path)) if is_experiment_config(path)
-            else with_version_defaults(load_config_file(path))
-        )  # fmt: skip
+        if is_experiment_config(path):
+            given = to_mapping(load_experiment_config(path))
+        else:
+            raw = load_config_file(path)
+            version = raw.get("config_version", data["config_version"])
+            if version != data["config_version"]:
+                # An old version would bring its physics along, which the healthy
+                # experiment's then differs from: name the key the user gave.
+                raise ConfigError(
+                    f"{config_path} gives config_version {version!r}, but {healthy} is an "
+                    f"experiment of version {data['config_version']}: leave config_version "
+                    "out (an adaptation inherits its healthy experiment's)"
+                )
+            given = with_version_defaults(raw)
         data = merge(data, given)
         keys = ", ".join(k for k in given if k != "config_version") or "nothing"
         note += f"; {config_path} sets {keys}"

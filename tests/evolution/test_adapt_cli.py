@@ -224,3 +224,14 @@ def test_first_run_makes_the_later_runs_of_a_sweep_alone(smoke_evolve, smoke_ada
              "WHERE run_key = ? ORDER BY generation, idx")  # fmt: skip
     for key in keys:
         assert rows(out, query, key) == rows(smoke_adapt, query, key)
+
+
+def test_a_partial_config_of_another_version_is_refused_naming_its_version(smoke_evolve, tmp_path):
+    """An old config_version in a partial --config would bring that version's physics
+    along; the refusal names the key the user gave, not the physics it implied."""
+    partial = tmp_path / "partial.yaml"
+    partial.write_text("config_version: 1\nadaptation:\n  runs: 1\n")
+    result = invoke("adapt", "--from", smoke_evolve, "--config", partial, "--out", tmp_path / "x")
+    assert result.exit_code == 2
+    assert "config_version 1" in result.output and "physics" not in result.output
+    assert not (tmp_path / "x").exists()
