@@ -52,15 +52,20 @@ class OutputError(SnakegpError):
     def of(cls, exc: OSError, path: Path) -> OutputError:
         """One line for a failed write; a full disk says so and names the device."""
         if exc.errno == errno.ENOSPC:
-            return cls(f"no space left on {_mount_point(path)} while writing {path}")
+            where = Path(path).absolute()  # "." says nothing of which disk is full
+            return cls(f"no space left on {_mount_point(where)} while writing {where}")
         if exc.errno in (errno.EROFS, errno.EACCES, errno.EPERM):
             return cls(f"cannot write {path}: {exc.strerror} (read-only or not yours)")
         return cls(f"cannot write {path}: {exc.strerror or exc}")
 
 
 def _mount_point(path: Path) -> str:
-    """The mount point holding ``path`` (the device a user would free space on)."""
-    here = Path(path).resolve().parent
+    """The mount point holding ``path`` (the device a user would free space on): that of
+    the path itself if it exists (a directory may be a mount point), else of the
+    nearest existing directory above it."""
+    here = Path(path).resolve()
+    while not here.exists() and here != here.parent:
+        here = here.parent
     while not here.is_mount() and here != here.parent:
         here = here.parent
     return str(here)

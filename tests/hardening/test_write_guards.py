@@ -123,3 +123,19 @@ def test_an_emptied_config_yaml_on_resume_is_named_not_a_config_never_given(tmp_
     assert kept(out) == before
     (out / "config.yaml").unlink()  # the store keeps the config the experiment started with
     assert run("evolve", "--out", out, "--resume", "--quiet").exit_code == 0
+
+
+def test_a_full_disk_names_the_absolute_path_and_its_own_mount_point(tmp_path, monkeypatch):
+    import errno
+    from pathlib import Path
+
+    from snakebot.errors import OutputError
+
+    monkeypatch.chdir(tmp_path)
+    message = str(OutputError.of(OSError(errno.ENOSPC, "No space left on device"), Path(".")))
+    assert message.endswith(f"while writing {tmp_path}")
+    mount = Path(message.removeprefix("no space left on ").split(" while writing ")[0])
+    assert mount.is_mount() and tmp_path.resolve().is_relative_to(mount)
+    assert [p for p in [tmp_path.resolve(), *tmp_path.resolve().parents] if p.is_mount()][
+        0
+    ] == mount
