@@ -148,12 +148,16 @@ class HealthySnapshot:
     ) -> HealthySnapshot:
         if not healthy.is_dir():
             raise StoreError(f"{healthy}: no such healthy experiment directory")
-        if not grammar_path.exists():  # anything else there, the reader names (/dev/null)
+        if not grammar_path.exists() and not set(config.adaptation.arms) & LEARNED_ARMS:
+            # No arm varies with G*: the sweep keeps an empty table (every choice G's).
+            grammar = LearnedGrammar({}, rules=rules, source="none: no arm uses G*")
+        elif not grammar_path.exists():  # anything else there, the reader names (/dev/null)
             raise StoreError(
                 f"no learned grammar at {grammar_path}: run `snakegp learn-grammar "
                 f"--from {healthy}` first, or give --grammar FILE"
             )
-        grammar = load_learned_grammar(grammar_path, rules)
+        else:
+            grammar = load_learned_grammar(grammar_path, rules)
         bests = best_programs(healthy, rules, kind="evolve", allow_partial=allow_partial)
         return cls(
             str(healthy.resolve()),
@@ -174,6 +178,9 @@ class HealthySnapshot:
             str(meta["grammar"]),
         )  # fmt: skip
 
+
+#: The arms whose grammar is G* or learned from it: a sweep without them needs no G*.
+LEARNED_ARMS = {"G*", "G*+"}
 
 SNAPSHOT_KEYS = ("healthy", "healthy_runs", "healthy_seeds", "fh", "grammar")
 

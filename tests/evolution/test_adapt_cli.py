@@ -235,3 +235,17 @@ def test_a_partial_config_of_another_version_is_refused_naming_its_version(smoke
     assert result.exit_code == 2
     assert "config_version 1" in result.output and "physics" not in result.output
     assert not (tmp_path / "x").exists()
+
+
+def test_a_sweep_of_g_alone_needs_no_learned_grammar(tmp_path):
+    healthy = tmp_path / "healthy"
+    made = invoke("evolve", "--config", SMOKE, "--out", healthy, "--quiet", "--set", "runs=1")
+    assert made.exit_code == 0 and not (healthy / "grammar.json").exists()
+    g_only = invoke("adapt", "--from", healthy, "--config", SMOKE, "--grammars", "G",
+                    "--out", tmp_path / "g", "--quiet")  # fmt: skip
+    assert g_only.exit_code == 0, g_only.output
+    keys = [k for (k,) in rows(tmp_path / "g", "SELECT run_key FROM runs ORDER BY ordinal")]
+    assert keys and all("-G-" in k for k in keys)
+    with_gstar = invoke("adapt", "--from", healthy, "--config", SMOKE, "--out", tmp_path / "b")
+    assert with_gstar.exit_code == 2 and "no learned grammar" in with_gstar.output
+    assert not (tmp_path / "b").exists()
