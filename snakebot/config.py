@@ -184,6 +184,53 @@ class TreeLimits:
 
 
 @dataclass(frozen=True)
+class OperatorChoice:
+    """An operator named with parameters, ``{name: pkg.mod:fn, params: {step: 2}}``, and,
+    among several mutations, its ``rate`` (docs/extending.md).
+
+    ``params`` are the keyword arguments it is called with (name, value pairs, sorted;
+    a YAML list is a tuple). A name without parameters is kept as the plain name, so a
+    config that gives none means, and is written, as before."""
+
+    name: str
+    params: tuple[tuple[str, Any], ...] = ()
+    rate: float = 1.0
+
+    @property
+    def kwargs(self) -> dict[str, Any]:
+        return dict(self.params)
+
+    def as_data(self, with_rate: bool = False) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name}
+        if self.params:
+            out["params"] = {k: _plain_param(v) for k, v in self.params}
+        if with_rate:
+            out["rate"] = self.rate
+        return out
+
+
+#: An operator key's value: a name, or a name with parameters.
+Operator = str | OperatorChoice
+#: ``evolution.mutation``'s value: one operator, or several with their rates.
+Mutations = str | OperatorChoice | tuple[OperatorChoice, ...]
+
+
+def operator_choices(value: Any, key: str) -> list[tuple[str, OperatorChoice]]:
+    """The operators an operator key's value names, each with the key that names it
+    (``evolution.mutation``, or ``evolution.mutation[1]`` among several)."""
+    if isinstance(value, str):
+        return [(key, OperatorChoice(value))]
+    if isinstance(value, OperatorChoice):
+        return [(key, value)]
+    return [(f"{key}[{i}]", choice) for i, choice in enumerate(value)]
+
+
+def operator_name(value: Any) -> str:
+    """The name of an operator key's value (the first one's among several)."""
+    return operator_choices(value, "")[0][1].name
+
+
+@dataclass(frozen=True)
 class EvolutionConfig:
     """The generation loop (paper Table 1; readings in docs/fidelity.md)."""
 
@@ -196,11 +243,16 @@ class EvolutionConfig:
     max_generations: int = 30
     stagnation_generations: int = 16
     # The operators, by name (docs/extending.md): a built-in one (BUILT_IN_OPERATORS)
-    # or a researcher's own, package.module:function.
-    initialization: str = "ramped"  # generation 0 after the seed genotypes
-    selection: str = "tournament"
-    crossover: str = "subtree"  # none: every offspring a tournament copy
-    mutation: str = "grammar"
+    # or a researcher's own, package.module:function, each with parameters if given
+    # as {name: ..., params: {...}}; several mutations as a list with rates.
+    initialization: Operator = "ramped"  # generation 0 after the seed genotypes
+    selection: Operator = "tournament"
+    crossover: Operator = "subtree"  # none: every offspring a tournament copy
+    mutation: Mutations = "grammar"
+    # What a trial's fitness is: "distance" (the paper's: 100 x displacement / two body
+    # lengths, computed by the core) or a function of the trial's measures
+    # (snakebot.measures; built in: velocity_along).
+    fitness: Operator = "distance"
 
     def validate(self, where: str = "evolution") -> None:
         _require(
@@ -235,16 +287,19 @@ class EvolutionConfig:
             f"must be in 1..{MAX_GENERATIONS}",
         )
         for kind in BUILT_IN_OPERATORS:
-            check_operator(kind, getattr(self, kind), f"{where}.{kind}")
+            for key, choice in operator_choices(getattr(self, kind), f"{where}.{kind}"):
+                check_operator(kind, choice.name, key)
 
 
 #: The operators snakegp brings, by kind (:mod:`snakebot.evolution.operators` defines
-#: them); any other value of an operator key is ``package.module:function``.
+#: them; the fitnesses :mod:`snakebot.measures`); any other value of an operator key is
+#: ``package.module:function``.
 BUILT_IN_OPERATORS: dict[str, tuple[str, ...]] = {
     "initialization": ("ramped", "grammar"),
-    "selection": ("tournament",),
+    "selection": ("tournament", "parsimony"),
     "crossover": ("subtree", "none"),
     "mutation": ("grammar",),
+    "fitness": ("distance", "velocity_along"),
 }
 
 
@@ -255,7 +310,8 @@ def check_operator(kind: str, value: str, key: str) -> None:
     Only the form: reading a config never imports what it names, so reading someone
     else's experiment runs none of its code. The commands that make offspring import
     it, once the config is accepted (:func:`snakebot.evolution.operators.load_operator`,
-    which also checks it is a function of the operator's signature)."""
+    which also checks it is a function of the operator's signature and takes the
+    parameters given)."""
     if value in BUILT_IN_OPERATORS[kind]:
         return
     module_name, _, attribute = value.partition(":") if isinstance(value, str) else ("", "", "")
@@ -266,6 +322,76 @@ def check_operator(kind: str, value: str, key: str) -> None:
             f"config key '{key}' must be a built-in {kind} ({choices}) or "
             f"package.module:function, got {_show(value)}"
         )
+
+
+def _operator(value: Any, key: str, several: bool) -> Any:
+    """An operator key's YAML value as its config value: a name stays a name; a mapping
+    ``{name, params}`` (``rate`` too, as an item of a list) is an :class:`OperatorChoice`;
+    a list (``evolution.mutation`` only) a tuple of them. Only the form is checked here;
+    what the names mean, by :meth:`EvolutionConfig.validate` and, for the parameters,
+    when the operator is loaded."""
+    if isinstance(value, str):
+        return value
+    if isinstance(value, list | tuple) and several:
+        if not value:
+            raise ConfigError(f"config key '{key}' must name at least one operator")
+        items = tuple(_choice(v, f"{key}[{i}]", True) for i, v in enumerate(value))
+        if len(items) == 1 and not items[0].params:
+            return items[0].name
+        return items[0] if len(items) == 1 else items
+    if isinstance(value, Mapping):
+        choice = _choice(value, key, False)
+        return choice if choice.params else choice.name
+    form = "a name, {name: ..., params: {...}}" + (" or a list of them" if several else "")
+    raise ConfigError(f"config key '{key}' must be {form}, got {_show(value)}")
+
+
+def _choice(value: Any, key: str, rated: bool) -> OperatorChoice:
+    if isinstance(value, str) and rated:
+        return OperatorChoice(value)
+    if not isinstance(value, Mapping):
+        raise ConfigError(
+            f"config key '{key}' must be {{name: ..., params: {{...}}}}, got {_show(value)}"
+        )
+    known = ("name", "params", "rate") if rated else ("name", "params")
+    unknown = sorted(str(k) for k in set(value) - set(known))
+    if unknown:
+        raise ConfigError(f"unknown config key '{key}.{unknown[0]}' (known keys: "
+                          f"{', '.join(known)})")  # fmt: skip
+    name = value.get("name")
+    if not isinstance(name, str):
+        raise ConfigError(f"config key '{key}.name' must be a string, got {_show(name)}")
+    params = value.get("params", {})
+    if not isinstance(params, Mapping):
+        raise ConfigError(f"config key '{key}.params' must be a mapping, got {_show(params)}")
+    pairs = []
+    for param, given in params.items():
+        if not isinstance(param, str) or not param.isidentifier():
+            raise ConfigError(f"config key '{key}.params' has {_show(param)}, not a keyword "
+                              "name")  # fmt: skip
+        pairs.append((param, _param(given, f"{key}.params.{param}")))
+    rate = value.get("rate", 1.0)
+    if rated:
+        rate = _convert(rate, float, f"{key}.rate")
+        _require(0 < rate <= 1e9, f"{key}.rate", f"must be > 0, got {_show(rate)}")
+    return OperatorChoice(name, tuple(sorted(pairs)), rate)
+
+
+def _param(value: Any, key: str) -> Any:
+    """A parameter's value: a YAML scalar or a list of them (kept as a tuple, so a
+    config stays hashable); numbers finite."""
+    if isinstance(value, list | tuple):
+        return tuple(_param(v, f"{key}[{i}]") for i, v in enumerate(value))
+    if isinstance(value, float) and not math.isfinite(value):
+        raise ConfigError(f"config key '{key}' must be finite, got {_show(value)}")
+    if value is None or isinstance(value, bool | int | float | str):
+        return value
+    raise ConfigError(f"config key '{key}' must be a number, string, true/false or a list "
+                      f"of them, got {_show(value)}")  # fmt: skip
+
+
+def _plain_param(value: Any) -> Any:
+    return [_plain_param(v) for v in value] if isinstance(value, tuple) else value
 
 
 #: The heading step of chaos samples, in degrees: 1e-9 rad, a rounding error of the
@@ -366,7 +492,7 @@ class AdaptationConfig:
     mutation_probability: float = 0.1
     max_generations: int = 30
     stop_early: bool = False  # run the full max_generations, so the curves are comparable
-    initialization: str = "grammar"  # an initialization operator (evolution.initialization)
+    initialization: Operator = "grammar"  # an initialization operator (evolution.initialization)
     seed_champions: bool = True  # False: a departure from the paper (contrast a)
     crossover: bool = True  # False: a departure from the paper (contrast b)
     # The grammars compared, each an arm of runs with the same seeds: the paper's G and
@@ -379,7 +505,8 @@ class AdaptationConfig:
     online_rate: float = 0.01
 
     def validate(self, where: str = "adaptation") -> None:
-        check_operator("initialization", self.initialization, f"{where}.initialization")
+        check_operator("initialization", operator_name(self.initialization),
+                       f"{where}.initialization")  # fmt: skip
         _require(len(self.damage_levels) > 0, f"{where}.damage_levels", "must not be empty")
         for level in self.damage_levels:
             _require(level >= 0, f"{where}.damage_levels", "must hold counts >= 0")
@@ -498,6 +625,9 @@ def _require(ok: bool, key: str, message: str) -> None:
 def _convert(value: Any, annotation: Any, key: str) -> Any:
     """Check one YAML value against a field's annotation; ints are accepted as floats."""
     origin = get_origin(annotation)
+    if origin in (typing.Union, types.UnionType) and OperatorChoice in get_args(annotation):
+        several = any(get_origin(a) is tuple for a in get_args(annotation))
+        return _operator(value, key, several)
     if dataclasses.is_dataclass(annotation):
         if not isinstance(value, Mapping):
             raise ConfigError(f"config key '{key}' must be a mapping, got {_show(value)}")
@@ -559,10 +689,13 @@ def to_mapping(config: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
-        if dataclasses.is_dataclass(value):
+        if isinstance(value, OperatorChoice):
+            out[f.name] = value.as_data()
+        elif dataclasses.is_dataclass(value):
             out[f.name] = to_mapping(value)
         elif isinstance(value, tuple):
-            out[f.name] = list(value)
+            out[f.name] = [v.as_data(True) if isinstance(v, OperatorChoice) else v
+                           for v in value]  # fmt: skip
         else:
             out[f.name] = value
     return out

@@ -23,8 +23,9 @@ from typing import Any, Literal
 
 import numpy as np
 
-from snakebot.config import ExperimentConfig, PhysicsConfig
+from snakebot.config import ExperimentConfig, OperatorChoice, PhysicsConfig
 from snakebot.errors import ConfigError
+from snakebot.measures import fitness_choice, rescored
 from snakebot.physics import Recording, TrialResult, record, simulate_batch
 
 Aggregate = Literal["mean", "min"]
@@ -47,6 +48,8 @@ class Fidelity:
     headings_deg: tuple[float, ...] = (0.0,)
     aggregate: Aggregate = "mean"
     engine: Engine = "ode"
+    # evolution.fitness when it is not the core's distance (snakebot.measures)
+    fitness: OperatorChoice | None = None
 
     def trial_physics(self) -> list[PhysicsConfig]:
         """One PhysicsConfig per trial: the physics turned to each heading."""
@@ -65,11 +68,17 @@ class Fidelity:
         """Trial j of this fidelity as a fidelity of its own, named ``NAME#j`` (the
         level racing caches and stores that trial under)."""
         return [
-            Fidelity(f"{self.name}#{j}", p, engine=self.engine)
+            Fidelity(f"{self.name}#{j}", p, engine=self.engine, fitness=self.fitness)
             for j, p in enumerate(self.trial_physics())
         ]
 
     def describe(self) -> dict[str, Any]:
+        out = self._describe()
+        if self.fitness is not None:
+            out["fitness"] = self.fitness.as_data()
+        return out
+
+    def _describe(self) -> dict[str, Any]:
         p = self.physics
         if self.engine == "mujoco":
             from snakebot.mujoco_engine import MujocoSettings
@@ -100,6 +109,9 @@ class Fidelity:
         # physics, so an experiment of version 2 resumes with the keys it stored.
         # The engine appears only when it is not ODE, so ODE's keys are those of before.
         engine = "" if self.engine == "ode" else f", engine={self.engine!r}"
+        # The fitness appears only when it is not the distance, so its keys stay as before.
+        if self.fitness is not None:
+            engine += f", fitness={self.fitness.name!r}, params={self.fitness.params!r}"
         fidelity = (
             f"Fidelity(name={self.name!r}, physics={_SaltRepr(self.physics)!r}, "
             f"headings_deg={self.headings_deg!r}, aggregate={self.aggregate!r}{engine})"
@@ -115,6 +127,9 @@ def measure(
     if fidelity.engine == "mujoco":
         from snakebot.mujoco_engine import simulate_batch as batch
     per_heading = [batch(pitches, yaws, p, damaged) for p in fidelity.trial_physics()]
+    if fidelity.fitness is not None:  # a fitness of the measures, trial by trial
+        pairs = zip(per_heading, fidelity.trial_physics(), strict=True)
+        per_heading = [rescored(trials, p, fidelity.fitness) for trials, p in pairs]
     return [
         combine([trials[i] for trials in per_heading], fidelity.headings_deg, fidelity.aggregate)
         for i in range(len(pitches))
@@ -220,7 +235,8 @@ def full_fidelity(config: ExperimentConfig) -> Fidelity:
     """What an experiment's recorded fitnesses mean: its physics over its trials."""
     f = config.fidelity
     headings = tuple(j * f.heading_step_deg for j in range(f.trials))
-    return Fidelity("full", config.physics, headings, f.aggregate)
+    return Fidelity("full", config.physics, headings, f.aggregate,
+                    fitness=fitness_choice(config.evolution.fitness))  # fmt: skip
 
 
 def screen_fidelity(config: ExperimentConfig) -> Fidelity | None:
@@ -233,17 +249,22 @@ def screen_fidelity(config: ExperimentConfig) -> Fidelity | None:
         changes["rolling_model"] = f.screen_rolling_model
     if f.screen_solver != "same":
         changes["solver"] = f.screen_solver
-    return Fidelity("screen", dataclasses.replace(config.physics, **changes))
+    return Fidelity("screen", dataclasses.replace(config.physics, **changes),
+                    fitness=fitness_choice(config.evolution.fitness))  # fmt: skip
 
 
-def reference_fidelity(physics: PhysicsConfig, dt_s: float = REFERENCE_DT_S) -> Fidelity:
-    """The yardstick: ``physics`` stepped by dWorldStep at ``dt_s``, mean of four headings."""
+def reference_fidelity(
+    physics: PhysicsConfig, dt_s: float = REFERENCE_DT_S, fitness: OperatorChoice | None = None
+) -> Fidelity:
+    """The yardstick: ``physics`` stepped by dWorldStep at ``dt_s``, mean of four headings
+    (of ``fitness``: an experiment's own, :func:`snakebot.measures.fitness_choice`)."""
     substeps = max(1, round(physics.control_dt / dt_s))
     return Fidelity(
         "reference",
         dataclasses.replace(physics, solver="step", substeps=substeps),
         REFERENCE_HEADINGS_DEG,
         "mean",
+        fitness=fitness,
     )
 
 

@@ -79,6 +79,11 @@ class TrialRecord:
     direction_deg: float
     displacement_m: float
     cpu_s: float
+    # the displacement (m) as the trials' result holds it (turned back to heading 0 over
+    # several headings): with the rest, the measures a fitness is a function of
+    # (snakebot.measures); None in stores written before they were kept
+    dx: float | None = None
+    dy: float | None = None
 
 
 @dataclass(frozen=True)

@@ -67,7 +67,7 @@ TRIAL_COLUMNS: dict[str, str] = {
     "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
     "fidelity": "string", "tables_hash": "string", "fitness": "float64", "valid": "bool",
     "reason": "string", "direction_deg": "float64", "displacement_m": "float64",
-    "cpu_s": "float64",
+    "dx": "float64", "dy": "float64", "cpu_s": "float64",
 }  # fmt: skip
 COLUMNS = {"runs": RUN_COLUMNS, "generations": GENERATION_COLUMNS,
            "individuals": INDIVIDUAL_COLUMNS, "trials": TRIAL_COLUMNS}  # fmt: skip
@@ -132,7 +132,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
              "generation": t.generation, "fidelity": t.fidelity, "tables_hash": t.tables_hash,
              "fitness": t.fitness, "valid": t.valid, "reason": t.reason,
              "direction_deg": t.direction_deg, "displacement_m": t.displacement_m,
-             "cpu_s": t.cpu_s}
+             "dx": t.dx, "dy": t.dy, "cpu_s": t.cpu_s}
             for run in runs for t in exp.store.trials(run.key)
         ]  # fmt: skip
     return out

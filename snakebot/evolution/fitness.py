@@ -175,8 +175,8 @@ class Evaluator:
         cache.setdefault(
             trial.tables_hash,
             TrialResult(
-                trial.fitness, trial.displacement_m, 0.0, 0.0, trial.direction_deg,
-                trial.valid, trial.reason, 0,
+                trial.fitness, trial.displacement_m, trial.dx or 0.0, trial.dy or 0.0,
+                trial.direction_deg, trial.valid, trial.reason, 0,
             ),
         )  # fmt: skip
 
@@ -193,6 +193,8 @@ class Evaluator:
                 r.direction_deg,
                 r.displacement_m,
                 r.cpu_seconds,
+                r.dx,
+                r.dy,
             )  # fmt: skip
             for level, key, r in self.fresh
         ]

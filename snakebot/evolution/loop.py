@@ -41,6 +41,7 @@ import numpy as np
 from snakebot.config import EvolutionConfig
 from snakebot.evolution.fitness import Evaluator, Measured
 from snakebot.evolution.operators import Operators
+from snakebot.evolution.selection import Individual
 from snakebot.gp import Genotype
 from snakebot.grammar.cfg import LearningGrammar, RuleSet, counting, usage
 from snakebot.physics import TrialResult
@@ -258,9 +259,15 @@ def vary(pop: Population, rng: np.random.Generator, ops: Operators, room: int) -
     fitness = [r.fitness for r in pop.results]
     out = Offspring()
     grammar = counting(ops.grammar)
+    seen: Sequence[float] | Sequence[Individual] = fitness
+    if ops.sees_individuals:  # a selection of individuals (parsimony, one's own)
+        seen = tuple(
+            Individual.of(i, g, f)
+            for i, (g, f) in enumerate(zip(pop.genotypes, fitness, strict=True))
+        )
 
     def pick() -> int:
-        return ops.select(fitness, rng, evo)
+        return ops.select(seen, rng, evo)  # type: ignore[arg-type]
 
     copies = round(evo.reproduction_ratio * len(pop.genotypes)) if ops.crossover else room
     for _ in range(min(copies, room)):

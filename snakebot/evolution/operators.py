@@ -20,25 +20,48 @@ with the built-ins.
 
 from __future__ import annotations
 
-import hashlib
-import importlib
-import importlib.machinery
-import importlib.util
+import dataclasses
+import functools
 import inspect
 import numbers
-import sys
-from collections.abc import Callable, Sequence
-from dataclasses import dataclass, field
+from collections.abc import Callable, Mapping, Sequence
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
-from snakebot.config import BUILT_IN_OPERATORS, EvolutionConfig, TreeLimits
+from snakebot.code import (
+    CheckedOperator,
+    OperatorSource,
+    check_params,
+    check_signature,
+    import_operator,
+    operator_source,
+)
+from snakebot.config import (
+    BUILT_IN_OPERATORS,
+    EvolutionConfig,
+    Mutations,
+    Operator,
+    OperatorChoice,
+    TreeLimits,
+    operator_choices,
+)
 from snakebot.errors import ConfigError, OperatorError, SnakegpError
-from snakebot.evolution.selection import tournament
+from snakebot.evolution.selection import (
+    Individual,
+    parsimony_problem,
+    parsimony_tournament,
+    tournament,
+)
 from snakebot.gp import Genotype, crossover, grammar_population, mutate_at, ramped_population
 from snakebot.grammar.cfg import Grammar
-from snakebot.reading import read_bytes
+from snakebot.measures import load_fitness
+
+__all__ = [  # what snakebot.code judges, re-exported where the operators are
+    "CheckedOperator", "OperatorSource", "check_signature", "import_operator",
+    "operator_source",
+]  # fmt: skip
 
 
 class Initialization(Protocol):
@@ -51,11 +74,23 @@ class Initialization(Protocol):
 
 class Selection(Protocol):
     """The index of one parent, given the generation's fitnesses in population order
-    (``evo`` holds the loop's settings, e.g. ``tournament_size``)."""
+    (``evo`` holds the loop's settings, e.g. ``tournament_size``). A selection whose
+    first parameter is named ``individuals`` is given the generation's
+    :class:`~snakebot.evolution.selection.Individual` records instead (genotype,
+    fitness, size, depth): :class:`IndividualSelection`."""
 
     def __call__(
         self, fitness: Sequence[float], rng: np.random.Generator, evo: EvolutionConfig, /
     ) -> int: ...
+
+
+class IndividualSelection(Protocol):
+    """The index of one parent, given the generation's individuals in population order."""
+
+    def __call__(
+        self, individuals: Sequence[Individual], rng: np.random.Generator,
+        evo: EvolutionConfig, /,
+    ) -> int: ...  # fmt: skip
 
 
 class Crossover(Protocol):
@@ -88,10 +123,14 @@ def tournament_selection(
 #: config checks names against :data:`~snakebot.config.BUILT_IN_OPERATORS`, the same.
 BUILT_IN: dict[str, dict[str, Callable[..., Any] | None]] = {
     "initialization": {"ramped": ramped_population, "grammar": grammar_population},
-    "selection": {"tournament": tournament_selection},
+    "selection": {"tournament": tournament_selection, "parsimony": parsimony_tournament},
     "crossover": {"subtree": crossover, "none": None},
     "mutation": {"grammar": mutate_at},
 }
+
+
+#: What checks a built-in's parameters when they are given: the problem, or None.
+BUILT_IN_PARAMS: dict[str, Callable[..., str | None]] = {"parsimony": parsimony_problem}
 
 
 #: Each kind's positional arguments (the Protocols above), for the signature check.
@@ -103,195 +142,116 @@ ARGUMENTS: dict[str, tuple[str, ...]] = {
 }
 
 
-def named_operator(kind: str, name: str, key: str = "") -> Callable[..., Any] | None:
-    """The operator of ``kind`` a config value names: a built-in, or the callable of
-    ``package.module:function`` (:func:`load_operator`: imported, its signature
-    checked, and checked at every call)."""
-    if name in BUILT_IN[kind]:
-        return BUILT_IN[kind][name]
-    return load_operator(kind, name, key or f"evolution.{kind}")
+def named_operator(kind: str, value: Operator, key: str = "") -> Callable[..., Any] | None:
+    """The operator of ``kind`` a config value names, with its parameters: a built-in,
+    or the callable of ``package.module:function`` (:func:`load_operator`: imported,
+    its signature and parameters checked, and checked at every call)."""
+    ((_key, choice),) = operator_choices(value, key or f"evolution.{kind}")
+    key = key or f"evolution.{kind}"
+    if choice.name not in BUILT_IN[kind]:
+        return load_operator(kind, choice.name, key, choice.kwargs)
+    built_in = BUILT_IN[kind][choice.name]
+    if not choice.params or built_in is None:
+        if choice.params:
+            raise ConfigError(f"config key '{key}.params': {choice.name} takes no parameters")
+        return built_in
+    check_params(inspect.signature(built_in), choice.name, key, ARGUMENTS[kind], choice.kwargs)
+    if choice.name in BUILT_IN_PARAMS and (
+        problem := BUILT_IN_PARAMS[choice.name](**choice.kwargs)
+    ):
+        raise ConfigError(f"config key '{key}.params': {problem}")
+    return functools.wraps(built_in)(functools.partial(built_in, **choice.kwargs))
+
+
+def named_mutation(value: Mutations, key: str = "evolution.mutation") -> Mutation:
+    """The mutation ``evolution.mutation`` names: one operator, or several mixed by
+    their rates (:class:`MutationMix`)."""
+    choices = operator_choices(value, key)
+    if len(choices) == 1:
+        return named_operator("mutation", choices[0][1], key)  # type: ignore[return-value]
+    return MutationMix(
+        tuple(named_operator("mutation", c, k) for k, c in choices),  # type: ignore[misc]
+        tuple(c.rate for _k, c in choices),
+    )
+
+
+@dataclass(frozen=True)
+class MutationMix:
+    """Several mutation operators with rates: each mutation is made by one of them,
+    operator i with probability ``rates[i] / sum(rates)``, picked by one draw of the
+    ``rng`` passed in (``rng.random()``, before the operator's own draws)."""
+
+    operators: tuple[Mutation, ...]
+    rates: tuple[float, ...]
+
+    def __call__(
+        self, genotype: Genotype, grammar: Grammar, rng: np.random.Generator, limits: TreeLimits, /
+    ) -> tuple[Genotype, tuple[str, int] | None]:
+        return self.operators[self.pick(rng)](genotype, grammar, rng, limits)
+
+    def pick(self, rng: np.random.Generator) -> int:
+        left = float(rng.random()) * sum(self.rates)
+        for i, rate in enumerate(self.rates):
+            left -= rate
+            if left < 0:
+                return i
+        return len(self.rates) - 1  # rounding at the top end
+
+
+def sees_individuals(select: Callable[..., Any]) -> bool:
+    """Whether a selection takes the individuals (its first parameter is named
+    ``individuals``) rather than the fitnesses."""
+    function = getattr(select, "function", select)  # a CheckedOperator's own
+    function = getattr(function, "func", function)  # a built-in given parameters
+    try:
+        first = next(iter(inspect.signature(function).parameters), "")
+    except (TypeError, ValueError):
+        return False
+    return first == "individuals"
 
 
 # -- a researcher's operator: at the door and at every call --------------------------------
 #
-# The one place that judges an operator named in a config: its form (the config), its
-# code (found without running it, digested), its signature (once imported), and what
-# it returns (every call). The commands that make offspring use it; nothing else
-# imports an operator.
+# What each kind takes and returns; the judging itself (the form, the code found without
+# running it and digested, the signature and parameters once imported, every call) is
+# snakebot.code's, shared with the fitness. The commands that make offspring use it;
+# nothing else imports an operator.
 
 
-def load_operator(kind: str, value: str, key: str) -> Callable[..., Any]:
+def load_operator(
+    kind: str, value: str, key: str, params: Mapping[str, Any] | None = None
+) -> Callable[..., Any]:
     """The operator ``package.module:function`` names, imported, checked to be a Python
-    function that takes the arguments of ``kind``, and wrapped so every call is
-    checked (:class:`CheckedOperator`); a one-line ConfigError naming ``key`` if it
-    cannot be had."""
+    function that takes the arguments of ``kind`` and the keyword ``params``, and
+    wrapped so every call passes them and is checked (:class:`CheckedOperator`); a
+    one-line ConfigError naming ``key`` if it cannot be had."""
     found = import_operator(value, key)
-    check_signature(kind, found, value, key)
-    return CheckedOperator(kind, found, f"{key} ({value})")
+    check_signature(kind, found, value, key, ARGUMENTS[kind], params)
+    return CheckedOperator(kind, found, f"{key} ({value})", _CHECKS[kind], params)
 
 
-def import_operator(value: str, key: str) -> Callable[..., Any]:
-    """The object ``package.module:function`` names (importing its module: this runs
-    the module's code); a one-line ConfigError naming ``key`` if it is malformed,
-    cannot be imported or is missing."""
-    module_name, attribute = _parts(value, key)
-    try:
-        found: Any = importlib.import_module(module_name)
-    except BaseException as exc:  # noqa: B036 - whatever its code raises, SystemExit too
-        # A KeyboardInterrupt raised by the module itself (or Ctrl-C while it runs) is
-        # the import's failure, not an interrupted run: nothing was begun yet.
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        if not isinstance(exc, ImportError):
-            reason = f"{type(exc).__name__}{': ' + reason if reason else ''} raised by its code"
-        reason = reason or type(exc).__name__
-        raise ConfigError(
-            f"config key '{key}': cannot import module '{module_name}' ({reason})"
-        ) from None
-    for name in attribute.split("."):
-        if not hasattr(found, name):
-            raise ConfigError(f"config key '{key}': {module_name} has no attribute '{attribute}'")
-        found = getattr(found, name)
-    return found  # type: ignore[no-any-return]
-
-
-def check_signature(kind: str, found: Any, value: str, key: str) -> None:
-    """Refuse anything but a Python function (``def``) that takes the positional
-    arguments of ``kind``: a builtin such as ``len`` or ``os.system``, a class, a
-    generator function or one of another arity is a ConfigError naming ``key``."""
-    if not inspect.isfunction(found):
-        raise ConfigError(
-            f"config key '{key}': {value} is a {type(found).__name__}, not a Python function "
-            f"(def NAME({', '.join(ARGUMENTS[kind])}))"
-        )
-    if inspect.isgeneratorfunction(found) or inspect.iscoroutinefunction(found):
-        raise ConfigError(
-            f"config key '{key}': {value} is a generator or coroutine function; a {kind} "
-            "returns its result"
-        )
-    arguments = ARGUMENTS[kind]
-    try:
-        inspect.signature(found).bind(*arguments)
-    except TypeError:
-        raise ConfigError(
-            f"config key '{key}': {value}{inspect.signature(found)} cannot take the "
-            f"{len(arguments)} arguments of a {kind} ({', '.join(arguments)})"
-        ) from None
-
-
-def _parts(value: str, key: str) -> tuple[str, str]:
-    module_name, _, attribute = value.partition(":")
-    names = [*module_name.split("."), *attribute.split(".")]
-    if not attribute or not all(n.isidentifier() for n in names):
-        raise ConfigError(f"config key '{key}' must be package.module:function, got {value!r}")
-    return module_name, attribute
-
-
-@dataclass(frozen=True)
-class OperatorSource:
-    """Where a named operator's module is and what it says, found without running it:
-    what an experiment records, and what a resume compares."""
-
-    key: str  # the config key (evolution.mutation)
-    name: str  # package.module:function
-    file: str  # the module's file
-    sha256: str  # of the file's bytes
-    text: str | None = field(default=None, compare=False)  # its source, if UTF-8 text
-
-    def record(self) -> dict[str, str]:
-        return {"name": self.name, "file": self.file, "sha256": self.sha256}
-
-
-def operator_source(value: str, key: str) -> OperatorSource:
-    """The file of the module ``package.module:function`` names and its digest, found as
-    the import system would find it but without executing anything (no package's
-    ``__init__`` runs); a ConfigError naming ``key`` if it is not there."""
-    module_name, _attribute = _parts(value, key)
-    loaded = sys.modules.get(module_name)  # imported already (os.path): its file, no code run
-    known = getattr(loaded, "__file__", None)
-    if isinstance(known, str):
-        return _source_of(known, value, key)
-    parts = module_name.split(".")
-    search: list[str] | None = None
-    spec = None
-    for i in range(len(parts)):
-        name = ".".join(parts[: i + 1])
-        spec = importlib.machinery.PathFinder.find_spec(name, search)
-        if spec is None and i == 0:  # a built-in or frozen module (no file of its own)
-            spec = importlib.util.find_spec(name) if name in _STANDARD else None
-        if spec is None:
-            raise ConfigError(
-                f"config key '{key}': cannot import module '{module_name}' (no module named "
-                f"'{name}')"
-            )
-        search = list(spec.submodule_search_locations or [])
-    assert spec is not None
-    origin = spec.origin if spec.has_location else None
-    if not origin:
-        raise ConfigError(
-            f"config key '{key}': module '{module_name}' has no source file (built into "
-            "Python): an operator is a Python function in a module of your own"
-        )
-    return _source_of(origin, value, key)
-
-
-def _source_of(origin: str, value: str, key: str) -> OperatorSource:
-    raw = read_bytes(origin, "operator module", ConfigError, kind="operator")
-    try:
-        text: str | None = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        text = None
-    return OperatorSource(key, value, origin, hashlib.sha256(raw).hexdigest(), text)
-
-
-#: Modules without a file of their own that find_spec may look up (it imports nothing).
-_STANDARD = frozenset({"builtins", "sys", "_io", "marshal", "posix", "time", "itertools"})
-
-
-def named_operators(evo: EvolutionConfig, initialization_key: str) -> dict[str, tuple[str, str]]:
-    """The operators of ``evo`` that are not built in: config key -> (kind, name).
+def named_operators(
+    evo: EvolutionConfig, initialization_key: str
+) -> dict[str, tuple[str, OperatorChoice]]:
+    """The operators of ``evo`` that are not built in: config key -> (kind, choice).
     ``initialization_key`` is where its initialization was named (the adaptation's
     own key, ``adaptation.initialization``, for an adaptation's settings)."""
     out = {}
     for kind in BUILT_IN_OPERATORS:
-        value = getattr(evo, kind)
-        if value not in BUILT_IN[kind]:
-            key = initialization_key if kind == "initialization" else f"evolution.{kind}"
-            out[key] = (kind, value)
+        base = initialization_key if kind == "initialization" else f"evolution.{kind}"
+        for key, choice in operator_choices(getattr(evo, kind), base):
+            if choice.name not in BUILT_IN_OPERATORS[kind]:
+                out[key] = (kind, choice)
     return out
 
 
 def operator_sources(evo: EvolutionConfig, initialization_key: str) -> list[OperatorSource]:
-    """:func:`operator_source` of every operator of ``evo`` that is not built in."""
+    """:func:`operator_source` of every operator of ``evo`` that is not built in, with
+    the parameters its config gives it."""
     return [
-        operator_source(value, key)
-        for key, (_kind, value) in named_operators(evo, initialization_key).items()
+        dataclasses.replace(operator_source(choice.name, key), params=choice.params)
+        for key, (_kind, choice) in named_operators(evo, initialization_key).items()
     ]
-
-
-class CheckedOperator:
-    """A researcher's operator, checked at every call: what it raises and what it
-    returns of the wrong count, type, range or size is an :class:`OperatorError`
-    naming it (``label``: its config key and name), not a traceback or a silently
-    wrong population."""
-
-    def __init__(self, kind: str, function: Callable[..., Any], label: str) -> None:
-        self.kind, self.function, self.label = kind, function, label
-        self._check = _CHECKS[kind]
-
-    def __call__(self, *args: Any) -> Any:
-        try:
-            result = self.function(*args)
-        except SnakegpError:
-            raise
-        except Exception as exc:  # a researcher's bug: one line naming the operator
-            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-            raise OperatorError(
-                f"{self.label} raised {type(exc).__name__}{': ' + reason if reason else ''}"
-            ) from None
-        return self._check(result, args, self.label)
-
-    def __repr__(self) -> str:
-        return f"CheckedOperator({self.kind}, {self.label})"
 
 
 def check_initialization(result: Any, args: Sequence[Any], label: str) -> list[Genotype]:
@@ -411,7 +371,7 @@ class Operators:
     evo: EvolutionConfig
     limits: TreeLimits
     initialize: Initialization = ramped_population
-    select: Selection = tournament_selection
+    select: Selection | IndividualSelection = tournament_selection
     crossover: Crossover | None = crossover
     mutate: Mutation = mutate_at
 
@@ -425,10 +385,16 @@ class Operators:
         ``initialization_key`` names where the initialization was given, for errors."""
         keys = {kind: f"evolution.{kind}" for kind in BUILT_IN}
         keys["initialization"] = initialization_key
+        load_fitness(evo.fitness)  # measured with the operators' offspring: checked with them
         return cls(
             grammar, evo, limits,
             initialize=named_operator("initialization", evo.initialization, keys["initialization"]),  # type: ignore[arg-type]
             select=named_operator("selection", evo.selection, keys["selection"]),  # type: ignore[arg-type]
             crossover=named_operator("crossover", evo.crossover, keys["crossover"]),  # type: ignore[arg-type]
-            mutate=named_operator("mutation", evo.mutation, keys["mutation"]),  # type: ignore[arg-type]
+            mutate=named_mutation(evo.mutation, keys["mutation"]),
         )  # fmt: skip
+
+    @property
+    def sees_individuals(self) -> bool:
+        """Whether :attr:`select` takes the individuals (:func:`sees_individuals`)."""
+        return sees_individuals(self.select)

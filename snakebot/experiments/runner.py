@@ -28,6 +28,7 @@ from snakebot.evolution.sweep import parallel_runs, run_sweep
 from snakebot.execution import Executor
 from snakebot.experiments.best_of_run import finish_run
 from snakebot.fidelity import full_fidelity, racing, reference_fidelity, screen_fidelity
+from snakebot.measures import fitness_choice
 from snakebot.store.database import Store
 from snakebot.store.directory import ExperimentDir
 
@@ -58,7 +59,9 @@ def run_evaluator(config: ExperimentConfig, executor: Executor, spec: RunSpec) -
     (damage)."""
     reference = None
     if config.fidelity.stop_confirmation == "reference" and spec.stop_early:
-        reference = reference_fidelity(config.physics)
+        reference = reference_fidelity(
+            config.physics, fitness=fitness_choice(config.evolution.fitness)
+        )
     return Evaluator(executor, full_fidelity(config), spec.damaged, config.batch_size,
                      screen_fidelity(config), racing(config), reference)  # fmt: skip
 

@@ -99,6 +99,8 @@ ADDED_COLUMNS = {
         # store written before these columns): the expression and the preorder index
         ("mutated_expression", "TEXT"), ("mutated_node", "INTEGER"),
     ],
+    # the raw measures of a fitness (NULL in a store written before they were kept)
+    "trials": [("dx", "REAL"), ("dy", "REAL")],
 }  # fmt: skip
 TRIALS_SCHEMA = """
 CREATE TABLE IF NOT EXISTS trials (
@@ -176,7 +178,7 @@ SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a
 FROM individuals i JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_trials AS
 SELECT t.run_key, r.grammar, r.damage, t.generation, t.fidelity, t.tables_hash, t.fitness,
-       t.valid, t.reason, t.direction_deg, t.displacement_m, t.cpu_s
+       t.valid, t.reason, t.direction_deg, t.displacement_m, t.dx, t.dy, t.cpu_s
 FROM trials t JOIN v_runs r USING (run_key)""",
 )
 VIEW_NAMES = ("v_runs", "v_generations", "v_individuals", "v_trials")
@@ -215,11 +217,14 @@ class Store:
     def _add_missing_columns(self) -> None:
         """Give the tables every column of this schema (a no-op on a current store)."""
         with self._transaction():
+            self._db.execute(TRIALS_SCHEMA)  # before its columns are added (schema 1)
+            self._columns["trials"] = {
+                row[1] for row in self._db.execute("PRAGMA table_info(trials)")
+            }
             for table, columns in ADDED_COLUMNS.items():
                 for name, decl in columns:
                     if name not in self._columns[table]:
                         self._db.execute(f"ALTER TABLE {table} ADD COLUMN {name} {decl}")
-            self._db.execute(TRIALS_SCHEMA)
             if not self.has_views():
                 for name in VIEW_NAMES:
                     self._db.execute(f"DROP VIEW IF EXISTS {name}")
@@ -435,6 +440,8 @@ class Store:
                 direction_deg=r["direction_deg"],
                 displacement_m=r["displacement_m"],
                 cpu_s=r["cpu_s"],
+                dx=r.get("dx"),
+                dy=r.get("dy"),
             )  # fmt: skip
             for r in rows
         ]

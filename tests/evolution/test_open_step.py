@@ -39,6 +39,7 @@ from snakebot.experiments.evolve import evolve_specs
 from snakebot.experiments.runner import run_evaluator
 from snakebot.gp import Genotype, crossover, grammar_population, mutate_at, ramped_population
 from snakebot.grammar import context_free_grammar
+from snakebot.measures import BUILT_IN_FITNESS
 from snakebot.store.directory import ExperimentDir
 
 # -- a researcher's own operator: the config names it as test_open_step:vertical_mutation
@@ -164,7 +165,9 @@ def test_an_in_memory_history_resumes_a_run_exactly(smoke_evolve):
 
 
 def test_the_config_and_the_loop_know_the_same_built_in_operators():
-    assert {kind: tuple(names) for kind, names in BUILT_IN.items()} == BUILT_IN_OPERATORS
+    operators = {k: v for k, v in BUILT_IN_OPERATORS.items() if k != "fitness"}
+    assert {kind: tuple(names) for kind, names in BUILT_IN.items()} == operators
+    assert tuple(BUILT_IN_FITNESS) == BUILT_IN_OPERATORS["fitness"]  # snakebot.measures
 
 
 def test_a_config_without_the_operator_keys_means_todays_operators():
