@@ -1,7 +1,8 @@
 """snakebot: strongly typed GP and a learning grammar for a simulated snake robot.
 
-The front door is :func:`measure` (``snakebot.measure(program, config, damaged=())``):
-the fitness an experiment with that config records for a program. The compiled
+The front doors are :func:`measure` (``snakebot.measure(program, config, damaged=())``):
+the fitness an experiment with that config records for a program, and :func:`evolve`
+(``snakebot.evolve(config)``): the runs of its evolve experiment, in memory. The compiled
 core ``snakebot._core`` (C++ on ODE) is re-exported here, its one raw trial as
 :func:`simulate_trial` (``simulate``, its old name, still works); the rest of the
 library lives in submodules: ``config``, ``physics``, ``grammar``, ``gp``,
@@ -34,6 +35,10 @@ def __getattr__(name: str) -> Any:
         from snakebot.gp.measuring import measure
 
         return measure
+    if name == "evolve":  # the evolve experiment in memory (snakebot.experiments.memory)
+        from snakebot.experiments.memory import evolve
+
+        return evolve
     raise AttributeError(f"module 'snakebot' has no attribute {name!r}")
 
 
@@ -53,6 +58,7 @@ __all__ = [
     "Solver",
     "TrialResult",
     "__version__",
+    "evolve",
     "measure",
     "ode_double_precision",
     "ode_version",

@@ -8,6 +8,7 @@ seed and Fh; a generation's Fd/Fh) is a column of its own here, with a type:
     results = load("runs/damage/export")   # the same, from what `snakegp export` wrote
     g = results.generations
     g.groupby(["damage", "grammar", "generation"]).fd_fh.mean()
+    programs = genotypes(results.individuals.genotype_xml, "runs/damage")  # its own grammar
 
 :func:`tables` gives the same rows as plain lists of dicts (no pandas needed);
 ``snakegp export`` writes them as CSV, JSON lines or Parquet. The store itself
@@ -271,3 +272,34 @@ def _grammar_usage(counts: dict[str, int] | None) -> dict[str, int | None]:
     counts = counts or {}
     names = ("choices", "unseen_context", "zero_mass", "uniform")
     return {f"grammar_{n}": counts.get(n) for n in names}
+
+
+def experiment_grammar(path: str | Path) -> Any:
+    """The grammar (RuleSet) of the experiment at ``path``, or of the experiment an export
+    at ``path`` was made from (its default place, ``DIR/export``, is inside it); a
+    ``.bnf`` file is read as itself. A one-line ConfigError otherwise."""
+    from snakebot.experiments.grammars import experiment_rules
+    from snakebot.gp.language import load_grammar_file
+
+    path = Path(path)
+    if path.suffix == ".bnf":
+        return load_grammar_file(path)
+    if (path / "store.sqlite").is_file():
+        return experiment_rules(path)
+    if is_export(path) and (path.parent / "store.sqlite").is_file():
+        return experiment_rules(path.parent)
+    raise ConfigError(
+        f"{path} is no experiment, nor an export inside one: give the experiment the export "
+        "was made from (or its grammar.bnf) as grammar="
+    )
+
+
+def genotypes(xmls: Any, grammar: str | Path) -> list[Any]:
+    """The genotypes of the ``genotype_xml`` values ``xmls`` (a column of
+    :func:`load`'s individuals, or any sequence of strings), read with the grammar of
+    the experiment ``grammar`` names (:func:`experiment_grammar`): an experiment made
+    with a grammar file of its own decodes only with that grammar."""
+    from snakebot.gp import Genotype
+
+    rules = experiment_grammar(grammar)
+    return [Genotype.from_xml(str(x), rules) for x in xmls]

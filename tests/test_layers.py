@@ -69,6 +69,8 @@ def test_the_evolution_loop_runs_without_the_store():
     ]
     assert (["snakebot.evolution"], ["snakebot.store"]) in forbidden
     graph = grimp.build_graph("snakebot", "snakegp")
+    for importer, imported in _declared_exceptions():  # the root's lazy re-exports
+        graph.remove_import(importer=importer, imported=imported)
     assert not graph.chain_exists("snakebot.evolution", "snakebot.store", as_packages=True)
     assert graph.chain_exists("snakebot.experiments", "snakebot.store", as_packages=True)
 
