@@ -135,6 +135,8 @@ COMMANDS: dict[str, tuple[str, str]] = {
               "Time the fixed benchmark population..."),
     "reproduce": ("snakegp.commands.reproduce:reproduce_command",
                   "Run the healthy experiment, learn G*, run the adaptation sweep..."),
+    "config": ("snakegp.commands.config:config",
+               "Print the resolved config as YAML (every key, defaults filled in) and exit."),
 }  # fmt: skip
 
 
