@@ -6,6 +6,7 @@ Every parser turns bad input into a one-line :class:`~snakebot.errors.SnakegpErr
 
 from __future__ import annotations
 
+import functools
 import math
 from collections.abc import Callable, Sequence
 from pathlib import Path
@@ -275,7 +276,21 @@ BNF_OPTION = click.option(
 
 def experiment_options(command: F) -> F:
     """The options every experiment command takes (its config, directory, resume/force,
-    seed, workers, progress and execution)."""
+    seed, workers, progress and execution). ``--resume DIR`` is ``--out DIR --resume``:
+    the command receives ``resume`` as a flag and ``out`` as the directory."""
+
+    @functools.wraps(command)
+    def resume_in(**kwargs: Any) -> Any:
+        given = kwargs.get("resume")
+        if given:  # --resume DIR
+            if kwargs.get("out") is not None and Path(kwargs["out"]) != Path(given):
+                raise click.UsageError(
+                    f"--resume {given} and --out {kwargs['out']} name two directories"
+                )
+            kwargs["out"] = Path(given)
+        kwargs["resume"] = given is not None
+        return command(**kwargs)
+
     return _apply(
         [
             click.option(
@@ -291,14 +306,17 @@ def experiment_options(command: F) -> F:
             click.option(
                 "--workers", type=int, help="Worker processes, 0 = one per core (workers)."
             ),
-            click.option("--resume", is_flag=True, help="Continue the experiment in --out."),
+            click.option(
+                "--resume", is_flag=False, flag_value="", default=None, metavar="[DIR]",
+                help="Continue the experiment in DIR (--resume DIR), or in --out.",
+            ),
             click.option("--force", is_flag=True, help="Replace the experiment in --out."),
             click.option("--quiet", is_flag=True, help="No progress display."),
             SET_OPTION,
             *_EXECUTION_OPTIONS,
         ],
-        command,
-    )  # fmt: skip
+        resume_in,  # type: ignore[arg-type]
+    )  # type: ignore[return-value]
 
 
 _EXECUTION_OPTIONS = [
