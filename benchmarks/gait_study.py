@@ -234,7 +234,11 @@ def query(out: Path, sql: str) -> list[dict[str, Any]]:
 
 
 def evolve_and_measure(config: ExperimentConfig, out: Path, executor: Any) -> None:
-    """Evolve ``config`` into ``out`` (resuming), then measure its champions once."""
+    """Evolve ``config`` into ``out`` (resuming), then measure its champions once;
+    nothing if it was measured in an earlier session whose runs/ is gone (its kept
+    summary, :func:`keep`)."""
+    if kept_path(out).exists() and not (out / "store.sqlite").exists():
+        return
     if not _runs_done(out, config.runs):
         started = time.perf_counter()
         print(f"[evolve] {out.name}", flush=True)
@@ -299,12 +303,40 @@ def cost(out: Path) -> dict[str, float]:
     return {"requested": requested, "core_s": core_s, "core_s_per_requested": core_s / requested}
 
 
+#: Where ``--keep`` puts each measured configuration's summary and champions, committed
+#: so that a session whose runs/ is gone need not evolve them again (the runs are
+#: deterministic: evolving them again gives the same).
+KEPT = ROOT / "benchmarks" / "results" / "gait_study"
+
+
+def kept_path(out: Path) -> Path:
+    """``KEPT/factorial/c-AE.json`` for ``OUT/factorial/c-AE``."""
+    return KEPT / out.parent.name / f"{out.name}.json"
+
+
 def summarise(out: Path, levels: dict[str, int]) -> dict[str, Any]:
-    """One configuration's responses (None for a configuration not measured yet)."""
-    path = out / "champions.json"
-    if not path.exists():
-        return {"name": config_name(levels), "levels": levels, "measured": False}
-    rows = json.loads(path.read_text())
+    """One configuration's responses, from its directory or, without one, from its kept
+    summary (``measured`` False for a configuration not measured yet)."""
+    if (out / "champions.json").exists():
+        return _summarise_store(out, levels)
+    if kept_path(out).exists():
+        kept: dict[str, Any] = json.loads(kept_path(out).read_text())["summary"]
+        return kept
+    return {"name": config_name(levels), "levels": levels, "measured": False}
+
+
+def keep(out: Path, levels: dict[str, int]) -> None:
+    """Write a measured configuration's summary and champions under :data:`KEPT`."""
+    if not (out / "champions.json").exists():
+        return
+    data = {"summary": _summarise_store(out, levels),
+            "champions": json.loads((out / "champions.json").read_text())}  # fmt: skip
+    kept_path(out).parent.mkdir(parents=True, exist_ok=True)
+    kept_path(out).write_text(json.dumps(data, indent=1) + "\n")
+
+
+def _summarise_store(out: Path, levels: dict[str, int]) -> dict[str, Any]:
+    rows = json.loads((out / "champions.json").read_text())
     runs = {
         r["run_key"]: r for r in query(out, "SELECT run_key, termination, generations FROM runs")
     }
@@ -599,6 +631,9 @@ def main() -> None:
     parser.add_argument("--report", action="store_true", help="only print the tables")
     parser.add_argument("--json", type=Path)
     parser.add_argument("--figure", type=Path, help="the effects figure (PNG)")
+    parser.add_argument(
+        "--keep", action="store_true", help=f"write every measured summary under {KEPT}"
+    )
     args = parser.parse_args()
     args.out.mkdir(parents=True, exist_ok=True)
     if not args.report:
@@ -610,6 +645,12 @@ def main() -> None:
                     "confirm": stage_confirm,
                 }
                 stages[stage](args, executor)
+    if args.keep:
+        for levels in design():
+            keep(factorial_dir(args, levels), levels)
+        for kind in ("confirm",):
+            for out in sorted((args.out / kind).glob("c-*")):
+                keep(out, {k: (1 if k in out.name[2:] else -1) for k in FACTORS})
     data = report(args)
     print_tables(data)
     if args.json:
