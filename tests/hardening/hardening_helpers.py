@@ -1,36 +1,8 @@
-"""Helpers of the hardening tests (a module of its own: `conftest` names are not unique)."""
+"""Helpers of the hardening tests (a module of its own: `conftest` names are not unique);
+the CLI helpers are shared by every folder of tests (tests/cli_helpers.py)."""
 
 from __future__ import annotations
 
-from pathlib import Path
+from cli_helpers import REPO, SMOKE, one_line_error, run, tree_snapshot
 
-from click.testing import CliRunner
-from snakegp.main import main
-
-REPO = Path(__file__).resolve().parents[2]
-SMOKE = REPO / "experiments" / "smoke.yaml"
-
-
-def run(*args: object):
-    """The command as a user meets it; exceptions are results, not test errors."""
-    return CliRunner().invoke(main, [str(a) for a in args])
-
-
-def one_line_error(result, *fragments: str) -> str:
-    """Exit code 2, one line on stderr starting with Error:, holding every fragment."""
-    assert result.exit_code == 2, (result.exit_code, result.output, result.exception)
-    lines = result.stderr.strip().splitlines()
-    assert len(lines) == 1, result.stderr
-    assert lines[0].startswith("Error: "), lines[0]
-    for fragment in fragments:
-        assert fragment in lines[0], (fragment, lines[0])
-    return lines[0]
-
-
-def tree_snapshot(directory: Path) -> dict[str, bytes]:
-    """Every file of a directory (but the lock file) and its bytes."""
-    return {
-        str(p.relative_to(directory)): p.read_bytes()
-        for p in sorted(directory.rglob("*"))
-        if p.is_file() and p.name != ".snakegp.lock"
-    }
+__all__ = ["REPO", "SMOKE", "one_line_error", "run", "tree_snapshot"]
