@@ -3,6 +3,7 @@ error, and the bytes of a directory (to show that a refused command changed noth
 
 from __future__ import annotations
 
+import uuid
 from pathlib import Path
 
 from click.testing import CliRunner
@@ -35,3 +36,14 @@ def tree_snapshot(directory: Path) -> dict[str, bytes]:
         for p in sorted(directory.rglob("*"))
         if p.is_file() and p.name != ".snakegp.lock"
     }
+
+
+def fresh_module(tmp_path: Path, monkeypatch, prefix: str, source: str) -> str:
+    """The name of a new module holding ``source``, importable for this test only (a
+    researcher's own code, under a name no other test has imported)."""
+    name = f"{prefix}_{uuid.uuid4().hex[:8]}"
+    folder = tmp_path / f"{prefix}-modules"
+    folder.mkdir()
+    (folder / f"{name}.py").write_text(source)
+    monkeypatch.syspath_prepend(str(folder))
+    return name

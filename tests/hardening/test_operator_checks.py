@@ -4,9 +4,9 @@ and the experiment resumable (or, before its first commit, not made)."""
 from __future__ import annotations
 
 import sys
-import uuid
 
 import pytest
+from cli_helpers import fresh_module
 from hardening_helpers import SMOKE, one_line_error, run
 
 TINY = ["--set", "runs=1", "--set", "evolution.max_generations=1", "--workers", "1", "--quiet"]
@@ -51,11 +51,7 @@ def two_args(genotype, rng, /):
 
 @pytest.fixture
 def ops(tmp_path, monkeypatch):
-    name = f"ops_{uuid.uuid4().hex[:8]}"
-    folder = tmp_path / "lab"
-    folder.mkdir()
-    (folder / f"{name}.py").write_text(OPERATORS)
-    monkeypatch.syspath_prepend(str(folder))
+    name = fresh_module(tmp_path, monkeypatch, "ops", OPERATORS)
     yield name
     sys.modules.pop(name, None)
 

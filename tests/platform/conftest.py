@@ -3,9 +3,9 @@
 from __future__ import annotations
 
 import sys
-import uuid
 
 import pytest
+from cli_helpers import fresh_module
 
 LAB = """\
 from snakebot.gp import mutate_at
@@ -41,10 +41,6 @@ def broken(measures, /):
 @pytest.fixture
 def lab(tmp_path, monkeypatch):
     """The name of a fresh module holding LAB's functions, importable."""
-    name = f"lab_{uuid.uuid4().hex[:8]}"
-    folder = tmp_path / "labdir"
-    folder.mkdir()
-    (folder / f"{name}.py").write_text(LAB)
-    monkeypatch.syspath_prepend(str(folder))
+    name = fresh_module(tmp_path, monkeypatch, "lab", LAB)
     yield name
     sys.modules.pop(name, None)
