@@ -1,0 +1,69 @@
+"""benchmarks/gait_study.py: its design and its declared rule, on hand-made summaries."""
+
+from __future__ import annotations
+
+import importlib.util
+import itertools
+from pathlib import Path
+
+SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "gait_study.py"
+
+
+def load():
+    spec = importlib.util.spec_from_file_location("gait_study", SCRIPT)
+    assert spec is not None and spec.loader is not None
+    module = importlib.util.module_from_spec(spec)
+    spec.loader.exec_module(module)
+    return module
+
+
+def summary(study, name="c-", *, runs=10, sidewinding=8, passed=9, artefacts=(0, 1, 1),
+            fd_fh=None, cost=0.04, any_artefact=1):  # fmt: skip
+    below = {str(level): 0.8 for level in study.DAMAGE_LEVELS}
+    above = {str(level): 1.2 for level in study.DAMAGE_LEVELS}
+    return {
+        "name": name, "runs": runs, "sidewinding": sidewinding, "passed_target": passed,
+        "artefacts": dict(zip(("reference", "finer", "other headings"), artefacts, strict=True)),
+        "any_artefact": any_artefact, "core_s_per_requested": cost,
+        "generation0_fd_fh": fd_fh or {"limp": above, "held": above, "locked": below},
+    }  # fmt: skip
+
+
+def test_the_design_is_a_resolution_iv_fraction_of_16_distinct_configurations():
+    study = load()
+    rows = study.design()
+    assert len(rows) == 16 and len({study.config_name(r) for r in rows}) == 16
+    assert {"A": -1, "B": -1, "C": -1, "D": -1, "E": -1, "F": -1} in rows  # today's
+    for row in rows:
+        assert row["E"] == row["A"] * row["B"] * row["C"]
+        assert row["F"] == row["B"] * row["C"] * row["D"]
+    columns = {k: [r[k] for r in rows] for k in study.FACTORS}
+    for a, b in itertools.combinations(study.FACTORS, 2):  # mains clear of 2-factor terms
+        product = [x * y for x, y in zip(columns[a], columns[b], strict=True)]
+        assert all(sum(p * q for p, q in zip(product, columns[c], strict=True)) == 0
+                   for c in study.FACTORS)  # fmt: skip
+
+
+def test_the_rule_takes_each_criterion_as_declared():
+    study = load()
+    assert all(study.rule(summary(study)).values())
+    assert study.damage_mode_hurting(summary(study)) == "locked"  # limp does not qualify
+    assert not study.rule(summary(study, sidewinding=6))["i_sidewinding"]
+    above = {str(level): 1.2 for level in study.DAMAGE_LEVELS}
+    never = {"limp": above, "held": above, "locked": above}
+    assert not study.rule(summary(study, fd_fh=never))["ii_damage_hurts"]
+    assert not study.rule(summary(study, artefacts=(2, 0, 0)))["iii_robust"]
+    assert not study.rule(summary(study, artefacts=(0, 3, 0)))["iii_robust"]
+    assert not study.rule(summary(study, passed=7))["iv_passes"]
+
+
+def test_the_choice_is_the_cheapest_that_meets_the_rule_else_the_default_is_kept():
+    study = load()
+    cheap, dear = summary(study, "c-A", cost=0.02), summary(study, "c-B", cost=0.05)
+    choice = study.adopted([summary(study, "c-", sidewinding=0), dear, cheap])
+    assert choice["adopted"] == "c-A" and choice["damage_mode"] == "locked"
+    none = study.adopted(
+        [summary(study, "c-", sidewinding=0), summary(study, "c-B", sidewinding=1)]
+    )
+    assert none["adopted"] is None and none["closest"] == "c-B"
+    assert 0 <= study.score(summary(study)) <= 4
