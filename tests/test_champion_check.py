@@ -2,21 +2,14 @@
 
 from __future__ import annotations
 
-import importlib.util
-from pathlib import Path
+from benchmark_helpers import load_benchmark
 
 from snakebot.config import PhysicsConfig
 from snakebot.fidelity import REFERENCE_HEADINGS_DEG
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "champion_check.py"
-
 
 def load():
-    spec = importlib.util.spec_from_file_location("champion_check", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("champion_check")
 
 
 def test_the_mujoco_column_is_the_physics_in_mujoco_at_the_reference_headings():

@@ -2,19 +2,13 @@
 
 from __future__ import annotations
 
-import importlib.util
 import itertools
-from pathlib import Path
 
-SCRIPT = Path(__file__).resolve().parents[1] / "benchmarks" / "gait_study.py"
+from benchmark_helpers import load_benchmark
 
 
 def load():
-    spec = importlib.util.spec_from_file_location("gait_study", SCRIPT)
-    assert spec is not None and spec.loader is not None
-    module = importlib.util.module_from_spec(spec)
-    spec.loader.exec_module(module)
-    return module
+    return load_benchmark("gait_study")
 
 
 def summary(study, name="c-", *, runs=10, sidewinding=8, passed=9, artefacts=(0, 1, 1),
