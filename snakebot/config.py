@@ -213,6 +213,8 @@ class OperatorChoice:
 Operator = str | OperatorChoice
 #: ``evolution.mutation``'s value: one operator, or several with their rates.
 Mutations = str | OperatorChoice | tuple[OperatorChoice, ...]
+#: ``grammar_functions``' value: (symbol, the function it means) pairs, sorted by symbol.
+FunctionBindings = tuple[tuple[str, Operator], ...]
 
 
 def operator_choices(value: Any, key: str) -> list[tuple[str, OperatorChoice]]:
@@ -322,6 +324,49 @@ def check_operator(kind: str, value: str, key: str) -> None:
             f"config key '{key}' must be a built-in {kind} ({choices}) or "
             f"package.module:function, got {_show(value)}"
         )
+
+
+#: What a symbol of one's own may look like: a word the BNF reader takes as one terminal.
+_FUNCTION_SYMBOL = re.compile(r"^[A-Za-z_][A-Za-z0-9_]{0,39}$")
+#: The phenotype's own functions and variables (snakebot.gp.phenotype): not renamed.
+RESERVED_SYMBOLS = frozenset({"sin", "cos", "nop", "sqr", "sqrt", "time", "segment_id", "ADF"})
+
+
+def _function_bindings(value: Any, key: str) -> FunctionBindings:
+    """``grammar_functions``' YAML mapping (symbol -> operator value) as sorted pairs."""
+    if not isinstance(value, Mapping):
+        raise ConfigError(
+            f"config key '{key}' must be a mapping of symbol: package.module:function, "
+            f"got {_show(value)}"
+        )
+    pairs = []
+    for symbol, given in value.items():
+        if not isinstance(symbol, str):
+            raise ConfigError(f"config key '{key}' has {_show(symbol)}, not a symbol")
+        pairs.append((symbol, _operator(given, f"{key}.{symbol}", several=False)))
+    return tuple(sorted(pairs))
+
+
+def check_function_bindings(bindings: FunctionBindings, key: str = "grammar_functions") -> None:
+    """Refuse a symbol that is not a plain word or names one of the phenotype's own, or
+    a function not of the form package.module:function (form only: nothing imported)."""
+    for symbol, choice in bindings:
+        where = f"{key}.{symbol}"
+        _require(
+            bool(_FUNCTION_SYMBOL.match(symbol)), where,
+            "must be a word of letters, digits and _ (at most 40) to be a grammar symbol",
+        )  # fmt: skip
+        _require(
+            symbol not in RESERVED_SYMBOLS, where,
+            "names one of the phenotype's own functions or variables; choose another symbol",
+        )  # fmt: skip
+        name = choice.name if isinstance(choice, OperatorChoice) else choice
+        module_name, _, attribute = name.partition(":")
+        parts_ = [*module_name.split("."), *attribute.split(".")]
+        _require(
+            bool(attribute) and all(p.isidentifier() for p in parts_), where,
+            f"must be package.module:function, got {_show(name)}",
+        )  # fmt: skip
 
 
 def _operator(value: Any, key: str, several: bool) -> Any:
@@ -559,6 +604,9 @@ class ExperimentConfig:
     # The BNF file of the grammar G (docs/gp.md, "Grammar files"); "": the paper's Fig. 4,
     # the packaged snakebot.bnf. Relative to the config file that names it.
     grammar_file: str = ""
+    # Functions of one's own that the grammar file uses (docs/extending.md): symbol ->
+    # package.module:function (or {name, params}); imported only to evaluate programs.
+    grammar_functions: FunctionBindings = ()
     physics: PhysicsConfig = field(default_factory=PhysicsConfig)
     gp: TreeLimits = field(default_factory=TreeLimits)
     evolution: EvolutionConfig = field(default_factory=EvolutionConfig)
@@ -582,6 +630,7 @@ class ExperimentConfig:
         _require(
             0 <= self.parallel_runs <= 4096, "parallel_runs", "must be in 0..4096 (0 = workers + 1)"
         )
+        check_function_bindings(self.grammar_functions)
         self.physics.validate()
         self.gp.validate()
         self.evolution.validate()
@@ -626,6 +675,8 @@ def _require(ok: bool, key: str, message: str) -> None:
 
 def _convert(value: Any, annotation: Any, key: str) -> Any:
     """Check one YAML value against a field's annotation; ints are accepted as floats."""
+    if annotation == FunctionBindings:
+        return _function_bindings(value, key)
     origin = get_origin(annotation)
     if origin in (typing.Union, types.UnionType) and OperatorChoice in get_args(annotation):
         several = any(get_origin(a) is tuple for a in get_args(annotation))
@@ -691,7 +742,10 @@ def to_mapping(config: Any) -> dict[str, Any]:
     out: dict[str, Any] = {}
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
-        if isinstance(value, OperatorChoice):
+        if f.name == "grammar_functions":
+            out[f.name] = {symbol: v.as_data() if isinstance(v, OperatorChoice) else v
+                           for symbol, v in value}  # fmt: skip
+        elif isinstance(value, OperatorChoice):
             out[f.name] = value.as_data()
         elif dataclasses.is_dataclass(value):
             out[f.name] = to_mapping(value)

@@ -15,7 +15,7 @@ import typing
 from collections.abc import Iterator
 from typing import Any, Literal, get_args, get_origin
 
-from snakebot.config import ExperimentConfig, OperatorChoice, to_mapping
+from snakebot.config import ExperimentConfig, FunctionBindings, OperatorChoice, to_mapping
 
 #: Every config key (dotted): its range (or choices) and what it means.
 KEYS: dict[str, tuple[str, str]] = {
@@ -29,6 +29,7 @@ KEYS: dict[str, tuple[str, str]] = {
     "batch_size": ("1..100000", "at most this many trials per task sent to a worker"),
     "parallel_runs": ("0..4096", "runs evolved side by side; 0: one more than the workers"),
     "grammar_file": ("a .bnf file", "the grammar G (docs/gp.md, \"Grammar files\"), relative to the config file; empty: the paper's Fig. 4"),
+    "grammar_functions": ("symbol: package.module:function", "functions of one's own that the grammar file names as terminals, e.g. `{tanh: mylab.functions:tanh}` (docs/extending.md); imported only to evaluate programs"),
     "physics.segments": ("2..200", "spheres of the body (joints: one fewer)"),
     "physics.radius": ("> 0 m", "radius of each sphere"),
     "physics.mass": ("> 0 kg", "mass of each sphere"),
@@ -118,6 +119,8 @@ def keys() -> Iterator[tuple[str, Any, Any]]:
 
 def type_name(annotation: Any) -> str:
     """A key's type as the YAML spells it."""
+    if annotation == FunctionBindings:
+        return "mapping of symbol to operator"
     origin = get_origin(annotation)
     if origin is Literal:
         return " \\| ".join(f"`{a}`" for a in get_args(annotation))

@@ -55,6 +55,7 @@ from snakebot.evolution.selection import (
     tournament,
 )
 from snakebot.gp import Genotype, crossover, grammar_population, mutate_at, ramped_population
+from snakebot.gp.functions import require_functions
 from snakebot.grammar.cfg import Grammar
 from snakebot.measures import load_fitness
 
@@ -386,6 +387,7 @@ class Operators:
         keys = {kind: f"evolution.{kind}" for kind in BUILT_IN}
         keys["initialization"] = initialization_key
         load_fitness(evo.fitness)  # measured with the operators' offspring: checked with them
+        require_functions(grammar.rules)  # the grammar's own functions, likewise
         return cls(
             grammar, evo, limits,
             initialize=named_operator("initialization", evo.initialization, keys["initialization"]),  # type: ignore[arg-type]

@@ -274,7 +274,7 @@ def run_adapt(
     evo = adaptation_settings(config)
     # Operators: digested without running them, imported once the config is accepted
     # (a new sweep's before anything is made; a resumed one's after the comparison).
-    records = operator_records(evo, INITIALIZATION_KEY)
+    records = operator_records(evo, INITIALIZATION_KEY, config.grammar_functions)
     if not resume:
         Operators.chosen(ContextFreeGrammar(rules), evo, config.gp, INITIALIZATION_KEY)
     if resume and given_grammar is not None:

@@ -45,7 +45,7 @@ def run_evolve(
     # A researcher's operators: found and digested without running them; imported
     # (running their module) only once the config is accepted: a new experiment's
     # before anything is made, a resumed one's after its config and code compared.
-    records = operator_records(config.evolution)
+    records = operator_records(config.evolution, functions=config.grammar_functions)
     grammar = ContextFreeGrammar(rules)
     ops = None if resume else Operators.chosen(grammar, config.evolution, config.gp)
     exp = ExperimentDir.create(

@@ -13,13 +13,14 @@ from pathlib import Path
 
 from snakebot.config import ExperimentConfig
 from snakebot.errors import StoreError
-from snakebot.gp.language import checked_rules, config_rules, load_grammar_file
+from snakebot.gp.functions import bind_functions, bound_functions
+from snakebot.gp.language import Functions, checked_rules, config_rules, load_grammar_file
 from snakebot.grammar.cfg import RuleSet, default_rules, rules_from_text
 from snakebot.store.database import DB_NAME
-from snakebot.store.directory import GRAMMAR_NAME, ExperimentDir, GrammarCopy
+from snakebot.store.directory import GRAMMAR_NAME, ExperimentDir, GrammarCopy, config_from_text
 
 
-def load_kept_grammar_file(path: str | Path) -> RuleSet:
+def load_kept_grammar_file(path: str | Path, functions: Functions | None = None) -> RuleSet:
     """The checked rules of a BNF file; the copy in an experiment directory
     (``DIR/grammar.bnf``, what DIR/config.yaml names) is read from that experiment's
     store, where it cannot have changed."""
@@ -31,13 +32,14 @@ def load_kept_grammar_file(path: str | Path) -> RuleSet:
         except StoreError:
             kept = None
         if kept is not None:
-            return checked_rules(_rules_of(kept, path.parent))
-    return load_grammar_file(path)
+            return checked_rules(_rules_of(kept, path.parent), functions)
+    return load_grammar_file(path, functions)
 
 
-def configured_rules(config: ExperimentConfig) -> RuleSet:
-    """The grammar a config names, an experiment's own copy read from its store."""
-    return config_rules(config, load_kept_grammar_file)
+def configured_rules(config: ExperimentConfig, functions: Functions | None = None) -> RuleSet:
+    """The grammar a config names, an experiment's own copy read from its store; with
+    ``functions`` (symbol -> callable) bound besides the config's own."""
+    return config_rules(config, load_kept_grammar_file, functions)
 
 
 def grammar_copy(rules: RuleSet) -> GrammarCopy | None:
@@ -55,7 +57,13 @@ def experiment_rules(exp: ExperimentDir | str | Path) -> RuleSet:
         with ExperimentDir.open(Path(exp)) as opened:
             return experiment_rules(opened)
     kept = exp.grammar_copy()
-    return default_rules() if kept is None else _rules_of(kept, exp.path)
+    rules = default_rules() if kept is None else _rules_of(kept, exp.path)
+    # Its own functions bound by name (nothing imported until a program is evaluated),
+    # read from the config its store keeps only when it binds any.
+    started = exp.store.meta("config")
+    if started is None or "grammar_functions" not in started:
+        return rules
+    return bind_functions(rules, bound_functions(config_from_text(started).grammar_functions))
 
 
 def _rules_of(kept: GrammarCopy, directory: Path) -> RuleSet:

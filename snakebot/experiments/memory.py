@@ -7,8 +7,9 @@ instead of a store: nothing is written.
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import Any
 
 from snakebot.config import ExperimentConfig
 from snakebot.evolution.loop import Callback, Observer, OnGeneration, RunOutcome, RunSpec
@@ -54,13 +55,15 @@ def evolve(
     executor: Executor | None = None,
     on_generation: OnGeneration | None = None,
     on_run: Callable[[RunSpec, RunOutcome], None] | None = None,
+    functions: Mapping[str, Callable[..., Any]] | None = None,
 ) -> Evolved:
     """Every run of the evolve experiment ``config`` (an ExperimentConfig, a YAML file or
     an experiment directory) in memory, its grammar file honoured; trials run on
     ``executor`` (default: in this process). Its operators and fitness are imported and
-    checked first, as ``snakegp evolve`` does."""
+    checked first, as ``snakegp evolve`` does. ``functions`` binds symbols of the
+    grammar file to Python callables (besides the config's ``grammar_functions``)."""
     experiment = as_config(config)
-    rules = configured_rules(experiment)
+    rules = configured_rules(experiment, functions)
     ops = Operators.chosen(ContextFreeGrammar(rules), experiment.evolution, experiment.gp)
     memory, logbook = RunMemory(), Logbook()
     observers: list[Observer] = [memory, logbook]

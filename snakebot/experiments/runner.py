@@ -10,10 +10,12 @@ in their specs, their operators and what they add to the manifest.
 
 from __future__ import annotations
 
+import dataclasses
 from collections.abc import Callable, Sequence
 from typing import Any
 
-from snakebot.config import EvolutionConfig, ExperimentConfig
+from snakebot.code import OperatorSource, operator_source
+from snakebot.config import EvolutionConfig, ExperimentConfig, FunctionBindings, OperatorChoice
 from snakebot.evolution.fitness import Evaluator
 from snakebot.evolution.loop import (
     Callback,
@@ -67,14 +69,28 @@ def run_evaluator(config: ExperimentConfig, executor: Executor, spec: RunSpec) -
 
 
 def operator_records(
-    evo: EvolutionConfig, initialization_key: str = "evolution.initialization"
+    evo: EvolutionConfig,
+    initialization_key: str = "evolution.initialization",
+    functions: FunctionBindings = (),
 ) -> dict[str, dict[str, Any]]:
-    """What an experiment records of the operators ``evo`` names (key -> name, module
-    file, sha256, source text), found without running their code."""
-    return {
-        source.key: {**source.record(), "text": source.text}
-        for source in operator_sources(evo, initialization_key)
-    }
+    """What an experiment records of the operators ``evo`` names and of the grammar's
+    own ``functions`` (key -> name, module file, sha256, source text), found without
+    running their code: a resume refuses changed code by digest."""
+    sources = [*operator_sources(evo, initialization_key), *function_sources(functions)]
+    return {source.key: {**source.record(), "text": source.text} for source in sources}
+
+
+def function_sources(functions: FunctionBindings) -> list[OperatorSource]:
+    """:func:`snakebot.code.operator_source` of each function ``grammar_functions``
+    binds, keyed ``grammar_functions.SYMBOL``."""
+    out = []
+    for symbol, choice in functions:
+        key = f"grammar_functions.{symbol}"
+        name, params = (
+            (choice.name, choice.params) if isinstance(choice, OperatorChoice) else (choice, ())
+        )
+        out.append(dataclasses.replace(operator_source(name, key), params=params))
+    return out
 
 
 def run_experiment(

@@ -346,6 +346,8 @@ def _infix(node: Node) -> tuple[str, int]:
             return (f"-({text})" if prec < 9 else f"-{text}"), 3
         return f"{op}({text})", 9
     (left, lp), (right, rp) = args
+    if op not in _PRECEDENCE:  # a function of one's own: written as a call
+        return f"{op}({left}, {right})", 9
     mine = _PRECEDENCE.get(op, 0)
     if lp < mine or lp == 3:
         left = f"({left})"

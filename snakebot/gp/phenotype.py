@@ -16,7 +16,9 @@ Protected operators (docs/gp.md): ``x / y`` is 1 where |y| < 1e-6; ``sqrt x`` is
 sqrt(|x|); the result of every ``+ - * / sqr`` is clipped to [-1e6, 1e6], so
 every intermediate value is finite (no inf, no NaN can arise). ``ADF`` in the
 vertical expression is the horizontal expression's protected, unclamped value
-at the same (time, segment_id). The tables are finally brought within
+at the same (time, segment_id). A function of one's own (a grammar symbol bound by
+:mod:`snakebot.gp.functions`) is called on the operands' arrays, its result kept
+finite and within the bound. The tables are finally brought within
 [-limit, limit]: clamped, or by limit x tanh(x / limit) (``physics.angle_saturation``).
 """
 
@@ -182,11 +184,14 @@ def check_meanings(rules: RuleSet) -> None:
     c = codec(rules)
     names = {1: tuple(UNARY), 2: tuple(BINARY)}
     for (symbol, arity), (_stm, _x, op_alt) in c.functions.items():
+        if symbol in rules.functions and arity in (1, 2):
+            continue  # bound to a function of one's own: checked when it is imported
         if symbol not in names.get(arity, ()):
             known = ", ".join(f"{name}/{n}" for n, table in names.items() for name in table)
             raise ConfigError(
                 f"{rules.where(op_alt.rule_id)}: the phenotype has no function {symbol!r} of "
-                f"{arity} operand{'s' if arity != 1 else ''} (functions: {known})"
+                f"{arity} operand{'s' if arity != 1 else ''} (functions: {known}; bind one "
+                "of your own with grammar_functions)"
             )
     for symbol, (_stm, x_alt) in c.leaves.items():
         if symbol not in VARIABLES:
@@ -235,7 +240,10 @@ def _value(node: Node, env: dict[str, Valued]) -> Valued:
         node = node.children[0]  # GP -> STM, STM -> X
     kids = node.children
     if kids:
-        symbol = kids[0].alt.rhs[0]
+        op = kids[0].alt
+        if op.meaning is not None:  # a function of one's own (snakebot.gp.functions)
+            return op.meaning.evaluate([_value(k, env) for k in kids[1:]])  # type: ignore[no-any-return]
+        symbol = op.rhs[0]
         if len(kids) == 2:
             unary = UNARY.get(symbol)
             if unary is None:

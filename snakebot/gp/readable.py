@@ -11,6 +11,9 @@ functions, which sympy simplifies inside but never through:
 * ``pdiv(x, y)``: x / y, or 1 where |y| < 1e-6 (the protected division);
 * ``clip(x)``: x clipped to [-1e6, 1e6] (after every ``+ - * / sqr``).
 
+A function of one's own (:mod:`snakebot.gp.functions`) is an opaque sympy function
+of its symbol, ``tanh(x)``, clipped where its values reach the bound.
+
 Like evaluate.py, which skips a clip its bounds show to be idle, a protection is
 written only where it acts on the evaluation grid (steps x joints, the only
 values ``time`` and ``segment_id`` take): a division whose divisor never comes
@@ -186,6 +189,10 @@ class _Builder:
             return _leaf(node)
         op = kids[0].alt.rhs[0]
         args = [self.build(k) for k in kids[1:]]
+        if kids[0].alt.meaning is not None:
+            # A function of one's own: sympy knows nothing of it, so it stays an opaque
+            # function of its symbol (clipped where its values reach the bound).
+            return self.clipped(sp.Function(op, real=True)(*args), statement)
         if len(args) == 1:
             (x,) = args
             unary = {
@@ -288,6 +295,8 @@ def display_latex(value: sp.Expr) -> str:
     return sp.latex(_for_display(value), symbol_names=_LATEX_NAMES, full_prec=False)
 
 
-def numpy_function(value: sp.Expr) -> Any:
-    """``f(time, segment_id, ADF)`` evaluating ``value`` with numpy (for checks)."""
-    return sp.lambdify((TIME, SEGMENT, ADF), value, modules=[NUMPY_FUNCTIONS, "numpy"])
+def numpy_function(value: sp.Expr, functions: dict[str, Any] | None = None) -> Any:
+    """``f(time, segment_id, ADF)`` evaluating ``value`` with numpy (for checks);
+    ``functions``: the numpy meaning of each function of one's own, by symbol."""
+    modules = [{**NUMPY_FUNCTIONS, **(functions or {})}, "numpy"]
+    return sp.lambdify((TIME, SEGMENT, ADF), value, modules=modules)

@@ -11,10 +11,11 @@ smallest tree an alternative can still yield, ...).
 from __future__ import annotations
 
 import copy
+import dataclasses
 import hashlib
 import re
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from functools import lru_cache
 from importlib import resources
 from pathlib import Path
@@ -47,6 +48,9 @@ class Alternative:
     rule_id: str  # the paper's id: "2.4", "7.3", "8"
     lhs: str  # "STM"
     rhs: tuple[str, ...]  # ("OP1", "STM") or a terminal ("sin",)
+    # What a function symbol of one's own means (snakebot.gp.functions), bound by
+    # RuleSet.with_functions; None for every symbol the phenotype knows itself.
+    meaning: Any = field(default=None, compare=False, repr=False)
 
     def __str__(self) -> str:
         return f"{self.rule_id}: {self.lhs} -> {' '.join(self.rhs)}"
@@ -134,6 +138,32 @@ class RuleSet:
         self._check_reachable()
         self._analyse()
         self.digest = hashlib.sha256(self.canonical().encode("utf-8")).hexdigest()
+        #: Symbols bound to functions of one's own (:meth:`with_functions`).
+        self.functions: dict[str, Any] = {}
+
+    def with_functions(self, functions: Mapping[str, Any]) -> RuleSet:
+        """These rules with the terminal symbols of ``functions`` meaning them: a copy
+        whose alternatives yielding such a symbol carry its function
+        (:attr:`Alternative.meaning`). The digest is the rules', unchanged: a binding is
+        recorded beside the grammar (:attr:`functions`), as an operator is."""
+        used = {a.rhs[0] for a in self.all_rules if len(a.rhs) == 1}
+        for symbol in functions:
+            if symbol in self._nonterminals or symbol not in used:
+                raise ConfigError(
+                    f"grammar_functions.{symbol}: {self.source} has no terminal {symbol!r} "
+                    "to bind (name it in a rule, e.g. OP1 ::= sin | cos | " f"{symbol})"
+                )
+        bound = copy.copy(self)
+        swap = {
+            a.rule_id: dataclasses.replace(a, meaning=functions[a.rhs[0]])
+            for a in self.all_rules
+            if len(a.rhs) == 1 and a.rhs[0] in functions
+        }
+        bound.all_rules = tuple(swap.get(a.rule_id, a) for a in self.all_rules)
+        bound._by_id = {a.rule_id: a for a in bound.all_rules}
+        bound._alts = {k: tuple(swap.get(a.rule_id, a) for a in v) for k, v in self._alts.items()}
+        bound.functions = {**self.functions, **functions}
+        return bound
 
     def where(self, rule_id: str) -> str:
         """``file:line`` of a rule, for messages (the file alone if the line is unknown)."""
