@@ -1,6 +1,7 @@
-"""Start-up time of the command line: `snakegp --help` and `snakegp simulate --help`,
-the median wall time of fresh processes (the target is under 0.5 s: commands are
-imported when they run, so help imports neither scipy nor matplotlib).
+"""Start-up time of the command line: `snakegp --help` and every command's `--help`,
+the median wall time of fresh processes (the target is under 0.5 s on an idle
+machine: commands are imported when they run, and each imports the library only
+once it runs, so help imports neither scipy nor matplotlib nor the reports).
 
     .venv/bin/python benchmarks/bench_cli_startup.py [--repeat 7] [--json]
 """
@@ -14,7 +15,11 @@ import subprocess
 import sys
 import time
 
-COMMANDS = {"snakegp --help": ["--help"], "snakegp simulate --help": ["simulate", "--help"]}
+from snakegp.main import COMMANDS as NAMES
+
+COMMANDS = {"snakegp --help": ["--help"]} | {
+    f"snakegp {name} --help": [name, "--help"] for name in NAMES
+}
 
 
 def startup_s(args: list[str], repeat: int) -> float:

@@ -30,12 +30,26 @@ def test_help_imports_no_heavy_module():
     assert _imported_after(code) == []
 
 
-def test_simulate_help_imports_no_heavy_module():
+#: What a command imports only when it runs: the GP, evolution, reports and physics
+#: layers (a command's --help needs none of them).
+LIBRARY = ("snakebot.report", "snakebot.pipeline", "snakebot.experiments", "snakebot.analysis",
+           "snakebot.evolution", "snakebot.gp", "snakebot.results", "snakebot.fidelity")  # fmt: skip
+
+
+def test_every_commands_help_imports_no_heavy_module_and_no_layer_above_the_config():
+    names = list(COMMANDS)
     code = (
         "from snakegp.main import main\n"
-        "try:\n    main(['simulate', '--help'])\nexcept SystemExit as e:\n    assert e.code == 0"
+        f"for name in {names!r}:\n"
+        "    try:\n        main([name, '--help'])\n"
+        "    except SystemExit as e:\n        assert e.code == 0, (name, e.code)\n"
     )
     assert _imported_after(code) == []
+    probe = f"import sys\n{code}\nimport json\nprint(json.dumps(sorted(sys.modules)))"
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
+                          check=True)  # fmt: skip
+    modules = json.loads(done.stdout.strip().splitlines()[-1])
+    assert [m for m in modules if m.startswith(LIBRARY)] == []
 
 
 def test_every_command_loads_under_its_name_with_the_listed_help():

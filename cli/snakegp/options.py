@@ -294,12 +294,16 @@ def experiment_options(command: F) -> F:
     return _apply(
         [
             click.option(
-                "--config", "config_path", type=click.Path(dir_okay=False), metavar="YAML",
+                "--config",
+                "config_path",
+                type=click.Path(dir_okay=False),
+                metavar="YAML",
                 help="Experiment config (evolve: required unless --resume; adapt: default "
                 "the --from experiment's own).",
             ),
             click.option(
-                "--out", type=click.Path(file_okay=False, path_type=Path),
+                "--out",
+                type=click.Path(file_okay=False, path_type=Path),
                 help="Experiment directory (default: runs/<command>-<timestamp>).",
             ),
             click.option("--seed", type=int, help="Experiment seed (seed)."),
@@ -307,7 +311,11 @@ def experiment_options(command: F) -> F:
                 "--workers", type=int, help="Worker processes, 0 = one per core (workers)."
             ),
             click.option(
-                "--resume", is_flag=False, flag_value="", default=None, metavar="[DIR]",
+                "--resume",
+                is_flag=False,
+                flag_value="",
+                default=None,
+                metavar="[DIR]",
                 help="Continue the experiment in DIR (--resume DIR), or in --out.",
             ),
             click.option("--force", is_flag=True, help="Replace the experiment in --out."),

@@ -13,15 +13,16 @@ import threading
 import time
 from collections.abc import Callable, Sequence
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 from rich.console import Console
 from rich.table import Table as RichTable
 
-from snakebot.evolution.loop import RunSpec
-from snakebot.records import GenerationRecord
-from snakebot.report.tables import Table
+if TYPE_CHECKING:  # annotations only: importing render stays light
+    from snakebot.evolution.loop import RunSpec
+    from snakebot.records import GenerationRecord
+    from snakebot.report.tables import Table
 
 #: The width of a console on a pipe or file: wide enough for every table.
 PIPE_WIDTH = 400

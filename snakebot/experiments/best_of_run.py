@@ -216,9 +216,14 @@ def load_best_of_run(exp: ExperimentDir, run_key: str, physics: PhysicsConfig) -
     return _best_of(exp, run, physics)
 
 
-def load_bests_of_runs(exp: ExperimentDir, physics: PhysicsConfig) -> list[BestOfRun]:
-    """The best trial of every finished run, in run order."""
-    return [_best_of(exp, run, physics) for run in exp.store.finished_runs()]
+def load_bests_of_runs(
+    exp: ExperimentDir, physics: PhysicsConfig, run_key: str | None = None
+) -> list[BestOfRun]:
+    """The best trial of every finished run (or of run ``run_key`` alone), in run order."""
+    runs = exp.store.finished_runs()
+    if run_key is not None:
+        runs = [run for run in runs if run.key == run_key]
+    return [_best_of(exp, run, physics) for run in runs]
 
 
 def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> BestOfRun:

@@ -100,9 +100,7 @@ def _imported(
     return lambda *operands: found(*operands, **kwargs)
 
 
-def call_function(
-    function: OwnFunction, operands: list[tuple[Any, float]]
-) -> tuple[Any, float]:
+def call_function(function: OwnFunction, operands: list[tuple[Any, float]]) -> tuple[Any, float]:
     """``function`` of the evaluator's (value, bound) operands, as the evaluator's
     (value, bound): a float for float operands, else an array of their broadcast shape."""
     arrays = [np.asarray(value, dtype=np.float64) for value, _bound in operands]

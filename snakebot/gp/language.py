@@ -43,9 +43,7 @@ def checked_rules(rules: RuleSet, functions: Functions | None = None) -> RuleSet
 def load_grammar_file(path: str | Path, functions: Functions | None = None) -> RuleSet:
     """The checked rules of a BNF file, its own function symbols bound to ``functions``."""
     path = Path(path)
-    return checked_rules(
-        parse_bnf(read_bnf(path), source=str(path), name=path.name), functions
-    )
+    return checked_rules(parse_bnf(read_bnf(path), source=str(path), name=path.name), functions)
 
 
 def config_rules(

@@ -151,7 +151,8 @@ class RuleSet:
             if symbol in self._nonterminals or symbol not in used:
                 raise ConfigError(
                     f"grammar_functions.{symbol}: {self.source} has no terminal {symbol!r} "
-                    "to bind (name it in a rule, e.g. OP1 ::= sin | cos | " f"{symbol})"
+                    "to bind (name it in a rule, e.g. OP1 ::= sin | cos | "
+                    f"{symbol})"
                 )
         bound = copy.copy(self)
         swap = {

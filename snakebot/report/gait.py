@@ -15,20 +15,28 @@ from snakebot.store.files import dump_json, write_atomic
 ANALYSIS_NAME = "gait-analysis.json"
 
 
-def analyze_experiment(exp: ExperimentDir) -> dict[str, Any]:
+def analyze_experiment(exp: ExperimentDir, run_key: str | None = None) -> dict[str, Any]:
     """Fig. 3 of every finished best-of-run of an evolve or adapt experiment directory.
 
     Reads the recorded trials (re-simulating one only if its recording is missing), writes
     ``DIR/figures/gait/<run>-loop`` and ``<run>-contacts`` (PNG, SVG) and
-    ``DIR/gait-analysis.json``, and returns what that file holds.
+    ``DIR/gait-analysis.json``, and returns what that file holds. With ``run_key``, the
+    one finished run only: its figures are written, gait-analysis.json (of every run)
+    is left as it is.
     """
     config = exp.config()
     physics = config.physics
-    if not exp.store.finished_runs():
+    finished = [r.key for r in exp.store.finished_runs()]
+    if not finished:
         raise StoreError(f"{exp.path} has no finished run: nothing to analyse")
+    if run_key is not None and run_key not in finished:
+        raise StoreError(
+            f"{exp.path} has no finished run {run_key!r} (finished: "
+            f"{', '.join(finished[:8])}{', ...' if len(finished) > 8 else ''})"
+        )
     out_dir = exp.path / "figures" / "gait"
     runs = []
-    for best in load_bests_of_runs(exp, physics):
+    for best in load_bests_of_runs(exp, physics, run_key):
         metrics = analyze_recording(
             best.trajectory,
             best.ground_contacts,
@@ -55,5 +63,6 @@ def analyze_experiment(exp: ExperimentDir) -> dict[str, Any]:
         "summary": f"sidewinding (lateral, travelling, parallel tracks) in {sidewinding} of "
         f"{len(runs)} runs",
     }
-    write_atomic(exp.path / ANALYSIS_NAME, dump_json(analysis))
+    if run_key is None:
+        write_atomic(exp.path / ANALYSIS_NAME, dump_json(analysis))
     return analysis

@@ -517,8 +517,23 @@ class Store:
 
 def _connect_readonly(path: Path) -> sqlite3.Connection:
     """A connection that cannot write; on a read-only medium, one that assumes the file
-    does not change (SQLite cannot create its WAL index there)."""
+    does not change (SQLite cannot create its WAL index there).
+
+    Where the file may be written, it is opened for writing with ``query_only`` on:
+    SQLite then removes the ``-wal`` and ``-shm`` files when its last connection closes,
+    which a ``mode=ro`` connection cannot do (a report would leave them behind). No
+    statement can write through it, and a writer's open WAL is never touched (only the
+    last connection removes it)."""
     uri = path.resolve().as_uri()
+    if os.access(path, os.W_OK) and os.access(path.parent, os.W_OK):
+        try:
+            db = sqlite3.connect(f"{uri}?mode=rw", uri=True, isolation_level=None,
+                                 check_same_thread=False)  # fmt: skip
+            db.execute("PRAGMA query_only=ON")
+            db.execute("SELECT count(*) FROM sqlite_master").fetchall()
+            return db
+        except sqlite3.OperationalError:
+            pass  # locked in a way that refuses a writer's open: read as before
     try:
         db = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None,
                              check_same_thread=False)  # fmt: skip

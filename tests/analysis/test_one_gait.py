@@ -11,9 +11,9 @@ import shutil
 import numpy as np
 import pytest
 from click.testing import CliRunner
-from snakegp.commands import replay as replay_command
 from snakegp.main import main
 
+import snakebot.analysis.animation as animation_module
 from snakebot.experiments.best_of_run import load_best_of_run
 from snakebot.store.directory import ExperimentDir
 
@@ -28,13 +28,13 @@ def run(*args):
 def rendered(monkeypatch):
     """What `replay` hands the renderer, one dict per animation (the real renderer runs)."""
     calls: list[dict] = []
-    real = replay_command.render_animation
+    real = animation_module.render_animation
 
     def spy(trajectory, **kwargs):
         calls.append({"trajectory": trajectory, **kwargs})
         return real(trajectory, **kwargs)
 
-    monkeypatch.setattr(replay_command, "render_animation", spy)
+    monkeypatch.setattr(animation_module, "render_animation", spy)  # replay imports it when it runs
     return calls
 
 

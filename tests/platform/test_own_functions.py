@@ -23,7 +23,7 @@ from snakebot.gp.language import load_grammar_file
 from snakebot.gp.readable import readable
 from snakebot.grammar.cfg import DEFAULT_NAME, default_rules
 
-FUNCTIONS = '''
+FUNCTIONS = """
 import numpy as np
 
 def softsign(x, scale=1.0):
@@ -37,12 +37,17 @@ def wrong(x, y, z):
 
 def exploding(x):
     return x / 0.0
-'''
+"""
 
 # The paper's grammar with a unary and a binary function of one's own.
-GRAMMAR = (default_rules().text or "").replace(
-    "OP1       ::= sin | cos | nop | - | sqr | sqrt", "OP1 ::= sin | cos | nop | - | sqr | softsign"
-).replace("OP2       ::= + | - | * | /", "OP2 ::= + | - | * | hypot")
+GRAMMAR = (
+    (default_rules().text or "")
+    .replace(
+        "OP1       ::= sin | cos | nop | - | sqr | sqrt",
+        "OP1 ::= sin | cos | nop | - | sqr | softsign",
+    )
+    .replace("OP2       ::= + | - | * | /", "OP2 ::= + | - | * | hypot")
+)
 
 
 @pytest.fixture
@@ -116,7 +121,9 @@ def test_a_wrong_binding_is_one_line(value, fragment):
 
 
 def _own_config(lab: str, bnf, *sets: str) -> list[str]:
-    value = f"{{softsign: {{name: '{lab}:softsign', params: {{scale: 0.5}}}}, hypot: '{lab}:hypot'}}"
+    value = (
+        f"{{softsign: {{name: '{lab}:softsign', params: {{scale: 0.5}}}}, hypot: '{lab}:hypot'}}"
+    )
     return ["--set", f"grammar_file={bnf}", "--set", f"grammar_functions={value}", *sets]
 
 

@@ -8,10 +8,6 @@ from pathlib import Path
 import click
 
 from snakebot.errors import DamageError
-from snakebot.experiments.adapt import level_damage, run_adapt, started_damage, sweep_size
-from snakebot.report import build_report
-from snakebot.report.adapt import extension_table, recovery_table, sweep_stats
-from snakebot.store.directory import default_out
 from snakegp.options import (
     BNF_OPTION,
     check_resume_flags,
@@ -25,7 +21,6 @@ from snakegp.options import (
     run_with_progress,
     set_resume_hint,
 )
-from snakegp.render import print_adapt_summary
 
 
 @click.command()
@@ -83,6 +78,12 @@ def adapt(
     The settings are the --from experiment's own (its config.yaml), with what --config,
     --set and the options change on top; a physics or fidelity other than the healthy
     experiment's is an error unless --other-physics is given."""
+    from snakebot.experiments.adapt import level_damage, run_adapt, started_damage, sweep_size
+    from snakebot.report import build_report
+    from snakebot.report.adapt import extension_table, recovery_table, sweep_stats
+    from snakebot.store.directory import default_out
+    from snakegp.render import print_adapt_summary
+
     check_resume_flags(resume, force, out)
     levels = parse_int_list(damaged, "--damaged", distinct=True, once="each level is run once")
     extra = overrides(

@@ -7,9 +7,6 @@ from pathlib import Path
 from typing import Any
 
 import click
-from rich import box
-from rich.console import Console
-from rich.table import Table
 
 from snakegp.options import (
     check_output,
@@ -43,6 +40,10 @@ _COLUMNS = [
     metavar="DIR",
     help="An experiment directory: analyse every best-of-run (figures and JSON go into DIR).",
 )
+@click.option(
+    "--run", "run_key", metavar="RUN_KEY",
+    help="With --from: this run only (e.g. run-00); DIR/gait-analysis.json is left as it is.",
+)  # fmt: skip
 @trial_options
 @click.option(
     "--out",
@@ -55,8 +56,9 @@ _COLUMNS = [
     "--force", is_flag=True, help="Replace an --out gait-analysis.json of something else."
 )
 def analyze(
-    program, horizontal, vertical, from_dir, segments, config_path, sets, out, as_json, force
-) -> None:
+    program, horizontal, vertical, from_dir, run_key, segments, config_path, sets, out, as_json,
+    force,
+) -> None:  # fmt: skip
     """Measure gaits as the paper's Figure 3 does: the central segment's loop around the
     centre of mass, the ground-contact tracks and their angle to the direction of travel.
 
@@ -64,6 +66,8 @@ def analyze(
     directory with --from (every best-of-run; the results go into DIR)."""
     if genotype_given(program, horizontal, vertical) == (from_dir is not None):
         raise click.UsageError("give one of --program, --horizontal/--vertical, --from DIR")
+    if run_key is not None and from_dir is None:
+        raise click.UsageError("--run names a run of --from DIR: give --from too")
     if from_dir is not None:
         if segments is not None or config_path is not None or out is not None or sets:
             raise click.UsageError(
@@ -73,7 +77,8 @@ def analyze(
         from snakebot.report.gait import analyze_experiment
         from snakebot.store.directory import ExperimentDir
 
-        analysis = analyze_experiment(ExperimentDir.open(from_dir))
+        with ExperimentDir.open(from_dir) as exp:
+            analysis = analyze_experiment(exp, run_key)
         where = from_dir
         rows = {run["run"]: run for run in analysis["runs"]}
     else:
@@ -145,6 +150,10 @@ def _analyze_genotype(
 
 
 def _print_table(rows: dict[str, dict[str, Any]], first: str) -> None:
+    from rich import box
+    from rich.console import Console
+    from rich.table import Table
+
     table = Table(
         title="Gait analysis (paper Fig. 3)",
         box=box.SIMPLE_HEAD,

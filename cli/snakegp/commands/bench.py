@@ -7,11 +7,8 @@ from pathlib import Path
 
 import click
 
-from snakebot.bench import run_bench
 from snakebot.config import MAX_GENERATIONS, MAX_POPULATION, ExperimentConfig, load_config
 from snakebot.errors import ConfigError
-from snakebot.execution import check_local_workers, default_workers
-from snakebot.store.files import dump_json, write_atomic
 from snakegp.options import SET_OPTION, check_output, json_with, parse_int_list, with_settings
 
 
@@ -88,6 +85,10 @@ def bench(
     """Time the fixed benchmark population: trials/s, microseconds per physics step,
     the share of time outside the physics, the cache hit rate of an evolve run, and
     the speed-up with 1..N local workers and on Dask."""
+    from snakebot.bench import run_bench
+    from snakebot.execution import check_local_workers, default_workers
+    from snakebot.store.files import dump_json, write_atomic
+
     config = load_config(ExperimentConfig, config_path, with_settings({}, sets))
     if out is not None:
         check_output(out, force, lambda p: json_with(p, "population"), "a bench result")

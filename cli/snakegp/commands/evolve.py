@@ -4,10 +4,6 @@ from __future__ import annotations
 
 import click
 
-from snakebot.experiments.evolve import run_evolve
-from snakebot.report import build_report
-from snakebot.report.evolve import runs_table
-from snakebot.store.directory import default_out
 from snakegp.options import (
     BNF_OPTION,
     check_resume_flags,
@@ -18,7 +14,6 @@ from snakegp.options import (
     run_with_progress,
     set_resume_hint,
 )
-from snakegp.render import print_evolve_summary
 
 
 @click.command()
@@ -41,6 +36,12 @@ def evolve(
 
     --config is required (a resumed experiment has its own): the built-in defaults are
     the paper's protocol, about 11 minutes on 2 cores."""
+    from snakebot.experiments.evolve import run_evolve
+    from snakebot.report import build_report
+    from snakebot.report.evolve import runs_table
+    from snakebot.store.directory import default_out
+    from snakegp.render import print_evolve_summary
+
     check_resume_flags(resume, force, out)
     if config_path is None and not resume:
         raise click.UsageError(

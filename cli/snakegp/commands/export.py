@@ -5,20 +5,24 @@ from __future__ import annotations
 import csv
 import json
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import click
 
 from snakebot.errors import ConfigError
-from snakebot.results import COLUMNS, DTYPES_NAME, LARGE_TABLES, Results, load, tables
-from snakebot.store.directory import ExperimentDir
-from snakebot.store.files import dump_json, replace_directory, write_atomic, write_with
-from snakegp.render import console
+
+if TYPE_CHECKING:  # the library is imported when the command runs: --help stays fast
+    from snakebot.results import Results
 
 FORMATS = ("csv", "jsonl", "parquet")
-#: What an export directory may hold: it is replaced as a whole, so anything else in
-#: an --out would be lost.
-EXPORT_FILES = {f"{t}.{f}" for t in COLUMNS for f in FORMATS} | {DTYPES_NAME}
+
+
+def export_files() -> set[str]:
+    """What an export directory may hold: it is replaced as a whole, so anything else
+    in an --out would be lost."""
+    from snakebot.results import COLUMNS, DTYPES_NAME
+
+    return {f"{t}.{f}" for t in COLUMNS for f in FORMATS} | {DTYPES_NAME}
 
 
 @click.command()
@@ -41,13 +45,18 @@ def export(directory: Path, fmt: str, out: Path | None, no_individuals: bool) ->
     (docs/results.md). The tables are read in one transaction and written as one set:
     --out holds this export's tables and nothing else. Also gives a store made before
     them the SQL views v_runs, v_generations, v_individuals and v_trials."""
+    from snakebot.results import COLUMNS, LARGE_TABLES, load, tables
+    from snakebot.store.directory import ExperimentDir
+    from snakebot.store.files import replace_directory
+    from snakegp.render import console
+
     with ExperimentDir.open(directory):  # a clear error for anything but an experiment
         pass
     out = out or directory / "export"
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out} is a file, not a directory")
     if out.is_dir() and (foreign := sorted(p.name for p in out.iterdir()
-                                           if p.name not in EXPORT_FILES)):  # fmt: skip
+                                           if p.name not in export_files())):  # fmt: skip
         raise ConfigError(
             f"--out {out} holds {foreign[0]}, which is no table of an export: an export "
             "replaces its directory as a whole, so give an empty or export directory"
@@ -65,6 +74,8 @@ def export(directory: Path, fmt: str, out: Path | None, no_individuals: bool) ->
 
 
 def _write_parquet(new: Path, frames: Results, names: list[str]) -> None:
+    from snakebot.store.files import write_with
+
     for name in names:
         write_with(new / f"{name}.parquet", _parquet_writer(getattr(frames, name)))
 
@@ -75,6 +86,9 @@ def _parquet_writer(frame: Any) -> Any:
 
 def _write_text(new: Path, rows: dict[str, list[dict[str, Any]]], names: list[str],
                 fmt: str) -> None:  # fmt: skip
+    from snakebot.results import COLUMNS, DTYPES_NAME
+    from snakebot.store.files import dump_json, write_atomic
+
     for name in names:
         columns = list(COLUMNS[name])
         text = _csv(rows[name], columns) if fmt == "csv" else _jsonl(rows[name])
@@ -102,6 +116,8 @@ def _jsonl(rows: list[dict[str, Any]]) -> str:
 def _add_views(directory: Path) -> None:
     """Views for a store made before them, or before their current columns (a store of
     schema 1 gains its columns too)."""
+    from snakebot.store.directory import ExperimentDir
+
     with ExperimentDir.open(directory) as exp:
         if exp.store.has_views():
             return

@@ -7,15 +7,7 @@ from pathlib import Path
 import click
 
 from snakebot.errors import ConfigError
-from snakebot.experiments.healthy import learn_from_experiment
-from snakebot.grammar import save_grammar
-from snakebot.grammar.files import CSV_HEADER, FORMAT
-from snakebot.grammar.learned import MAX_CONTEXT_DEPTH, MAX_SMOOTHING
-from snakebot.report.grammar import describe, grammar_table
-from snakebot.store.database import DB_NAME
-from snakebot.store.directory import DirectoryLock
 from snakegp.options import check_output, first_line_is, json_with, parse_float, parse_int
-from snakegp.render import console, print_table
 
 
 def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, Path]:
@@ -29,6 +21,8 @@ def output_paths(directory: str | Path, out: str | Path | None) -> tuple[Path, P
 def check_not_anothers(source: Path, json_path: Path) -> None:
     """Refuse an --out inside an experiment directory other than --from's: its
     grammar.json may be the G* a sweep used or another experiment's own."""
+    from snakebot.store.database import DB_NAME
+
     for folder in [json_path.parent, *json_path.parent.parents]:
         if (folder / DB_NAME).is_file():
             if folder.resolve() != source.resolve():
@@ -97,6 +91,15 @@ def learn_grammar(
 
     Prints the ten contexts furthest from uniform (all of them with --table;
     `snakegp show-grammar` prints any part later)."""
+    from snakebot.experiments.healthy import learn_from_experiment
+    from snakebot.grammar import save_grammar
+    from snakebot.grammar.files import CSV_HEADER, FORMAT
+    from snakebot.grammar.learned import MAX_CONTEXT_DEPTH, MAX_SMOOTHING
+    from snakebot.report.grammar import describe, grammar_table
+    from snakebot.store.database import DB_NAME
+    from snakebot.store.directory import DirectoryLock
+    from snakegp.render import console, print_table
+
     depth = parse_int(context_depth, "--context-depth", 0, MAX_CONTEXT_DEPTH)
     pseudo = parse_float(smoothing, "--smoothing", MAX_SMOOTHING)
     if out is not None and not out.strip():

@@ -6,7 +6,6 @@ from pathlib import Path
 
 import click
 
-from snakebot.analysis.animation import check_animation_path, render_animation
 from snakebot.errors import ConfigError
 from snakegp.options import (
     genotype_from,
@@ -57,6 +56,8 @@ def replay(
     max_frames, out, force,
 ) -> None:  # fmt: skip
     """Simulate one trial (or load a recorded best-of-run) and write an animation of it."""
+    from snakebot.analysis.animation import check_animation_path, render_animation
+
     if genotype_given(program, horizontal, vertical) == (from_dir is not None):
         raise click.UsageError("give one of --program, --horizontal/--vertical, --from DIR")
     check_animation_path(out)  # before simulating: a wrong name is a quick error

@@ -6,12 +6,6 @@ from pathlib import Path
 
 import click
 
-from snakebot.report import write_reports
-from snakebot.report.adapt import extension_table, recovery_table, sweep_stats
-from snakebot.report.evolve import runs_table
-from snakebot.store.directory import ExperimentDir
-from snakegp.render import print_adapt_summary, print_evolve_summary
-
 
 @click.command()
 @click.argument("directory", type=click.Path(path_type=Path))
@@ -29,6 +23,12 @@ from snakegp.render import print_adapt_summary, print_evolve_summary
 )
 def report(directory: Path, html: bool, animations: bool) -> None:
     """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
+    from snakebot.report import write_reports
+    from snakebot.report.adapt import extension_table, recovery_table, sweep_stats
+    from snakebot.report.evolve import runs_table
+    from snakebot.store.directory import ExperimentDir
+    from snakegp.render import print_adapt_summary, print_evolve_summary
+
     with ExperimentDir.open(directory, check=True) as exp:
         summary, written = write_reports(exp, html, animations, echo=click.echo)
         if exp.kind == "evolve":

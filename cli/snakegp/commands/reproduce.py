@@ -7,8 +7,6 @@ from pathlib import Path
 import click
 
 from snakebot.config import ExperimentConfig, load_config
-from snakebot.execution import check_local_workers
-from snakebot.pipeline import STAGES, open_pipeline, reproduce
 from snakegp.options import SET_OPTION, run_with_progress, set_resume_hint, with_settings
 
 
@@ -33,6 +31,9 @@ def reproduce_command(config_path: str, out: Path, workers: int | None, dask: st
     """Run the healthy experiment, learn G*, run the adaptation sweep at every damage
     level of the config and write the reports, into OUT. Running the same command
     again continues where it stopped (finished stages are kept)."""
+    from snakebot.execution import check_local_workers
+    from snakebot.pipeline import STAGES, open_pipeline, reproduce
+
     extra = with_settings({} if workers is None else {"workers": workers}, sets)
     config = load_config(ExperimentConfig, config_path, extra)
     if dask in (None, "local"):  # before OUT is made

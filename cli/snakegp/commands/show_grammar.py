@@ -7,18 +7,7 @@ import json
 import click
 
 from snakebot.errors import ConfigError
-from snakebot.grammar import load_learned_grammar
-from snakebot.grammar.compare import compare
-from snakebot.report.grammar import (
-    comparison_table,
-    describe_data,
-    grammar_table,
-    origin,
-    records,
-)
-from snakebot.report.tables import Table
 from snakegp.options import parse_int
-from snakegp.render import print_table
 
 
 @click.command("show-grammar")
@@ -38,6 +27,18 @@ from snakegp.render import print_table
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON, not as a table.")
 def show_grammar(file: str, top: str | None, other: str | None, as_json: bool) -> None:
     """Print the probability distribution table of a learned grammar (grammar.json)."""
+    from snakebot.grammar import load_learned_grammar
+    from snakebot.grammar.compare import compare
+    from snakebot.report.grammar import (
+        comparison_table,
+        describe_data,
+        grammar_table,
+        origin,
+        records,
+    )
+    from snakebot.report.tables import Table
+    from snakegp.render import print_table
+
     grammar = load_learned_grammar(file)
     n = parse_int(top, "--top", 1, 10**9) if top is not None else None
     head: dict[str, object]

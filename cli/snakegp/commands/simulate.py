@@ -8,8 +8,6 @@ import json
 import click
 
 from snakebot.errors import ConfigError
-from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity, with_engine
-from snakebot.physics import physics_settings, serpenoid_tables
 from snakegp.options import (
     genotype_from,
     genotype_options,
@@ -60,6 +58,9 @@ def simulate(
     The fitness is measured as an experiment with the config measures it (its
     physics, and the mean of its ``fidelity.trials`` headings), so the config.yaml
     of an experiment recomputes a recorded fitness exactly."""
+    from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity, with_engine
+    from snakebot.physics import physics_settings, serpenoid_tables
+
     config = resolve_config(config_path, None, False, {}, sets)
     physics = config.physics
     chosen = [

@@ -7,10 +7,7 @@ from pathlib import Path
 
 import click
 
-from snakebot.report.tables import Column, Table
-from snakebot.results import hall_of_fame
 from snakegp.options import parse_int
-from snakegp.render import print_table
 
 
 @click.command()
@@ -28,6 +25,10 @@ def top(directory: Path, run_key: str | None, count: str, fidelity: str, as_json
     that first reached that fitness, their fidelity, origin, sizes and expressions.
     Only full-fidelity fitnesses are ranked unless --fidelity says otherwise: a screen
     (one cheap trial) is not comparable with them."""
+    from snakebot.report.tables import Column, Table
+    from snakebot.results import hall_of_fame
+    from snakegp.render import print_table
+
     rows = hall_of_fame(directory, run_key, parse_int(count, "-k", 1, 100_000), fidelity)
     if as_json:
         click.echo(json.dumps(rows, indent=1))
