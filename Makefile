@@ -11,7 +11,7 @@ setup:
 demo: setup
 	$(SNAKEGP) simulate --serpenoid 0.5,0.25,0.31416,0.7,1.5708
 	$(SNAKEGP) evolve --config experiments/quick.yaml --out runs/quick --force
-	$(SNAKEGP) report runs/quick --html
+	$(SNAKEGP) report --from runs/quick --html
 
 test:
 	@bash scripts/setup.sh --test

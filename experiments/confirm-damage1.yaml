@@ -5,7 +5,7 @@
 #
 #   snakegp adapt --from runs/paper/healthy --config experiments/confirm-damage1.yaml \
 #                 --out runs/confirm-damage1
-#   snakegp report runs/confirm-damage1
+#   snakegp report --from runs/confirm-damage1
 #   python benchmarks/lead_confirmation.py runs/confirm-damage1/summary.json \
 #       --earlier docs/replication/paper/adapt/summary.json
 #

@@ -274,6 +274,37 @@ BNF_OPTION = click.option(
 )  # fmt: skip
 
 
+def experiment_from(command: F) -> F:
+    """The experiment a read-only command reads, named as every command names the
+    experiment it reads: ``--from DIR``. The old spelling, a positional DIR, still
+    works and says once, after the command, that it is the old one. The command
+    receives ``directory``."""
+    name = command.__name__.replace("_", "-")
+
+    @functools.wraps(command)
+    def with_directory(old_dir: Path | None, from_dir: Path | None, **kwargs: Any) -> Any:
+        if old_dir is not None and from_dir is not None:
+            raise click.UsageError(f"give the experiment once: --from {from_dir} (not {old_dir})")
+        if old_dir is None and from_dir is None:
+            raise click.UsageError("give the experiment directory: --from DIR")
+        done = command(directory=from_dir or old_dir, **kwargs)
+        if old_dir is not None:
+            click.echo(
+                f"note: 'snakegp {name} DIR' is spelt 'snakegp {name} --from DIR' now; "
+                "the old spelling still works",
+                err=True,
+            )
+        return done
+
+    decorated = click.argument(
+        "old_dir", required=False, metavar="[DIR]", type=click.Path(path_type=Path)
+    )(with_directory)
+    return click.option(  # type: ignore[return-value]
+        "--from", "from_dir", type=click.Path(path_type=Path), metavar="DIR",
+        help="The experiment directory (a positional DIR is the old spelling).",
+    )(decorated)  # fmt: skip
+
+
 def experiment_options(command: F) -> F:
     """The options every experiment command takes (its config, directory, resume/force,
     seed, workers, progress and execution). ``--resume DIR`` is ``--out DIR --resume``:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import sqlite3
 from pathlib import Path
 
@@ -43,3 +44,57 @@ def test_resume_dir_and_another_out_are_refused(tmp_path):
     assert result.exit_code == 2 and "name two directories" in result.output
     alone = run("evolve", "--resume", "--quiet")
     assert alone.exit_code == 2 and "--resume needs --out DIR" in alone.output
+
+
+def test_every_read_only_command_reads_the_experiment_from_dir_and_the_old_spelling_too(
+    tmp_path,
+):
+    out = tmp_path / "e"
+    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=1",
+               "--set", "evolution.max_generations=1")  # fmt: skip
+    assert made.exit_code == 0, made.output
+    new = run("top", "--from", out, "--json")
+    old = run("top", out, "--json")
+    assert new.exit_code == old.exit_code == 0
+    assert json.loads(new.stdout) == json.loads(old.stdout) != []
+    assert new.stderr == ""  # the convention says nothing
+    assert old.stderr.strip().splitlines() == [
+        "note: 'snakegp top DIR' is spelt 'snakegp top --from DIR' now; the old spelling "
+        "still works"
+    ]
+    for command in ("report", "export", "top"):
+        both = run(command, out, "--from", out)
+        assert both.exit_code == 2 and "give the experiment once" in both.output
+        neither = run(command)
+        assert neither.exit_code == 2 and "--from DIR" in neither.output
+
+
+def test_read_only_commands_leave_no_sqlite_side_files(tmp_path):
+    out = tmp_path / "e"
+    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=1",
+               "--set", "evolution.max_generations=1")  # fmt: skip
+    assert made.exit_code == 0, made.output
+    before = sorted(p.name for p in out.iterdir())
+    assert not [n for n in before if n.endswith(("-wal", "-shm"))]
+    for args in (["top", "--from", out], ["report", "--from", out], ["analyze", "--from", out],
+                 ["analyze", "--from", out, "--run", "run-00"],
+                 ["export", "--from", out, "--out", tmp_path / "x"]):  # fmt: skip
+        result = run(*args)
+        assert result.exit_code == 0, (args, result.output)
+        left = [p.name for p in out.iterdir() if p.name.endswith(("-wal", "-shm"))]
+        assert left == [], (args, left)
+
+
+def test_analyze_run_is_one_run_and_names_an_unknown_one(tmp_path):
+    out = tmp_path / "e"
+    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=2",
+               "--set", "evolution.max_generations=1")  # fmt: skip
+    assert made.exit_code == 0, made.output
+    one = run("analyze", "--from", out, "--run", "run-01", "--json")
+    assert one.exit_code == 0, one.output
+    assert [r["run"] for r in json.loads(one.stdout)["runs"]] == ["run-01"]
+    assert not (out / "gait-analysis.json").exists()  # the whole-experiment file is untouched
+    unknown = run("analyze", "--from", out, "--run", "run-07")
+    assert unknown.exit_code == 2 and "no finished run 'run-07'" in unknown.output
+    alone = run("analyze", "--run", "run-00", "--program", "x.xml")
+    assert alone.exit_code == 2 and "give --from too" in alone.output

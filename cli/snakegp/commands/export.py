@@ -1,4 +1,4 @@
-"""`snakegp export DIR`: an experiment's results as tidy tables for pandas, R or SQL."""
+"""`snakegp export --from DIR`: an experiment's results as tidy tables for pandas, R or SQL."""
 
 from __future__ import annotations
 
@@ -10,6 +10,7 @@ from typing import TYPE_CHECKING, Any
 import click
 
 from snakebot.errors import ConfigError
+from snakegp.options import experiment_from
 
 if TYPE_CHECKING:  # the library is imported when the command runs: --help stays fast
     from snakebot.results import Results
@@ -26,7 +27,7 @@ def export_files() -> set[str]:
 
 
 @click.command()
-@click.argument("directory", type=click.Path(path_type=Path))
+@experiment_from
 @click.option(
     "--format", "fmt", type=click.Choice(FORMATS), default="csv",
     show_default=True, help="CSV, JSON lines, or Parquet (needs the results extra).",

@@ -1,4 +1,4 @@
-"""`snakegp report DIR`: rebuild every figure and table of an experiment from its store."""
+"""`snakegp report --from DIR`: rebuild every figure and table of an experiment from its store."""
 
 from __future__ import annotations
 
@@ -6,9 +6,11 @@ from pathlib import Path
 
 import click
 
+from snakegp.options import experiment_from
+
 
 @click.command()
-@click.argument("directory", type=click.Path(path_type=Path))
+@experiment_from
 @click.option(
     "--html",
     is_flag=True,
@@ -22,7 +24,7 @@ import click
     help="With --html: first render the missing DIR/animations/RUN.gif and gait analysis.",
 )
 def report(directory: Path, html: bool, animations: bool) -> None:
-    """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
+    """Rebuild summary.json, tables, figures and programs.md of an experiment (--from DIR) without simulating."""
     from snakebot.report import write_reports
     from snakebot.report.adapt import extension_table, recovery_table, sweep_stats
     from snakebot.report.evolve import runs_table

@@ -1,4 +1,4 @@
-"""`snakegp top DIR`: the hall of fame of an experiment, from its store."""
+"""`snakegp top --from DIR`: the hall of fame of an experiment, from its store."""
 
 from __future__ import annotations
 
@@ -7,11 +7,11 @@ from pathlib import Path
 
 import click
 
-from snakegp.options import parse_int
+from snakegp.options import experiment_from, parse_int
 
 
 @click.command()
-@click.argument("directory", type=click.Path(path_type=Path))
+@experiment_from
 @click.option("--run", "run_key", metavar="RUN_KEY", help="Only this run (default: all runs).")
 @click.option("-k", "count", default="10", show_default=True, metavar="K", help="How many.")
 @click.option(
