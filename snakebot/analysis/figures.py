@@ -476,6 +476,10 @@ def plot_contact_traces(
 # --------------------------------------------------------------------------- Fig. 8
 
 
+#: Fewest runs of an arm for which Fig. 8 draws a confidence band (fewer: the runs).
+MIN_BAND_RUNS = 5
+
+
 @dataclass(frozen=True)
 class Panel:
     """One damage level of Fig. 8.
@@ -526,7 +530,10 @@ def plot_adaptation(
     Each arm is drawn as its mean over runs with a ``level`` confidence band on the
     mean: a Student-t interval (``method="t"``) or a percentile bootstrap
     (``method="bootstrap"``, drawn with ``rng``; default ``default_rng(0)``, so the
-    figure is reproducible). A generation with a single run has no band. A dotted
+    figure is reproducible). An arm with fewer than :data:`MIN_BAND_RUNS` runs in a
+    panel has no band there but its runs drawn thin (a t interval at n = 2 is 13
+    standard errors wide: honest, but it says nothing a reader can use, and it
+    hides the other arm). A dotted
     line marks ``reference`` (1.0: the healthy velocity). One legend for all
     panels sits below them, off the data; it gives each arm's number of runs (a
     range when the panels differ).
@@ -545,7 +552,11 @@ def plot_adaptation(
             color = _arm_color(arm, i)
             mean, low, high = curve_band(runs, level, method, gen)
             gens = np.asarray(panel.generations)
-            ax.fill_between(gens, low, high, color=color, alpha=0.2, lw=0)
+            if runs.shape[0] >= MIN_BAND_RUNS:
+                ax.fill_between(gens, low, high, color=color, alpha=0.2, lw=0)
+            else:  # too few runs for a useful interval: show the runs themselves
+                for row in runs:
+                    ax.plot(gens, row, color=color, lw=0.7, alpha=0.5)
             (line,) = ax.plot(gens, mean, color=color, lw=1.6, ls=ARM_LINESTYLES.get(arm, "-"))
             entries.setdefault(arm, (Patch(color=color, alpha=0.2), line))
             counts.setdefault(arm, []).append(runs.shape[0])
@@ -564,7 +575,13 @@ def plot_adaptation(
         low_n, high_n = min(counts[arm]), max(counts[arm])
         runs_text = f"n={low_n}" if low_n == high_n else f"n={low_n}-{high_n}"
         handles.append(handle)
-        labels.append(f"{arm}: mean, {level:.0%} CI ({runs_text})")
+        if low_n >= MIN_BAND_RUNS:
+            labels.append(f"{arm}: mean, {level:.0%} CI ({runs_text})")
+        elif high_n < MIN_BAND_RUNS:
+            labels.append(f"{arm}: mean and each run ({runs_text}: too few for a CI)")
+        else:
+            labels.append(f"{arm}: mean, {level:.0%} CI; each run where n<{MIN_BAND_RUNS} "
+                          f"({runs_text})")  # fmt: skip
     if reference is not None:
         handles.append(Line2D([], [], color="black", ls=":", lw=1.0))
         labels.append(f"healthy ({reference:g})")
