@@ -66,3 +66,13 @@ def test_help_lists_every_command_and_unknown_ones_fail():
         assert main.get_command(ctx, "nosuch") is None
     assert CliRunner().invoke(main, ["--help"]).exit_code == 0
     assert CliRunner().invoke(main, ["nosuch"]).exit_code == 2
+
+
+def test_every_commands_help_is_plain_text_with_examples_that_apply():
+    for name in COMMANDS:
+        result = CliRunner().invoke(main, [name, "--help"], terminal_width=200)
+        assert result.exit_code == 0, name
+        for markup in ("``", ":func:", ":class:", ":mod:", ":data:"):
+            assert markup not in result.output, (name, markup)
+        # the --set example names keys every command that takes a config uses
+        assert "evolution.population=50" not in result.output, name

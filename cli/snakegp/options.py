@@ -180,7 +180,7 @@ _GENOTYPE_OPTIONS = [
 SET_OPTION = click.option(
     "--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
     help="Override one config key, checked as in the YAML file (repeatable): "
-    "--set evolution.population=50 --set physics.solver=quickstep.",
+    "--set physics.friction_mu=2 --set fidelity.trials=1.",
 )  # fmt: skip
 
 

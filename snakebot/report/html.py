@@ -61,6 +61,8 @@ figure { margin: 0; max-width: 35rem; }
 figure img { width: 100%; height: auto; border: 1px solid #eee; }
 figure.animation { max-width: 100%; }
 figure.animation img { width: auto; max-width: 100%; }
+/* a table wider than the page scrolls sideways inside it (the mechanism table) */
+table { display: block; max-width: 100%; overflow-x: auto; }
 .wide { overflow-x: auto; }
 .wide td:first-child { white-space: nowrap; }
 section.run { border-top: 1px solid #ddd; margin-top: 1.5rem; }
@@ -73,9 +75,12 @@ table.forms code { white-space: pre-wrap; word-break: break-all; }
 details pre { background: #f7f7f7; padding: 0.5rem; overflow-x: auto; }
 """
 
-# Sets data-rendered="ok" only if every image decoded; records the counts.
+# Sets data-rendered="ok" only if every image decoded; records the counts, and
+# whether anything makes the page itself wider than the window (data-page-overflow).
 _SCRIPT = """
 window.addEventListener("load", function () {
+  var root = document.documentElement;
+  document.body.dataset.pageOverflow = String(root.scrollWidth > root.clientWidth);
   var images = Array.prototype.slice.call(document.images);
   var loaded = images.filter(function (i) { return i.complete && i.naturalWidth > 0; });
   document.body.dataset.images = String(images.length);

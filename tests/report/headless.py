@@ -56,7 +56,7 @@ def render(page: Path) -> RenderedPage:
     with tempfile.TemporaryDirectory(prefix="snakegp-chromium-", dir=short) as profile:
         done = subprocess.run(
             [chromium(), "--headless", "--disable-gpu", "--no-sandbox", "--no-first-run",
-             f"--user-data-dir={profile}", "--virtual-time-budget=5000",
+             f"--user-data-dir={profile}", "--virtual-time-budget=5000", "--window-size=800,600",
              "--enable-logging=stderr", "--v=0", "--dump-dom", url],
             capture_output=True, text=True, timeout=120,
             env={**os.environ, "TMPDIR": profile},

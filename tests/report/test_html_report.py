@@ -74,6 +74,8 @@ def test_adapt_page_has_the_recovery_tables(adapt_report):
     assert "<th>MDD final, 20 pairs</th>" in rendered.dom
     assert "<th>LLR gen 0 mean</th>" in rendered.dom
     assert "<th>final best made by</th>" in rendered.dom
+    # an 800-pixel window: the wide tables scroll inside the page, the page does not
+    assert rendered.body_attribute("data-page-overflow") == "false"
     assert "Not results" in rendered.dom  # the smoke config is purpose: test
     for arm in ("G", "Gstar"):
         assert f'id="d2-{arm}-run-00"' in rendered.dom

@@ -56,7 +56,7 @@ def simulate(
     """Simulate a gait and print fitness, displacement, direction and gait class.
 
     The fitness is measured as an experiment with the config measures it (its
-    physics, and the mean of its ``fidelity.trials`` headings), so the config.yaml
+    physics, and the mean of its fidelity.trials headings), so the config.yaml
     of an experiment recomputes a recorded fitness exactly."""
     from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity, with_engine
     from snakebot.physics import physics_settings, serpenoid_tables
