@@ -122,7 +122,7 @@ COMMANDS: dict[str, tuple[str, str]] = {
     "adapt": ("snakegp.commands.adapt:adapt",
               "Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*..."),
     "report": ("snakegp.commands.report:report",
-               "Rebuild summary.json, tables, figures and programs.md of DIRECTORY..."),
+               "Rebuild summary.json, tables, figures and programs.md of an experiment..."),
     "export": ("snakegp.commands.export:export",
                "Write runs, generations, individuals and trials as tidy tables..."),
     "top": ("snakegp.commands.top:top",
