@@ -13,12 +13,13 @@ reaches the user as one line on stderr:
 
 from __future__ import annotations
 
-import errno
 import sys
-from pathlib import Path
-from typing import Any
 
-try:
+try:  # every import: Ctrl-C can come during any of them
+    import errno
+    from pathlib import Path
+    from typing import Any
+
     import click
     from click.exceptions import NoArgsIsHelpError
 
@@ -74,13 +75,22 @@ class SnakegpGroup(click.Group):
             click.echo(f"Error: {exc.format_message()}", err=True)
             code = exc.exit_code
         except (click.Abort, KeyboardInterrupt):
-            from snakegp.options import interrupted
-
-            click.echo(interrupted(), err=True)
+            click.echo(_interrupted_message(), err=True)
             code = INTERRUPTED
         if not standalone_mode:
             return code
         sys.exit(code if isinstance(code, int) else 0)
+
+
+def _interrupted_message() -> str:
+    """What an interrupted command says. Ctrl-C may have come while the options module
+    (or what it imports: the config, yaml) was half imported; importing it again then
+    fails, and the command was still starting, so nothing was done."""
+    try:
+        from snakegp.options import interrupted
+    except Exception:  # a module left half-initialised by the interrupt
+        return "Interrupted while starting: nothing was done"
+    return interrupted()
 
 
 def _tolerant_streams() -> None:
