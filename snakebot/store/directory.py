@@ -16,7 +16,6 @@ from __future__ import annotations
 
 import datetime as dt
 import fcntl
-import glob
 import hashlib
 import io
 import json
@@ -48,7 +47,15 @@ from snakebot.errors import ConfigError, OutputError, SnakegpError, StoreError
 from snakebot.physics import physics_settings
 from snakebot.reading import read_bytes, read_text
 from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
-from snakebot.store.files import dump_json, write_atomic, write_with
+from snakebot.store.files import (
+    aside,
+    dump_json,
+    make_aside,
+    recover_siblings,
+    swap_in,
+    write_atomic,
+    write_with,
+)
 
 CONFIG_NAME = "config.yaml"
 MANIFEST_NAME = "manifest.json"
@@ -307,17 +314,17 @@ class ExperimentDir:
                 f"{', '.join(foreign[:5])}{' ...' if len(foreign) > 5 else ''}; "
                 "move them away first"
             )
-        aside = path.with_name(f".{path.name}.new-{os.getpid()}")
-        shutil.rmtree(aside, ignore_errors=True)
         new_lock: DirectoryLock | None = None
+        building: Path | None = None
         try:
-            aside.mkdir()
-            new_lock = DirectoryLock.take(aside)
-            exp = cls._fill(aside, kind, config_yaml, grammar, operators)
+            building = make_aside(path)
+            new_lock = DirectoryLock.take(building)
+            exp = cls._fill(building, kind, config_yaml, grammar, operators)
         except BaseException:
             if new_lock is not None:
                 new_lock.release()
-            shutil.rmtree(aside, ignore_errors=True)
+            if building is not None:
+                shutil.rmtree(building, ignore_errors=True)
             lock.release()
             raise
         exp.lock, exp.replaces, exp.created = new_lock, (path, lock), True
@@ -327,20 +334,15 @@ class ExperimentDir:
         """Called after every committed generation: the first one of an experiment that
         replaces another (--force) swaps it in, the old one moved aside and removed.
         A kill between the two renames is undone by the next command
-        (:func:`recover_siblings`)."""
+        (:func:`~snakebot.store.files.recover_siblings`)."""
         with _SWAP:
             if self.replaces is None:
                 return
             target, old_lock = self.replaces
-            trash = target.with_name(f".{target.name}.old-{os.getpid()}")
+            trash = aside(target, "old")  # where swap_in moves the old experiment
 
             def move() -> Path:
-                target.rename(trash)
-                try:
-                    self.path.rename(target)
-                except BaseException:
-                    trash.rename(target)
-                    raise
+                swap_in(self.path, target)
                 return target / DB_NAME
 
             try:
@@ -725,36 +727,6 @@ def operator_difference(stored: str | None, given: dict[str, dict[str, Any]]) ->
                 f"{OPERATORS_DIR}/)"
             )
     return None
-
-
-def recover_siblings(path: Path) -> None:
-    """Undo what a killed ``--force`` left beside ``path``: its new experiment half
-    built (removed) or, killed between its two renames, the old experiment moved
-    aside (put back; removed if the new one is in place)."""
-    if not path.parent.is_dir():
-        return
-    for sibling in path.parent.glob(f".{glob.escape(path.name)}.*-*"):
-        what, _, pid = sibling.name[len(path.name) + 2 :].rpartition("-")
-        if what not in ("new", "old") or not pid.isdigit() or _alive(int(pid)):
-            continue
-        if what == "old" and not path.exists() and not path.is_symlink():
-            sibling.rename(path)
-        elif sibling.is_symlink() or not sibling.is_dir():
-            sibling.unlink()
-        else:
-            shutil.rmtree(sibling, ignore_errors=True)
-
-
-def _alive(pid: int) -> bool:
-    if pid == os.getpid():
-        return True
-    try:
-        os.kill(pid, 0)
-    except ProcessLookupError:
-        return False
-    except PermissionError:
-        return True
-    return True
 
 
 class DirectoryLock:
