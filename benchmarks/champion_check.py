@@ -38,9 +38,8 @@ from snakebot.execution import make_executor
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.fidelity import Fidelity, reference_fidelity, transfer_fidelity
 from snakebot.gp import Genotype, measure_genotype
+from snakebot.pipeline import ARTEFACT_KEEP
 from snakebot.store.directory import ExperimentDir
-
-KEEP = 0.8
 
 
 def checks(physics: Any, engines: bool = True) -> dict[str, Fidelity]:
@@ -107,10 +106,12 @@ def main() -> None:
     print("| run | recorded | " + " | ".join([*named, *share]) + " |")
     print("|---|---|" + "---|" * (len(named) + len(share)))
     for r in rows:
-        cells = [f"{r[n]:.1f}" + (" *" if r[n] < KEEP * r["recorded"] else "") for n in named]
+        cells = [
+            f"{r[n]:.1f}" + (" *" if r[n] < ARTEFACT_KEEP * r["recorded"] else "") for n in named
+        ]
         cells += ["" if r[n] is None else f"{r[n]:.0%}" for n in share]
         print(f"| {r['run']} | {r['recorded']:.1f} | " + " | ".join(cells) + " |")
-    artefacts = {name: sum(r[name] < KEEP * r["recorded"] for r in rows) for name in named}
+    artefacts = {name: sum(r[name] < ARTEFACT_KEEP * r["recorded"] for r in rows) for name in named}
     counts = ", ".join(f"{k} {v}/{len(rows)}" for k, v in artefacts.items())
     print(f"artefacts (keep < 80%): {counts}")
     print(f"({time.perf_counter() - started:.0f} s)")

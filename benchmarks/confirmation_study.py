@@ -60,10 +60,10 @@ from snakebot.experiments.best_of_run import best_genotype  # noqa: E402
 from snakebot.experiments.evolve import run_evolve  # noqa: E402
 from snakebot.fidelity import Fidelity, full_fidelity  # noqa: E402
 from snakebot.gp import Genotype, measure_genotype  # noqa: E402
+from snakebot.pipeline import ARTEFACT_KEEP  # noqa: E402
 from snakebot.store.directory import ExperimentDir  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent
-KEEP = 0.8
 CHAOS_RAD = 1e-9
 CHAOS_STEP_DEG = math.degrees(CHAOS_RAD)
 CHAOS_SAMPLES = 8
@@ -362,7 +362,9 @@ def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
             rows = json.loads(champions.read_text())
             entry["champions"] = rows
             checks = [k for k in rows[0] if k not in ("run", "recorded")]
-            entry["artefacts"] = {c: sum(r[c] < KEEP * r["recorded"] for r in rows) for c in checks}
+            entry["artefacts"] = {
+                c: sum(r[c] < ARTEFACT_KEEP * r["recorded"] for r in rows) for c in checks
+            }
         audit = run_dir(args, name) / "racing_audit.json"
         if audit.exists():
             rows = json.loads(audit.read_text())

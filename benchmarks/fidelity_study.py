@@ -44,10 +44,10 @@ from snakebot.experiments.evolve import run_evolve
 from snakebot.fidelity import Fidelity, full_fidelity, measure, reference_fidelity, screen_fidelity
 from snakebot.gp import Genotype, angle_tables, genotype_from_sexprs, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
+from snakebot.pipeline import ARTEFACT_KEEP
 from snakebot.store.directory import ExperimentDir
 
 ROOT = Path(__file__).resolve().parent.parent
-ARTEFACT_KEEP = 0.8  # a fitness that keeps less than this share at the reference
 PAIR_MARGIN = 1.0  # pairs whose reference fitnesses differ by more than this are compared
 
 #: name -> (physics overrides, fidelity overrides, what it tests)

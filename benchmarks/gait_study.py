@@ -61,6 +61,7 @@ from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
 from snakebot.fidelity import Fidelity, full_fidelity, reference_fidelity
 from snakebot.gp import Genotype, angle_tables, measure_genotype, recorded_trial
+from snakebot.pipeline import ARTEFACT_KEEP
 from snakebot.store.directory import ExperimentDir
 
 ROOT = Path(__file__).resolve().parent.parent
@@ -71,7 +72,6 @@ STUDY_SEED = 31337
 #: default there is the decisive run's healthy stage, bit for bit.
 PAPER_SEED = 2007
 #: An artefact keeps less than this share of its recorded fitness in a check.
-KEEP = 0.8
 DAMAGE_LEVELS = (1, 2, 4, 8)
 DAMAGE_MODES = ("limp", "held", "locked")
 
@@ -353,10 +353,10 @@ def _summarise_store(out: Path, levels: dict[str, int]) -> dict[str, Any]:
         for mode in DAMAGE_MODES
     }
     artefacts = {
-        k: sum(r[k] < KEEP * r["recorded"] for r in rows)
+        k: sum(r[k] < ARTEFACT_KEEP * r["recorded"] for r in rows)
         for k in ("reference", "finer", "other headings")
     }
-    any_artefact = sum(any(r[k] < KEEP * r["recorded"] for k in artefacts) for r in rows)
+    any_artefact = sum(any(r[k] < ARTEFACT_KEEP * r["recorded"] for k in artefacts) for r in rows)
     angles = [r["track_angle_deg"] for r in rows if r["track_angle_deg"] is not None]
     return {
         "name": config_name(levels),

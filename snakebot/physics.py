@@ -19,7 +19,8 @@ from snakebot.errors import DamageError
 
 #: Motion within this many degrees of perpendicular to the mean body axis is lateral.
 LATERAL_TOLERANCE_DEG = 30.0
-#: Below this displacement (1% of the default body length) the direction means nothing.
+#: Below this displacement (1% of the default body length) the direction means nothing: a
+#: trial has no direction class, heading or travel axis (Fig. 3a and animations too).
 STATIONARY_DISPLACEMENT_M = 0.015
 
 

@@ -16,7 +16,6 @@ same command again continues where it stopped.
 
 from __future__ import annotations
 
-import datetime as dt
 import hashlib
 import json
 from collections.abc import Callable
@@ -54,6 +53,7 @@ from snakebot.store.directory import (
     DirectoryLock,
     ExperimentDir,
     config_difference,
+    now,
 )
 from snakebot.store.files import dump_json, write_atomic
 
@@ -61,7 +61,7 @@ STAGES = ("healthy", "grammar", "adapt", "report")
 PIPELINE_NAME = "pipeline.json"
 CHAMPIONS_NAME = "champions.json"
 #: A champion that keeps less than this share of its fitness at the reference is an
-#: artefact of the simulator (docs/physics.md).
+#: artefact of the simulator (docs/physics.md); the benchmarks judge their checks by it too.
 ARTEFACT_KEEP = 0.8
 
 Say = Callable[[str], None]
@@ -171,7 +171,7 @@ def reproduce(
         again = True
         say(f"[{stage}] starting")
         _STAGE_RUNNERS[stage](pipeline, executor, on_generation, say)
-        finished[stage] = _now()
+        finished[stage] = now()
         if stage == "grammar":
             done["grammar_sha256"] = _digest(pipeline.healthy / "grammar.json")
         write_atomic(pipeline.out / PIPELINE_NAME, dump_json(done))
@@ -411,7 +411,3 @@ def _read(path: Path) -> dict[str, Any]:
     except (ValueError, RecursionError) as exc:
         raise StoreError(f"cannot read {path}: {exc}") from None
     return data if isinstance(data, dict) else {}
-
-
-def _now() -> str:
-    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")

@@ -38,6 +38,7 @@ from matplotlib.lines import Line2D  # noqa: E402
 from PIL import Image  # noqa: E402
 
 from snakebot.errors import MediaError  # noqa: E402
+from snakebot.physics import STATIONARY_DISPLACEMENT_M  # noqa: E402
 
 #: Fill colour of a working segment, and of a damaged one (its joint is limp).
 SEGMENT_COLOR = "#1f77b4"
@@ -46,8 +47,6 @@ DAMAGED_COLOR = "#d62728"
 HEAD_EDGE = "black"
 #: The file types an animation can be written as.
 SUFFIXES = (".gif", ".mp4")
-#: Below this displacement the trial has no travel axis; the side view then uses x.
-_MIN_TRAVEL_M = 0.015
 _FIGURE_WIDTH_IN = 8.0
 #: Roughly what the tick labels and the axis label take of the figure's width.
 _AXES_MARGIN_IN = 0.9
@@ -188,7 +187,7 @@ def _travel_axis(com_xy: np.ndarray) -> tuple[np.ndarray, str]:
     """Unit vector of the whole trial's centre-of-mass displacement, and an axis label."""
     move = com_xy[-1] - com_xy[0]
     length = float(np.hypot(*move))
-    if length < _MIN_TRAVEL_M:
+    if length < STATIONARY_DISPLACEMENT_M:  # no travel axis: the side view uses x
         return np.array([1.0, 0.0]), "x (m)"
     heading = math.degrees(math.atan2(float(move[1]), float(move[0])))
     return move / length, f"along the travel direction, {heading:.0f}° from x (m)"

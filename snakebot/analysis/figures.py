@@ -30,6 +30,7 @@ from snakebot.analysis._save import DPI, new_figure, save_figure
 from snakebot.analysis.central_loop import central_loop
 from snakebot.analysis.stats import carry_forward, curve_band
 from snakebot.analysis.tracks import contact_tracks, mean_track_angle
+from snakebot.physics import STATIONARY_DISPLACEMENT_M
 
 #: Colours of the two grammars in every figure.
 ARM_COLORS = {"G": "#1f77b4", "G*": "#d62728", "G*+": "#2ca02c"}
@@ -313,9 +314,6 @@ def plot_gait_top_view(
 
 # --------------------------------------------------------------------------- Fig. 3a
 
-#: Below this centre-of-mass displacement the trial has no heading; Fig. 3a then uses x, y.
-_MIN_HEADING_M = 0.015
-
 
 def plot_central_segment(
     trajectory: np.ndarray,
@@ -341,7 +339,7 @@ def plot_central_segment(
     com = traj[:, :, :2].mean(axis=1)
     move = com[-1] - com[0]
     length = float(np.hypot(*move))
-    if length >= _MIN_HEADING_M:
+    if length >= STATIONARY_DISPLACEMENT_M:  # a heading; below it Fig. 3a uses x, y
         along = move / length
         names = ("along the heading (m)", "across the heading (m)")
     else:

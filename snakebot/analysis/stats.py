@@ -138,30 +138,6 @@ def carry_forward(curves: Iterable[ArrayLike], length: int | None = None) -> np.
     return out
 
 
-def generations_to_recovery(
-    curve_mean: Sequence[float] | np.ndarray,
-    threshold: float = 1.0,
-    generations: Sequence[int] | np.ndarray | None = None,
-) -> int | None:
-    """The first generation whose mean Fd/Fh is ``>= threshold``; ``None`` if none is.
-
-    Without ``generations`` the answer is the index into ``curve_mean`` (the
-    generation number when the curve starts at generation 0, the initial
-    population); with it, the matching entry of ``generations``. The comparison is
-    exact: 0.9999 does not count as 1.0. NaN never counts.
-    """
-    curve = np.asarray(curve_mean, dtype=np.float64).ravel()
-    if generations is not None and len(generations) != curve.size:
-        raise ValueError(
-            f"generations has {len(generations)} entries but the curve has {curve.size}"
-        )
-    hits = np.flatnonzero(curve >= threshold)
-    if hits.size == 0:
-        return None
-    index = int(hits[0])
-    return index if generations is None else int(generations[index])
-
-
 def mann_whitney(a: ArrayLike, b: ArrayLike) -> float:
     """Two-sided p-value of the Mann-Whitney U test of samples ``a`` and ``b``.
 
@@ -201,7 +177,9 @@ def vargha_delaney_a12(a: ArrayLike, b: ArrayLike) -> float:
 
 def first_reaching(curve: ArrayLike, threshold: float) -> int | None:
     """The first index of ``curve`` at or above ``threshold``; None if it never gets there
-    (a censored observation: it may get there after the curve ends)."""
+    (a censored observation: it may get there after the curve ends). Of an Fd/Fh curve
+    from generation 0, the generations to recovery. The comparison is exact (0.9999
+    does not reach 1.0) and NaN never reaches."""
     hits = np.flatnonzero(np.asarray(curve, dtype=np.float64).ravel() >= threshold)
     return int(hits[0]) if hits.size else None
 

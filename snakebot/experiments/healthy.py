@@ -24,9 +24,7 @@ from snakebot.grammar.cfg import RuleSet, default_rules
 from snakebot.grammar.learned import check_options
 from snakebot.reading import read_text
 from snakebot.store.database import DB_NAME
-from snakebot.store.directory import ExperimentDir
-
-SUMMARY_NAME = "summary.json"
+from snakebot.store.directory import SUMMARY_NAME, ExperimentDir
 
 
 @dataclass(frozen=True)

@@ -56,15 +56,6 @@ class Genotype:
         """The leftmost derivation with rule 8's k: ``[("1", None), ("2.4", None), ("8", 5)]``."""
         return self.tree(expression).steps()
 
-    @classmethod
-    def from_derivations(
-        cls, horizontal: list[Step | str], vertical: list[Step | str], rules: RuleSet | None = None
-    ) -> Genotype:
-        return cls(
-            Node.from_derivation(horizontal, HORIZONTAL, rules),
-            Node.from_derivation(vertical, VERTICAL, rules),
-        )
-
     def sizes(self) -> tuple[int, int]:
         return self.horizontal.size, self.vertical.size
 

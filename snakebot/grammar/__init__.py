@@ -44,7 +44,6 @@ __all__ = [
     "counting",
     "default_rules",
     "SourceProgram",
-    "load_grammar",
     "load_learned_grammar",
     "load_rules",
     "parse_bnf",
@@ -52,10 +51,3 @@ __all__ = [
     "save_grammar",
     "usage",
 ]
-
-
-def load_grammar(path: str | None) -> Grammar:
-    """G for ``None``, else the learned grammar G* saved at ``path`` (grammar.json)."""
-    if path is None:
-        return context_free_grammar()
-    return load_learned_grammar(path)

@@ -9,9 +9,6 @@ from snakebot.grammar.compare import Comparison
 from snakebot.grammar.learned import Key, LearnedGrammar
 from snakebot.report.tables import Column, Table
 
-#: Where a compared distribution comes from: the context's own, a fallback.
-LEVEL_MARKS = {"context": "", "context_free": " (cf)", "uniform": " (u)"}
-
 
 def context_text(context: Sequence[str]) -> str:
     return " ".join(context) if context else "(none)"

@@ -11,7 +11,6 @@ from __future__ import annotations
 import csv
 import io
 import math
-from collections.abc import Sequence
 from dataclasses import dataclass, field
 from html import escape
 from typing import Any
@@ -95,10 +94,3 @@ def to_html(table: Table) -> str:
 
 def _missing(value: Any) -> bool:
     return value is None or (isinstance(value, float) and math.isnan(value))
-
-
-def key_value_table(title: str, items: Sequence[tuple[str, Cell]]) -> Table:
-    table = Table(title, [Column("", "key"), Column("", "value", digits=4)])
-    for key, value in items:
-        table.add(key, value)
-    return table

@@ -12,7 +12,7 @@ from snakebot.analysis.stats import (
     bootstrap_ci,
     carry_forward,
     curve_band,
-    generations_to_recovery,
+    first_reaching,
     mann_whitney,
     mean_ci,
 )
@@ -91,15 +91,12 @@ def test_carry_forward_repeats_the_last_value():
         carry_forward([[1.0], []])
 
 
-def test_generations_to_recovery():
-    assert generations_to_recovery([0.5, 0.9, 1.0, 1.2, 0.99]) == 2
-    assert generations_to_recovery([0.5, 0.9, 0.9999]) is None
-    assert generations_to_recovery([]) is None
-    assert generations_to_recovery([0.5, 0.8, 0.95], threshold=0.9) == 2
-    assert generations_to_recovery([0.5, 1.1], generations=[10, 11]) == 11
-    assert generations_to_recovery([float("nan"), 1.0]) == 1
-    with pytest.raises(ValueError):
-        generations_to_recovery([0.5, 1.1], generations=[1])
+def test_first_reaching_is_the_generations_to_recovery():
+    assert first_reaching([0.5, 0.9, 1.0, 1.2, 0.99], 1.0) == 2
+    assert first_reaching([0.5, 0.9, 0.9999], 1.0) is None
+    assert first_reaching([], 1.0) is None
+    assert first_reaching([0.5, 0.8, 0.95], 0.9) == 2
+    assert first_reaching([float("nan"), 1.0], 1.0) == 1
 
 
 def test_mann_whitney():
