@@ -44,7 +44,7 @@ from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
 from snakebot.reading import read_bytes, read_text
 from snakebot.report import write_reports
-from snakebot.report.adapt import banner, sweep_stats
+from snakebot.report.adapt import SweepStats, banner, sweep_stats
 from snakebot.store.database import DB_NAME
 from snakebot.store.directory import (
     CONFIG_NAME,
@@ -284,9 +284,10 @@ def _report(pipeline: Pipeline, _executor: Executor, _on_generation: Any, say: S
     with ExperimentDir.open(pipeline.healthy) as exp:
         write_reports(exp, html=True, animations=True, echo=say)
     with ExperimentDir.open(pipeline.adapt) as exp:
-        write_reports(exp, html=True, animations=False, echo=say)
+        stats = sweep_stats(exp)  # once, for the adapt report and the overview
+        write_reports(exp, html=True, animations=False, echo=say, stats=stats)
     champions = champion_check(pipeline)
-    write_atomic(pipeline.out / "report.html", overview_html(pipeline, champions))
+    write_atomic(pipeline.out / "report.html", overview_html(pipeline, champions, stats))
 
 
 def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
@@ -327,13 +328,18 @@ def _share(fitness: float, recorded: float) -> float | None:
     return fitness / recorded if recorded > 0 else None
 
 
-def overview_html(pipeline: Pipeline, champions: list[dict[str, Any]]) -> str:
-    """OUT/report.html: the headline numbers, the champion check, links to both reports."""
+def overview_html(
+    pipeline: Pipeline, champions: list[dict[str, Any]], stats: SweepStats | None = None
+) -> str:
+    """OUT/report.html: the headline numbers, the champion check, links to both reports;
+    ``stats``: the adapt experiment's :func:`sweep_stats` when the caller has them."""
     with ExperimentDir.open(pipeline.healthy) as healthy:
         summary = _read(pipeline.healthy / "summary.json")
         warning = banner(healthy)
-    with ExperimentDir.open(pipeline.adapt) as adapt:
-        fh, levels = sweep_stats(adapt)
+    if stats is None:
+        with ExperimentDir.open(pipeline.adapt) as adapt:
+            stats = sweep_stats(adapt)
+    fh, levels = stats
     rows = "".join(
         f"<tr><td>{escape(c['run'])}</td><td class=num>{c['fitness']:.1f}</td>"
         f"<td class=num>{c['reference']:.1f}</td><td class=num>{_percent(c['keeps'])}</td>"

@@ -324,8 +324,18 @@ def run_index(run: RunRecord) -> int:
     return int(spawn_key[-1])
 
 
-def sweep_stats(exp: ExperimentDir) -> tuple[float, list[LevelStats]]:
+class SweepStats(NamedTuple):
     """Fh and the statistics of every damage level with finished runs of every arm."""
+
+    fh: float
+    levels: list[LevelStats]
+
+
+def sweep_stats(exp: ExperimentDir) -> SweepStats:
+    """Fh and the statistics of every damage level with finished runs of every arm: one
+    pass over the store with its 2,000-resample bootstraps, so a command makes it once
+    and passes it to what reports it (:func:`build_adapt_report`, the HTML page, the
+    console's tables)."""
     fh = float(exp.store.meta("fh") or "nan")
     damage = {int(k): tuple(v) for k, v in json.loads(exp.store.meta("damage") or "{}").items()}
     curves: dict[int, dict[str, dict[int, list[float]]]] = {}
@@ -339,7 +349,7 @@ def sweep_stats(exp: ExperimentDir) -> tuple[float, list[LevelStats]]:
         stats = level_stats(level, segments, curves.get(level, {}), arms)
         if stats is not None:
             levels.append(stats)
-    return fh, levels
+    return SweepStats(fh, levels)
 
 
 def recovery_table(levels: list[LevelStats], fh: float) -> Table:
@@ -506,11 +516,12 @@ def recovery_rows(levels: list[LevelStats]) -> Table:
     return table
 
 
-def build_adapt_report(exp: ExperimentDir) -> dict[str, Any]:
-    """summary.json, the recovery table (CSV, Markdown) and Fig. 8, from the store."""
+def build_adapt_report(exp: ExperimentDir, stats: SweepStats | None = None) -> dict[str, Any]:
+    """summary.json, the recovery table (CSV, Markdown) and Fig. 8, from the store;
+    ``stats``: its :func:`sweep_stats` when the caller has them (else made here)."""
     from snakebot.analysis.figures import Panel, adaptation_figure
 
-    fh, levels = sweep_stats(exp)
+    fh, levels = stats if stats is not None else sweep_stats(exp)
     diagnostics = mechanism(exp)
     figures: list[str] = []
     tables: list[str] = []

@@ -27,6 +27,7 @@ from typing import Any
 from snakebot.errors import SnakegpError
 from snakebot.reading import read_bytes, read_text
 from snakebot.report.adapt import (
+    SweepStats,
     banner,
     extension_tables,
     paired_table,
@@ -86,17 +87,25 @@ window.addEventListener("load", function () {
 
 
 def write_html_report(
-    exp: ExperimentDir, summary: dict[str, Any], programs: Sequence[BestProgram]
+    exp: ExperimentDir,
+    summary: dict[str, Any],
+    programs: Sequence[BestProgram],
+    stats: SweepStats | None = None,
 ) -> Path:
-    """Write DIR/report.html atomically from what the directory holds; returns its path."""
+    """Write DIR/report.html atomically from what the directory holds; returns its path.
+    ``stats``: an adapt experiment's :func:`sweep_stats` when the caller has them."""
     path = exp.path / REPORT_NAME
-    write_atomic(path, html_report(exp, summary, programs))
+    write_atomic(path, html_report(exp, summary, programs, stats))
     return path
 
 
 def html_report(
-    exp: ExperimentDir, summary: dict[str, Any], programs: Sequence[BestProgram]
+    exp: ExperimentDir,
+    summary: dict[str, Any],
+    programs: Sequence[BestProgram],
+    stats: SweepStats | None = None,
 ) -> str:
+    """The page of :func:`write_html_report`."""
     config = exp.config()
     keys = [p.key for p in programs]
     figures = embedded_figures(exp.path)
@@ -119,7 +128,7 @@ def html_report(
         )
     parts += _manifest_section(exp, config.seed)
     if exp.kind == "adapt":
-        parts += _adapt_tables(exp, summary)
+        parts += _adapt_tables(exp, summary, stats if stats is not None else sweep_stats(exp))
     else:
         parts += _evolve_table(exp, summary)
     if general:
@@ -187,8 +196,8 @@ def _evolve_table(exp: ExperimentDir, summary: dict[str, Any]) -> list[str]:
     return out
 
 
-def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any]) -> list[str]:
-    fh, levels = sweep_stats(exp)
+def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any], stats: SweepStats) -> list[str]:
+    fh, levels = stats
     out = ["<h2>Recovery</h2>"]
     if levels:
         out.append(to_html(recovery_table(levels, fh)))

@@ -125,7 +125,9 @@ def adapt(
         ),
     )  # fmt: skip
     with exp:
-        summary = build_report(exp)
-        fh, stats = sweep_stats(exp)
-        beyond = extension_table(stats)
-        print_adapt_summary(recovery_table(stats, fh), summary, out, [beyond] if beyond else [])
+        stats = sweep_stats(exp)  # once: the report and the console's tables share it
+        summary = build_report(exp, stats)
+        beyond = extension_table(stats.levels)
+        print_adapt_summary(
+            recovery_table(stats.levels, stats.fh), summary, out, [beyond] if beyond else []
+        )

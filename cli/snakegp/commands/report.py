@@ -30,11 +30,13 @@ from snakegp.render import print_adapt_summary, print_evolve_summary
 def report(directory: Path, html: bool, animations: bool) -> None:
     """Rebuild summary.json, tables, figures and programs.md of DIRECTORY without simulating."""
     with ExperimentDir.open(directory, check=True) as exp:
-        summary, written = write_reports(exp, html, animations, echo=click.echo)
-        if exp.kind == "evolve":
+        # an adapt experiment's statistics once, for its files and the console's tables
+        stats = sweep_stats(exp) if exp.kind == "adapt" else None
+        summary, written = write_reports(exp, html, animations, echo=click.echo, stats=stats)
+        if stats is None:
             print_evolve_summary(runs_table(exp), summary, directory)
         else:
-            fh, levels = sweep_stats(exp)
+            fh, levels = stats
             beyond = extension_table(levels)
             print_adapt_summary(
                 recovery_table(levels, fh), summary, directory, [beyond] if beyond else []
