@@ -359,7 +359,7 @@ def overview_html(
         else "Not measured in MuJoCo: pip install 'snakegp[mujoco]' to add that column."
     )
     said = [lv.sentence() for lv in levels]
-    said += [text for lv in levels if (text := lv.extension_sentence())]  # G*+, apart
+    said += [text for lv in levels if (text := lv.extension_sentence())]  # other arms, apart
     sentences = "".join(f"<li>{escape(text)}</li>" for text in said)
     text = warning.strip("> *\n").replace("**", "")
     note = f'<p class="banner">{escape(text)}</p>' if warning else ""

@@ -20,14 +20,13 @@ from __future__ import annotations
 
 import dataclasses
 import json
-from collections.abc import Mapping, Sequence
+from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
 from pathlib import Path
 
 from snakebot.config import (
     ARMS,
     AdaptationConfig,
-    Arm,
     EvolutionConfig,
     ExperimentConfig,
     PhysicsConfig,
@@ -51,8 +50,42 @@ from snakebot.store.directory import ExperimentDir, check_apart, experiment_conf
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
 ADAPT_BRANCH = 1
-#: The arm's part of a run key: ``d4-Gstarplus-run-03`` is run 3 of G*+ at damage 4.
-ARM_KEYS: dict[Arm, str] = {"G": "G", "G*": "Gstar", "G*+": "Gstarplus"}
+
+
+@dataclass(frozen=True)
+class ArmKind:
+    """What an arm of the sweep is besides its name (one of :data:`snakebot.config.ARMS`)."""
+
+    #: The grammar one run varies with, from the sweep's rules, its G* and its settings.
+    #: A grammar that learns (:class:`~snakebot.grammar.cfg.LearningGrammar`) serves one
+    #: run: each call makes a fresh one.
+    grammar: Callable[[RuleSet, LearnedGrammar, AdaptationConfig], Grammar]
+    #: Whether its grammar is G* or learned from it (a sweep without one needs no G*).
+    uses_gstar: bool = False
+    #: What the reports call it beside its name, if anything ("G* learned online").
+    about: str = ""
+
+
+def _online_grammar(
+    _rules: RuleSet, gstar: LearnedGrammar, adaptation: AdaptationConfig
+) -> OnlineGrammar:
+    return OnlineGrammar(gstar, programs=adaptation.online_programs, rate=adaptation.online_rate)
+
+
+#: Every arm by name, in the order of :data:`snakebot.config.ARMS`: G over the sweep's
+#: rules, the sweep's G*, and G*+ (a G* of its own per run, learned online). A new arm
+#: is an entry here and its name in :data:`snakebot.config.Arm` (docs/architecture.md).
+ARM_KINDS: dict[str, ArmKind] = {
+    "G": ArmKind(lambda rules, _gstar, _adaptation: ContextFreeGrammar(rules)),
+    "G*": ArmKind(lambda _rules, gstar, _adaptation: gstar, uses_gstar=True),
+    "G*+": ArmKind(_online_grammar, uses_gstar=True, about="G* learned online"),
+}
+
+
+def arm_key(arm: str) -> str:
+    """The arm's part of a run key, its name with ``*`` read as ``star`` and ``+`` as
+    ``plus``: ``d4-Gstarplus-run-03`` is run 3 of G*+ at damage 4."""
+    return arm.replace("*", "star").replace("+", "plus")
 
 
 def evenly_damaged(count: int, physics: PhysicsConfig) -> tuple[int, ...]:
@@ -148,7 +181,9 @@ class HealthySnapshot:
     ) -> HealthySnapshot:
         if not healthy.is_dir():
             raise StoreError(f"{healthy}: no such healthy experiment directory")
-        if not grammar_path.exists() and not set(config.adaptation.arms) & LEARNED_ARMS:
+        if not grammar_path.exists() and not any(
+            ARM_KINDS[arm].uses_gstar for arm in config.adaptation.arms
+        ):
             # No arm varies with G*: the sweep keeps an empty table (every choice G's).
             grammar = LearnedGrammar({}, rules=rules, source="none: no arm uses G*")
         elif not grammar_path.exists():  # anything else there, the reader names (/dev/null)
@@ -179,9 +214,6 @@ class HealthySnapshot:
         )  # fmt: skip
 
 
-#: The arms whose grammar is G* or learned from it: a sweep without them needs no G*.
-LEARNED_ARMS = {"G*", "G*+"}
-
 SNAPSHOT_KEYS = ("healthy", "healthy_runs", "healthy_seeds", "fh", "grammar")
 
 
@@ -196,7 +228,7 @@ def adapt_specs(
             first = config.adaptation.first_run
             for k in range(first, first + config.adaptation.runs):
                 specs.append(RunSpec(
-                    key=f"d{level}-{ARM_KEYS[arm]}-run-{k:02d}", ordinal=len(specs),
+                    key=f"d{level}-{arm_key(arm)}-run-{k:02d}", ordinal=len(specs),
                     seed=config.seed, spawn_key=(ADAPT_BRANCH, level, k), damaged=segments,
                     grammar=arm, seeds_xml=seeds,
                     stop_early=config.adaptation.stop_early, fh=snapshot.fh,
@@ -226,18 +258,12 @@ def sweep_size(config: ExperimentConfig, levels: int) -> int:
 def arm_grammar(
     arm: str, rules: RuleSet, gstar: LearnedGrammar, adaptation: AdaptationConfig
 ) -> Grammar:
-    """The grammar one run of ``arm`` varies with: G over ``rules``, the sweep's G*, or
-    a G*+ of its own (a grammar that learns serves one run). A new arm is made here
-    (and named in :data:`snakebot.config.Arm`)."""
-    if arm == "G":
-        return ContextFreeGrammar(rules)
-    if arm == "G*":
-        return gstar
-    if arm == "G*+":
-        return OnlineGrammar(
-            gstar, programs=adaptation.online_programs, rate=adaptation.online_rate
-        )
-    raise ValueError(f"no grammar for the arm {arm!r}")  # config validation names the arms
+    """The grammar one run of ``arm`` varies with (:data:`ARM_KINDS`): G over ``rules``,
+    the sweep's G*, or a G*+ of its own (a grammar that learns serves one run)."""
+    kind = ARM_KINDS.get(arm)
+    if kind is None:  # config validation names the arms
+        raise ValueError(f"no grammar for the arm {arm!r}")
+    return kind.grammar(rules, gstar, adaptation)
 
 
 def run_adapt(

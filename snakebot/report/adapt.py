@@ -21,13 +21,13 @@ fitness):
   grammar was used, where the final bests came from);
 - the paper's numbers beside ours, and one plain sentence per damage level.
 
-The paper's comparison is G* against G. A sweep with the third arm G*+ (G*
-learned online, beyond the paper: :mod:`snakebot.grammar.online`) shows it in
-every curve and per-arm row, and compares it to G* and to G apart, as an
-extension (:class:`ArmComparison`, :func:`extension_table`): the same unpaired
-and paired tests, run k of G*+ sharing its seed with run k of the others. How
-far its table drifted from G* is in the mechanism diagnostics
-(:func:`drift_table`).
+The paper's comparison is G* against G. A sweep with an arm beyond the paper's
+(G*+, G* learned online: :mod:`snakebot.grammar.online`, or any other of
+:data:`~snakebot.experiments.adapt.ARM_KINDS`) shows it in every curve and
+per-arm row, and compares it to G* and to G apart, as an extension
+(:class:`ArmComparison`, :func:`extension_table`): the same unpaired and paired
+tests, run k of it sharing its seed with run k of the others. How far a grammar
+learned online drifted is in the mechanism diagnostics (:func:`drift_table`).
 
 Writes summary.json, recovery.md, recovery.csv and Fig. 8.
 """
@@ -36,6 +36,7 @@ from __future__ import annotations
 
 import json
 import math
+from collections.abc import Sequence
 from dataclasses import asdict, dataclass, field
 from typing import Any, NamedTuple
 
@@ -54,6 +55,7 @@ from snakebot.analysis.stats import (
     wilcoxon_signed_rank,
 )
 from snakebot.config import ARMS
+from snakebot.experiments.adapt import ARM_KINDS
 from snakebot.records import RunRecord
 from snakebot.report.mechanism import drift_table, mechanism, mechanism_table
 from snakebot.report.tables import Column, Table, to_csv, to_markdown
@@ -61,8 +63,8 @@ from snakebot.store.directory import ExperimentDir
 
 #: The paper's comparison: G* against G (every other arm is an extension).
 PAPER_ARMS = ("G", "G*")
-#: The extension's comparisons: (arm, the arm it is compared to).
-EXTENSION_PAIRS = (("G*+", "G*"), ("G*+", "G"))
+#: What an arm beyond the paper's is compared to, in this order.
+EXTENSION_AGAINST = ("G*", "G")
 #: Seeds of the bootstrap: a report is the same bytes every time it is built.
 BOOTSTRAP_SEED = 20070
 RESAMPLES = 2000
@@ -186,7 +188,8 @@ class ArmComparison:
 class LevelStats:
     """One damage level: every arm's statistics; the paper's comparison of G* against G
     (NaN, and no pairs, when the sweep lacks one of them); the extension's
-    comparisons of G*+ (:data:`EXTENSION_PAIRS`, those the sweep has)."""
+    comparisons of every other arm against G* and G (:func:`extension_pairs`, those
+    the sweep has)."""
 
     damage: int
     segments: tuple[int, ...]
@@ -228,7 +231,8 @@ class LevelStats:
         )
 
     def extension_sentence(self) -> str | None:
-        """Beyond the paper: G*+ against the others, in one sentence (None without it)."""
+        """Beyond the paper: the other arms against G* and G, in one sentence (None
+        without such an arm)."""
         if not self.extension:
             return None
         parts = "; ".join(c.sentence(self.arms) for c in self.extension)
@@ -276,14 +280,31 @@ def level_stats(
         p_final, a12_final = mann_whitney(gs.final, g.final), vargha_delaney_a12(gs.final, g.final)
         p_auc, a12_auc = mann_whitney(gs.auc, g.auc), vargha_delaney_a12(gs.auc, g.auc)
     extension = [
-        compare_arms(stats[a], stats[b], by_run[a], by_run[b])
-        for a, b in EXTENSION_PAIRS
-        if a in stats and b in stats
+        compare_arms(stats[a], stats[b], by_run[a], by_run[b]) for a, b in extension_pairs(present)
     ]
     return LevelStats(
         damage, segments, length - 1, stats, p_final, a12_final, p_auc, a12_auc,
         paired_stats(by_run.get("G", {}), by_run.get("G*", {})), extension,
     )  # fmt: skip
+
+
+def extension_pairs(arms: Sequence[str]) -> list[tuple[str, str]]:
+    """The extension's comparisons among ``arms``: (arm, the arm it is compared to),
+    every arm beyond the paper's against G* and then G, those of ``arms``."""
+    beyond = [arm for arm in arms if arm not in PAPER_ARMS]
+    return [(a, b) for a in beyond for b in EXTENSION_AGAINST if b in arms]
+
+
+def beyond_paper(levels: Sequence[LevelStats]) -> list[str]:
+    """The arms of ``levels`` beyond the paper's, in sweep order."""
+    present = {arm for lv in levels for arm in lv.arms}
+    return [arm for arm in ARMS if arm in present and arm not in PAPER_ARMS]
+
+
+def arm_label(arm: str) -> str:
+    """An arm as the reports name it: ``G*+ (G* learned online)``."""
+    kind = ARM_KINDS.get(arm)
+    return f"{arm} ({kind.about})" if kind is not None and kind.about else arm
 
 
 def _bootstrap_streams(damage: int, arms: list[str]) -> dict[str, np.random.Generator]:
@@ -423,10 +444,12 @@ def paired_table(levels: list[LevelStats]) -> Table:
 
 
 def extension_table(levels: list[LevelStats]) -> Table | None:
-    """Beyond the paper: G*+ (G* learned online) against G* and against G, per damage
-    level, with the tests of the paper's comparison (None without a G*+ arm)."""
+    """Beyond the paper: every other arm (G*+, G* learned online) against G* and against
+    G, per damage level, with the tests of the paper's comparison (None without one)."""
+    beyond = beyond_paper(levels)
+    names = ", ".join(arm_label(arm) for arm in beyond)
     table = Table(
-        "Beyond the paper: G*+ (G* learned online) against G* and G",
+        f"Beyond the paper: {names} against G* and G",
         [Column("damage", "damage"), Column("comparison", "comparison"),
          Column("n", "runs"), Column("final [95% CI]", "final"),
          Column("other's final [95% CI]", "other_final"), Column("AUC", "auc"),
@@ -440,28 +463,27 @@ def extension_table(levels: list[LevelStats]) -> Table | None:
          Column("Wilcoxon p AUC", "wilcoxon_p_auc", 3)],
     )  # fmt: skip
     for lv in levels:
-        if "G*+" not in lv.arms:
-            continue
-        plus = lv.arms["G*+"]
-        final, reach = _interval(plus), _reach(plus.median_reach_100, plus.share_reach_100)
-        if not lv.extension:
-            table.add(lv.damage, "G*+ alone", f"{plus.runs}", final, None, plus.auc_mean, None,
-                      reach, *([None] * 9))  # fmt: skip
-        for c in lv.extension:
-            other, pr = lv.arms[c.against], c.paired
-            table.add(
-                lv.damage, f"{c.grammar} vs {c.against}", f"{plus.runs} / {other.runs}",
-                final, _interval(other), plus.auc_mean, other.auc_mean, reach, c.p_final,
-                c.a12_final, c.p_auc, c.a12_auc, pr.pairs, pr.mean_diff_final, pr.p_final,
-                pr.mean_diff_auc, pr.p_auc,
-            )  # fmt: skip
+        for arm in (a for a in beyond if a in lv.arms):
+            ours = lv.arms[arm]
+            final, reach = _interval(ours), _reach(ours.median_reach_100, ours.share_reach_100)
+            comparisons = [c for c in lv.extension if c.grammar == arm]
+            if not comparisons:
+                table.add(lv.damage, f"{arm} alone", f"{ours.runs}", final, None, ours.auc_mean,
+                          None, reach, *([None] * 9))  # fmt: skip
+            for c in comparisons:
+                other, pr = lv.arms[c.against], c.paired
+                table.add(
+                    lv.damage, f"{c.grammar} vs {c.against}", f"{ours.runs} / {other.runs}",
+                    final, _interval(other), ours.auc_mean, other.auc_mean, reach, c.p_final,
+                    c.a12_final, c.p_auc, c.a12_auc, pr.pairs, pr.mean_diff_final, pr.p_final,
+                    pr.mean_diff_auc, pr.p_auc,
+                )  # fmt: skip
     if not table.rows:
         return None
     table.notes = [
-        "An extension, not the paper's comparison: G*+ starts from G* and moves its table "
-        "toward the best programs of every generation (docs/replication.md). A12: the "
-        "probability that a G*+ run beats a run of the other arm; differences are G*+ "
-        "minus the other, over the pairs (run k of every arm shares its seed)."
+        "An extension, not the paper's comparison (docs/replication.md). A12: the "
+        "probability that a run of the arm beats a run of the other arm; differences are "
+        "the arm minus the other, over the pairs (run k of every arm shares its seed)."
     ]
     notes = [lv.extension_sentence() for lv in levels]
     table.notes += [n for n in notes if n]
@@ -471,7 +493,8 @@ def extension_table(levels: list[LevelStats]) -> Table | None:
 def extension_tables(
     levels: list[LevelStats], diagnostics: dict[int, dict[str, dict[str, Any]]]
 ) -> list[Table]:
-    """The tables beyond the paper (G*+ against the others; its drift from G*), if any."""
+    """The tables beyond the paper (the other arms against G* and G; how far a grammar
+    learned online drifted), if any."""
     return [t for t in (extension_table(levels), drift_table(diagnostics)) if t is not None]
 
 

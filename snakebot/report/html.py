@@ -28,7 +28,9 @@ from snakebot.errors import SnakegpError
 from snakebot.reading import read_bytes, read_text
 from snakebot.report.adapt import (
     SweepStats,
+    arm_label,
     banner,
+    beyond_paper,
     extension_tables,
     paired_table,
     recovery_table,
@@ -205,7 +207,8 @@ def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any], stats: SweepStats
     diagnostics = {int(k): v for k, v in (summary.get("mechanism") or {}).items()}
     beyond = extension_tables(levels, diagnostics)
     if beyond:
-        out.append("<h2>Beyond the paper: G*+, G* learned online</h2>")
+        names = ", ".join(arm_label(arm) for arm in beyond_paper(levels))
+        out.append(f"<h2>Beyond the paper{': ' + escape(names) if names else ''}</h2>")
         out += [to_html(t) for t in beyond]
     if diagnostics:
         out += ["<h2>How the grammar was used</h2>", to_html(mechanism_table(diagnostics))]

@@ -5,8 +5,9 @@ Per damage level and arm (G, G*, G*+), over the finished runs:
 (a) ``likelihood``: for the rule choices of the grammar-made individuals of
     generation 0 (origin ``init``, both trees whole) and of every mutation (the
     subtree it derived, at its recorded mutation point), ``log P_G*(choice) -
-    log P_G(choice)`` (:mod:`snakebot.gp.likelihood`; in a G*+ run P_G* is the
-    online table as it was when the choice was made): the number of choices,
+    log P_G(choice)`` (:mod:`snakebot.gp.likelihood`; in a run of a grammar that
+    learns, such as G*+, P_G* is its table as it was when the choice was made): the
+    number of choices,
     the mean over those G* allows, the share above log 2 (G* at least twice as
     likely as G) and the share G* forbids (probability 0 under G*);
 (b) ``generation0``: the fitness on the damaged body (as Fd/Fh) of the seed
@@ -28,9 +29,16 @@ Per damage level and arm (G, G*, G*+), over the finished runs:
     genotypes;
 
 and ``usage``: the grammar's recorded choices and fallbacks (generation 0 and
-the mutations after it). A G*+ arm also has ``online``: how far its table drifted
-from G* after each generation (:meth:`~snakebot.grammar.online.OnlineGrammar.drift`,
-each number the mean over runs), rebuilt from the updates its records hold.
+the mutations after it).
+
+Every arm is served alike: a run's grammar is its arm's
+(:func:`~snakebot.experiments.adapt.arm_grammar`), and one that learns (a
+:class:`~snakebot.grammar.cfg.LearningGrammar`, as G*+) is brought generation by
+generation to the state each generation varied with by :meth:`replay_all` of the
+updates its records hold, as a resumed run is. A grammar that also says how far
+it moved (:class:`Drifting`, as G*+ from G*:
+:meth:`~snakebot.grammar.online.OnlineGrammar.drift`) gets ``online``: that after
+each generation, each number the mean over runs.
 """
 
 from __future__ import annotations
@@ -39,7 +47,7 @@ import json
 import math
 from collections import Counter
 from collections.abc import Iterable, Mapping, Sequence
-from typing import Any
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -48,14 +56,22 @@ from snakebot.experiments.grammars import experiment_rules
 from snakebot.gp import Genotype
 from snakebot.gp.likelihood import choice_log_ratios
 from snakebot.grammar import EXPRESSIONS, ContextFreeGrammar, Grammar
+from snakebot.grammar.cfg import LearningGrammar
 from snakebot.grammar.files import from_dict
-from snakebot.grammar.online import RECORD_KEY, OnlineGrammar
-from snakebot.records import IndividualRecord
+from snakebot.records import GenerationRecord, IndividualRecord
 from snakebot.report.tables import Column, Table
 from snakebot.store.directory import ExperimentDir
 
 FOUNDERS = ("seed", "init")  # the origins of generation 0
 LOG2 = math.log(2.0)
+
+
+@runtime_checkable
+class Drifting(Protocol):
+    """A grammar that says how far it moved from where it started: numbers by name
+    (G*+: ``contexts``, ``moved``, ``mean_tv``, ``max_tv``, and ``updates``)."""
+
+    def drift(self) -> Mapping[str, float | int]: ...
 
 
 def operator_of(origin: str, parents: Sequence[int]) -> str:
@@ -174,25 +190,23 @@ def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
     for run in exp.store.finished_runs():
         arm = acc.setdefault(len(run.damaged), {}).setdefault(run.grammar, _empty())
         records = exp.store.generations(run.key)
-        online, drift = None, []
-        if run.grammar == "G*+":
-            made_for_run = arm_grammar("G*+", g.rules, gstar, adaptation)
-            assert isinstance(made_for_run, OnlineGrammar)
-            online = made_for_run
+        made_for_run = arm_grammar(run.grammar, g.rules, gstar, adaptation)
+        learning = made_for_run if isinstance(made_for_run, LearningGrammar) else None
+        drift: list[dict[str, float | int]] = []
         generations: list[list[IndividualRecord]] = []
         for gen, rec in exp.store.individuals(run.key):
             if gen == len(generations):
                 generations.append([])
-                if online is not None and gen > 0:  # generation gen varied with gen updates
-                    online.replay(records[gen - 1].extra.get(RECORD_KEY) or _NO_UPDATE)
-                    drift.append(online.drift())
+                if learning is not None and gen > 0:  # generation gen varied with gen updates
+                    _replay(learning, records[gen - 1], drift)
             generations[gen].append(rec)
-            made = individual_log_ratios(rec, gen, online if online is not None else gstar, g)
+            made = individual_log_ratios(rec, gen, gstar if learning is None else learning, g)
             if made is not None:
                 arm["ratios"][made[0]] += made[1]
-        if online is not None:
-            online.replay(records[-1].extra.get(RECORD_KEY) or _NO_UPDATE)
-            arm["drift"].append([*drift, online.drift()])
+        if learning is not None:
+            _replay(learning, records[-1], drift)
+            if drift:
+                arm["drift"].append(drift)
         fidelity, fitness = generation0_fitness(exp, run.key, generations[0])
         arm["fidelity"].add(fidelity)
         for rec in generations[0]:
@@ -216,7 +230,15 @@ def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
     }
 
 
-_NO_UPDATE: dict[str, Any] = {"programs": 0, "rows": []}
+def _replay(
+    grammar: LearningGrammar, record: GenerationRecord, drift: list[dict[str, float | int]]
+) -> None:
+    """Bring a learning grammar past one more generation, through its protocol: the
+    update the loop kept in the generation's record (none: an empty one), as a resumed
+    run replays it; then note how far it moved, if it says."""
+    grammar.replay_all([record.extra.get(grammar.record_key)])
+    if isinstance(grammar, Drifting):
+        drift.append(dict(grammar.drift()))
 
 
 def generation0_fitness(
@@ -309,32 +331,35 @@ def _mean_curves(curves: Sequence[Sequence[Mapping[str, float | int]]]) -> list[
 
 
 def drift_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> Table | None:
-    """Beyond the paper: how far the G*+ table moved from G*, per damage level (None
-    without a G*+ arm); summary.json's mechanism has every generation."""
+    """Beyond the paper: how far each grammar learned online moved (G*+: from G*), per
+    damage level and arm (None without such an arm); summary.json's mechanism has
+    every generation."""
     table = Table(
-        "Beyond the paper: how far G*+ (G* learned online) moved from G*",
-        [Column("damage", "damage"), Column("runs", "runs"),
+        "Beyond the paper: how far the grammars learned online moved (G*+: from G*)",
+        [Column("damage", "damage"), Column("grammar", "grammar"), Column("runs", "runs"),
          Column("contexts", "contexts"), Column("moved at the end", "moved"),
          Column("mean TV after generation 0", "mean_tv_first"),
          Column("mean TV halfway", "mean_tv_half"), Column("mean TV at the end", "mean_tv_last"),
          Column("largest TV at the end", "max_tv_last")],
     )  # fmt: skip
     for level, arms in diagnostics.items():
-        online = arms.get("G*+", {}).get("online")
-        if not online or not online["drift"]:
-            continue
-        curve = online["drift"]
-        first, half, last = curve[0], curve[len(curve) // 2], curve[-1]
-        table.add(
-            level, arms["G*+"]["runs"], last["contexts"], last["moved"], first["mean_tv"],
-            half["mean_tv"], last["mean_tv"], last["max_tv"],
-        )  # fmt: skip
+        for arm, d in arms.items():
+            curve = (d.get("online") or {}).get("drift")
+            if not curve:
+                continue
+            first, half, last = curve[0], curve[len(curve) // 2], curve[-1]
+            table.add(
+                level, arm, d["runs"], last.get("contexts"), last.get("moved"),
+                first.get("mean_tv"), half.get("mean_tv"), last.get("mean_tv"),
+                last.get("max_tv"),
+            )  # fmt: skip
     if not table.rows:
         return None
     table.notes = [
-        "TV: the total variation distance of a context's distribution from G*'s (0: as "
-        "G*, 1: disjoint), over every context with a distribution of its own; each "
-        "number the mean over the runs. Contexts: G*'s and those G*+ learned online."
+        "TV: the total variation distance of a context's distribution from the one it "
+        "started with (G*'s for G*+; 0: as it started, 1: disjoint), over every context "
+        "with a distribution of its own; each number the mean over the runs. Contexts: "
+        "those it started with and those it learned online."
     ]
     return table
 
@@ -389,9 +414,10 @@ def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) 
     table.notes = [
         "LLR: log P_G*(choice) - log P_G(choice) of the rule choices the grammar made in "
         "generation 0 and in mutations (mean over the choices G* allows; > log 2: G* at "
-        "least twice as likely as G; in G*+ rows, P_G* is the online table as it was when "
-        "the choice was made). Pedigree: each parent of a crossover child counts "
-        "half; the rest of the pedigree goes back to grammar-made individuals."
+        "least twice as likely as G; in the rows of a grammar learned online, such as "
+        "G*+, P_G* is its table as it was when the choice was made). Pedigree: each parent "
+        "of a crossover child counts half; the rest of the pedigree goes back to "
+        "grammar-made individuals."
     ]
     return table
 
