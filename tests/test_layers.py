@@ -1,11 +1,13 @@
 """The house keeps its layers: the import-linter contracts of pyproject.toml hold (the
-evolution loop without the store among them), and no module imports itself through
+evolution loop without the store among them), the layers contract is the floors of
+docs/architecture.md and its imports table the code's, and no module imports itself through
 others (no import cycle, lazy imports included, but for the imports the contract
 declares in ``ignore_imports``: the package root's re-export of ``snakebot.measure``
 on first use)."""
 
 from __future__ import annotations
 
+import re
 import subprocess
 import sys
 import tomllib
@@ -82,11 +84,40 @@ def _package(module: str) -> str:
     return parts[1] if parts[0] == "snakebot" else parts[0]
 
 
+def _architecture_block(name: str) -> str:
+    text = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
+    return text.split(f"<!-- {name}: begin -->")[1].split(f"<!-- {name}: end -->")[0]
+
+
+def _drawn_floors() -> list[tuple[str, set[str]]]:
+    """The floors of docs/architecture.md, top down: (floor, its packages)."""
+    floors = []
+    for line in _architecture_block("floors").splitlines():
+        cells = [c.strip() for c in line.strip().strip("|").split("|")]
+        if len(cells) == 3 and cells[1].startswith("`"):
+            floors.append((cells[0], set(re.findall(r"`([a-z_]+)`", cells[1]))))
+    return floors
+
+
+def test_the_floors_of_the_architecture_page_are_the_layers_contract():
+    """One thing, two texts: the contract lint-imports enforces is the drawing, floor for
+    floor (a layer's `a | b` siblings are a floor's packages), and every package of the
+    code is on a floor, so no arrow the drawing forbids is accepted."""
+    config = tomllib.loads((REPO / "pyproject.toml").read_text(encoding="utf-8"))
+    (contract,) = [c for c in config["tool"]["importlinter"]["contracts"] if c["type"] == "layers"]
+    layers = [{_package(m.strip()) for m in layer.split("|")} for layer in contract["layers"]]
+    floors = _drawn_floors()
+    assert [packages for _, packages in floors] == layers
+    assert [number for number, _ in floors] == [str(n) for n in range(len(floors) - 1, -1, -1)]
+    graph = grimp.build_graph("snakebot", "snakegp")
+    packages = {_package(m) for m in graph.modules if m not in ("snakebot", "snakebot._core")}
+    assert set().union(*layers) == packages
+
+
 def test_the_architecture_page_draws_the_imports_the_code_has():
     """The table of docs/architecture.md (package -> what it imports directly) is the
     code's import graph between packages, arrow for arrow."""
-    text = (REPO / "docs" / "architecture.md").read_text(encoding="utf-8")
-    table = text.split("<!-- imports: begin -->")[1].split("<!-- imports: end -->")[0]
+    table = _architecture_block("imports")
     drawn: dict[str, set[str]] = {}
     for line in table.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
