@@ -16,7 +16,6 @@ same command again continues where it stopped.
 
 from __future__ import annotations
 
-import datetime as dt
 import hashlib
 import json
 from collections.abc import Callable
@@ -45,7 +44,7 @@ from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
 from snakebot.reading import read_bytes, read_text
 from snakebot.report import write_reports
-from snakebot.report.adapt import banner, sweep_stats
+from snakebot.report.adapt import SweepStats, banner, sweep_stats
 from snakebot.store.database import DB_NAME
 from snakebot.store.directory import (
     CONFIG_NAME,
@@ -54,6 +53,7 @@ from snakebot.store.directory import (
     DirectoryLock,
     ExperimentDir,
     config_difference,
+    now,
 )
 from snakebot.store.files import dump_json, write_atomic
 
@@ -61,7 +61,7 @@ STAGES = ("healthy", "grammar", "adapt", "report")
 PIPELINE_NAME = "pipeline.json"
 CHAMPIONS_NAME = "champions.json"
 #: A champion that keeps less than this share of its fitness at the reference is an
-#: artefact of the simulator (docs/physics.md).
+#: artefact of the simulator (docs/physics.md); the benchmarks judge their checks by it too.
 ARTEFACT_KEEP = 0.8
 
 Say = Callable[[str], None]
@@ -171,7 +171,7 @@ def reproduce(
         again = True
         say(f"[{stage}] starting")
         _STAGE_RUNNERS[stage](pipeline, executor, on_generation, say)
-        finished[stage] = _now()
+        finished[stage] = now()
         if stage == "grammar":
             done["grammar_sha256"] = _digest(pipeline.healthy / "grammar.json")
         write_atomic(pipeline.out / PIPELINE_NAME, dump_json(done))
@@ -284,9 +284,10 @@ def _report(pipeline: Pipeline, _executor: Executor, _on_generation: Any, say: S
     with ExperimentDir.open(pipeline.healthy) as exp:
         write_reports(exp, html=True, animations=True, echo=say)
     with ExperimentDir.open(pipeline.adapt) as exp:
-        write_reports(exp, html=True, animations=False, echo=say)
+        stats = sweep_stats(exp)  # once, for the adapt report and the overview
+        write_reports(exp, html=True, animations=False, echo=say, stats=stats)
     champions = champion_check(pipeline)
-    write_atomic(pipeline.out / "report.html", overview_html(pipeline, champions))
+    write_atomic(pipeline.out / "report.html", overview_html(pipeline, champions, stats))
 
 
 def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
@@ -327,13 +328,18 @@ def _share(fitness: float, recorded: float) -> float | None:
     return fitness / recorded if recorded > 0 else None
 
 
-def overview_html(pipeline: Pipeline, champions: list[dict[str, Any]]) -> str:
-    """OUT/report.html: the headline numbers, the champion check, links to both reports."""
+def overview_html(
+    pipeline: Pipeline, champions: list[dict[str, Any]], stats: SweepStats | None = None
+) -> str:
+    """OUT/report.html: the headline numbers, the champion check, links to both reports;
+    ``stats``: the adapt experiment's :func:`sweep_stats` when the caller has them."""
     with ExperimentDir.open(pipeline.healthy) as healthy:
         summary = _read(pipeline.healthy / "summary.json")
         warning = banner(healthy)
-    with ExperimentDir.open(pipeline.adapt) as adapt:
-        fh, levels = sweep_stats(adapt)
+    if stats is None:
+        with ExperimentDir.open(pipeline.adapt) as adapt:
+            stats = sweep_stats(adapt)
+    fh, levels = stats
     rows = "".join(
         f"<tr><td>{escape(c['run'])}</td><td class=num>{c['fitness']:.1f}</td>"
         f"<td class=num>{c['reference']:.1f}</td><td class=num>{_percent(c['keeps'])}</td>"
@@ -353,7 +359,7 @@ def overview_html(pipeline: Pipeline, champions: list[dict[str, Any]]) -> str:
         else "Not measured in MuJoCo: pip install 'snakegp[mujoco]' to add that column."
     )
     said = [lv.sentence() for lv in levels]
-    said += [text for lv in levels if (text := lv.extension_sentence())]  # G*+, apart
+    said += [text for lv in levels if (text := lv.extension_sentence())]  # other arms, apart
     sentences = "".join(f"<li>{escape(text)}</li>" for text in said)
     text = warning.strip("> *\n").replace("**", "")
     note = f'<p class="banner">{escape(text)}</p>' if warning else ""
@@ -411,7 +417,3 @@ def _read(path: Path) -> dict[str, Any]:
     except (ValueError, RecursionError) as exc:
         raise StoreError(f"cannot read {path}: {exc}") from None
     return data if isinstance(data, dict) else {}
-
-
-def _now() -> str:
-    return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")

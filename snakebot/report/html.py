@@ -27,7 +27,10 @@ from typing import Any
 from snakebot.errors import SnakegpError
 from snakebot.reading import read_bytes, read_text
 from snakebot.report.adapt import (
+    SweepStats,
+    arm_label,
     banner,
+    beyond_paper,
     extension_tables,
     paired_table,
     recovery_table,
@@ -91,17 +94,25 @@ window.addEventListener("load", function () {
 
 
 def write_html_report(
-    exp: ExperimentDir, summary: dict[str, Any], programs: Sequence[BestProgram]
+    exp: ExperimentDir,
+    summary: dict[str, Any],
+    programs: Sequence[BestProgram],
+    stats: SweepStats | None = None,
 ) -> Path:
-    """Write DIR/report.html atomically from what the directory holds; returns its path."""
+    """Write DIR/report.html atomically from what the directory holds; returns its path.
+    ``stats``: an adapt experiment's :func:`sweep_stats` when the caller has them."""
     path = exp.path / REPORT_NAME
-    write_atomic(path, html_report(exp, summary, programs))
+    write_atomic(path, html_report(exp, summary, programs, stats))
     return path
 
 
 def html_report(
-    exp: ExperimentDir, summary: dict[str, Any], programs: Sequence[BestProgram]
+    exp: ExperimentDir,
+    summary: dict[str, Any],
+    programs: Sequence[BestProgram],
+    stats: SweepStats | None = None,
 ) -> str:
+    """The page of :func:`write_html_report`."""
     config = exp.config()
     keys = [p.key for p in programs]
     figures = embedded_figures(exp.path)
@@ -124,7 +135,7 @@ def html_report(
         )
     parts += _manifest_section(exp, config.seed)
     if exp.kind == "adapt":
-        parts += _adapt_tables(exp, summary)
+        parts += _adapt_tables(exp, summary, stats if stats is not None else sweep_stats(exp))
     else:
         parts += _evolve_table(exp, summary)
     if general:
@@ -192,8 +203,8 @@ def _evolve_table(exp: ExperimentDir, summary: dict[str, Any]) -> list[str]:
     return out
 
 
-def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any]) -> list[str]:
-    fh, levels = sweep_stats(exp)
+def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any], stats: SweepStats) -> list[str]:
+    fh, levels = stats
     out = ["<h2>Recovery</h2>"]
     if levels:
         out.append(to_html(recovery_table(levels, fh)))
@@ -201,7 +212,8 @@ def _adapt_tables(exp: ExperimentDir, summary: dict[str, Any]) -> list[str]:
     diagnostics = {int(k): v for k, v in (summary.get("mechanism") or {}).items()}
     beyond = extension_tables(levels, diagnostics)
     if beyond:
-        out.append("<h2>Beyond the paper: G*+, G* learned online</h2>")
+        names = ", ".join(arm_label(arm) for arm in beyond_paper(levels))
+        out.append(f"<h2>Beyond the paper{': ' + escape(names) if names else ''}</h2>")
         out += [to_html(t) for t in beyond]
     if diagnostics:
         out += ["<h2>How the grammar was used</h2>", to_html(mechanism_table(diagnostics))]
