@@ -246,7 +246,7 @@ def evolved_checks(args: argparse.Namespace, name: str) -> list[dict[str, Any]]:
     exp = ExperimentDir.open(args.out / "evolve" / slug(name))
     rows = []
     for run in exp.store.finished_runs():
-        last = exp.store.individuals(run.key, run.generations)
+        last = exp.store.individuals(run.key, run.last_generation)
         ranked = sorted(last, key=lambda gr: (-gr[1].fitness, gr[1].idx))
         seen: set[str] = set()
         for rank, (_, ind) in enumerate(ranked):
@@ -290,7 +290,7 @@ def build_population(args: argparse.Namespace) -> dict[str, tuple[str, str]]:
     for name in args.candidates:
         exp = ExperimentDir.open(args.out / "evolve" / slug(name))
         for run in exp.store.finished_runs():
-            last = run.generations or 0
+            last = run.last_generation or 0
             best = exp.store.individuals(run.key, last)[run.best_index or 0][1]
             picked.append({"source": f"{name} {run.key} best", "sexprs": _sexprs(best)})
             for phase, gen in (("early", 0), ("middle", last // 2), ("late", last)):

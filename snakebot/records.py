@@ -22,7 +22,8 @@ class RunRecord:
     best_fitness: float | None = None
     best_generation: int | None = None
     best_index: int | None = None
-    generations: int | None = None  # the last generation's number
+    # the last generation's number (the store's column and the export's "generations")
+    last_generation: int | None = None
     result: dict[str, Any] = field(default_factory=dict)  # best files, direction, gait
 
     @property

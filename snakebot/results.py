@@ -148,7 +148,7 @@ def _run_row(kind: str, run: RunRecord, final: float | None) -> dict[str, Any]:
         "fh": spec.get("fh"), "status": run.status,
         "termination": run.termination, "best_fitness": run.best_fitness,
         "best_generation": run.best_generation, "best_index": run.best_index,
-        "generations": run.generations,
+        "generations": run.last_generation,
         "gait": run.result.get("gait"), "direction_deg": run.result.get("direction_deg"),
         "displacement_m": run.result.get("displacement_m"), "final_fd_fh": final,
     }  # fmt: skip

@@ -87,7 +87,7 @@ class RunOutcome:
     best_generation: int  # the first generation that reached best_fitness
     best_index: int  # position of the best in the LAST generation (elites carry it there)
     best_xml: str
-    generations: int  # the last generation's number
+    last_generation: int  # the last generation's number (a count minus one)
     direction_deg: float
     displacement_m: float
     best_fidelity: str = "full"  # the fidelity of best_fitness ("reference": held there)

@@ -95,7 +95,7 @@ def finish_run(
     paths = exp.best_paths(spec.key)
     exp.store.finish_run(
         spec.key, outcome.termination, outcome.best_fitness, outcome.best_generation,
-        outcome.best_index, outcome.generations,
+        outcome.best_index, outcome.last_generation,
         {"best_xml": exp.relative(paths["xml"]), "best_sexp": exp.relative(paths["sexp"]),
          "direction_deg": outcome.direction_deg, "displacement_m": outcome.displacement_m,
          "gait": gait, **_confirmation(outcome)},
@@ -132,7 +132,7 @@ def best_genotype(exp: ExperimentDir, run: RunRecord) -> Genotype:
     carry it to the end), or best/RUN.xml if the store lacks it; read with the
     experiment's grammar."""
     rules = experiment_rules(exp)
-    for _gen, ind in exp.store.individuals(run.key, run.generations):
+    for _gen, ind in exp.store.individuals(run.key, run.last_generation):
         if ind.idx == run.best_index and ind.fitness == run.best_fitness:
             return Genotype.from_xml(ind.genotype_xml, rules, label=f"{run.key} best-of-run")
     path = exp.best_paths(run.key)["xml"]

@@ -40,8 +40,8 @@ def runs_table(exp: ExperimentDir) -> Table:
                       None)  # fmt: skip
             continue
         table.add(
-            run.ordinal, run.key, seed, spawn, run.best_fitness, run.generations, run.termination,
-            gaits.get(run.key), run.result.get("direction_deg"),
+            run.ordinal, run.key, seed, spawn, run.best_fitness, run.last_generation,
+            run.termination, gaits.get(run.key), run.result.get("direction_deg"),
         )  # fmt: skip
     return table
 
@@ -54,7 +54,7 @@ def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> 
     return {
         "run": run.ordinal, "key": run.key,
         "seed": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
-        "best_fitness": run.best_fitness, "generations": run.generations,
+        "best_fitness": run.best_fitness, "generations": run.last_generation,
         "termination": run.termination, "gait": gait or result["gait"],
         "direction_deg": result["direction_deg"], "best_xml": result["best_xml"],
         "best_sexp": result["best_sexp"],

@@ -316,7 +316,7 @@ class Store:
         best_fitness: float,
         best_generation: int,
         best_index: int,
-        generations: int,
+        last_generation: int,
         result: dict[str, Any],
     ) -> None:
         with self._transaction():
@@ -329,7 +329,7 @@ class Store:
                     best_fitness,
                     best_generation,
                     best_index,
-                    generations,
+                    last_generation,
                     json.dumps(result, sort_keys=True),
                     run_key,
                 ),
@@ -348,7 +348,7 @@ class Store:
                 best_fitness=r["best_fitness"],
                 best_generation=r["best_generation"],
                 best_index=r["best_index"],
-                generations=r["generations"],
+                last_generation=r["generations"],
                 result=json.loads(r["result"]) if r["result"] else {},
             )  # fmt: skip
             for r in rows

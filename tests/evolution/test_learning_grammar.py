@@ -75,7 +75,7 @@ def test_a_grammar_of_ones_own_learns_after_every_generation_and_resumes_exactly
     outcome = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec),
                             operators(whole, 4), [memory])  # fmt: skip
     records = memory.generations(spec.key)
-    assert len(whole.learned) == len(records) == outcome.generations + 1
+    assert len(whole.learned) == len(records) == outcome.last_generation + 1
     assert [r.extra["favourite_first"]["boost"] for r in records] == whole.learned
     assert whole.learned == sorted(whole.learned) and whole.learned[-1] > 1.0
 

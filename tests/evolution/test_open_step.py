@@ -106,9 +106,9 @@ def test_a_run_made_in_memory_is_the_run_evolve_records(smoke_evolve):
         generations, individuals, trials, run = stored(smoke_evolve, spec.key)
         assert in_memory(memory, spec.key) == (generations, individuals, trials)
         assert (outcome.termination, outcome.best_fitness, outcome.best_generation,
-                outcome.best_index, outcome.generations) == (
+                outcome.best_index, outcome.last_generation) == (
                 run.termination, run.best_fitness, run.best_generation, run.best_index,
-                run.generations)  # fmt: skip
+                run.last_generation)  # fmt: skip
         assert logbook.column(spec.key, "best") == [r.best for r in generations]
     # the hall of fame: the fittest distinct full-fidelity genotypes of both runs, each
     # where it first reached its best fitness
@@ -152,13 +152,16 @@ def test_an_in_memory_history_resumes_a_run_exactly(smoke_evolve):
     short = dataclasses.replace(ops, evo=dataclasses.replace(ops.evo, max_generations=1))
     memory = RunMemory()
     first = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec), short, [memory])
-    assert first.generations == 1
+    assert first.last_generation == 1
     # a fresh evaluator: its caches come back from the history
     outcome = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec), ops, [memory],
                             history=memory)  # fmt: skip
     generations, individuals, trials, run = stored(smoke_evolve, spec.key)
     assert in_memory(memory, spec.key) == (generations, individuals, trials)
-    assert (outcome.best_fitness, outcome.generations) == (run.best_fitness, run.generations)
+    assert (outcome.best_fitness, outcome.last_generation) == (
+        run.best_fitness,
+        run.last_generation,
+    )
 
 
 # -- operators by name -----------------------------------------------------------------------

@@ -63,8 +63,8 @@ def test_a_reference_that_agrees_stops_where_the_full_fidelity_would():
     plain = run(smoke(stop_confirmation="full"))
     confirmed = run(smoke(), reference="agrees")
     assert confirmed.termination == plain.termination
-    assert (confirmed.generations, confirmed.best_fitness) == (
-        plain.generations,
+    assert (confirmed.last_generation, confirmed.best_fitness) == (
+        plain.last_generation,
         plain.best_fitness,
     )
     assert confirmed.best_fidelity == "reference"
@@ -100,9 +100,9 @@ def test_a_run_with_refuted_bests_resumes_exactly():
         )
 
     assert rows(part) == rows(whole)
-    assert (resumed.best_fitness, resumed.generations) == (
+    assert (resumed.best_fitness, resumed.last_generation) == (
         expected.best_fitness,
-        expected.generations,
+        expected.last_generation,
     )
 
 
