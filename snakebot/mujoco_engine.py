@@ -300,14 +300,17 @@ def _run(
     cpu = time.thread_time() - cpu_start
     steps = substeps * (t + 1)
     if not valid:
-        result = TrialResult(0.0, 0.0, 0.0, 0.0, 0.0, False, reason, steps, cpu)
+        result = TrialResult(fitness=0.0, displacement_m=0.0, dx=0.0, dy=0.0, direction_deg=0.0,
+                             valid=False, reason=reason, physics_steps=steps,
+                             cpu_seconds=cpu)  # fmt: skip
     else:
         dx, dy = float(end[0] - start[0]), float(end[1] - start[1])
         displacement = math.hypot(dx, dy)
         fitness = 100.0 * displacement / (2.0 * p.body_length)
-        result = TrialResult(fitness, displacement, dx, dy,
-                             _direction(dx, dy, displacement, axis_c, axis_s), True, "", steps,
-                             cpu)  # fmt: skip
+        result = TrialResult(fitness=fitness, displacement_m=displacement, dx=dx, dy=dy,
+                             direction_deg=_direction(dx, dy, displacement, axis_c, axis_s),
+                             valid=True, reason="", physics_steps=steps,
+                             cpu_seconds=cpu)  # fmt: skip
     return _Trial(result, trajectory, contacts, angles)
 
 

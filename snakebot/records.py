@@ -58,8 +58,8 @@ class IndividualRecord:
     fitness: float
     valid: bool
     reason: str
-    direction_deg: float
     displacement_m: float
+    direction_deg: float
     fidelity: str = "full"  # the fidelity of this fitness: "full", "screen" or "reference"
     parents: tuple[int, ...] = ()  # indices in the previous generation, the main parent first
     shape: TreeShape | None = None
@@ -77,8 +77,8 @@ class TrialRecord:
     fitness: float
     valid: bool
     reason: str
-    direction_deg: float
     displacement_m: float
+    direction_deg: float
     cpu_s: float
     # the displacement (m) as the trials' result holds it (turned back to heading 0 over
     # several headings): with the rest, the measures a fitness is a function of

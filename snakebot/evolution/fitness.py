@@ -175,8 +175,9 @@ class Evaluator:
         cache.setdefault(
             trial.tables_hash,
             TrialResult(
-                trial.fitness, trial.displacement_m, trial.dx or 0.0, trial.dy or 0.0,
-                trial.direction_deg, trial.valid, trial.reason, 0,
+                fitness=trial.fitness, displacement_m=trial.displacement_m,
+                dx=trial.dx or 0.0, dy=trial.dy or 0.0, direction_deg=trial.direction_deg,
+                valid=trial.valid, reason=trial.reason, physics_steps=0,
             ),
         )  # fmt: skip
 
@@ -184,17 +185,17 @@ class Evaluator:
         """The measurements since the last call, as records of ``generation``."""
         out = [
             TrialRecord(
-                level,
-                key,
-                generation,
-                r.fitness,
-                r.valid,
-                r.reason,
-                r.direction_deg,
-                r.displacement_m,
-                r.cpu_seconds,
-                r.dx,
-                r.dy,
+                fidelity=level,
+                tables_hash=key,
+                generation=generation,
+                fitness=r.fitness,
+                valid=r.valid,
+                reason=r.reason,
+                displacement_m=r.displacement_m,
+                direction_deg=r.direction_deg,
+                cpu_s=r.cpu_seconds,
+                dx=r.dx,
+                dy=r.dy,
             )  # fmt: skip
             for level, key, r in self.fresh
         ]

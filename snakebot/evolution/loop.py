@@ -540,8 +540,9 @@ def restore(
 
 def _trial_of(generation: int, rec: IndividualRecord) -> TrialRecord:
     return TrialRecord(
-        rec.fidelity, rec.tables_hash, generation, rec.fitness, rec.valid, rec.reason,
-        rec.direction_deg, rec.displacement_m, 0.0,
+        fidelity=rec.fidelity, tables_hash=rec.tables_hash, generation=generation,
+        fitness=rec.fitness, valid=rec.valid, reason=rec.reason,
+        displacement_m=rec.displacement_m, direction_deg=rec.direction_deg, cpu_s=0.0,
     )  # fmt: skip
 
 
@@ -555,19 +556,19 @@ def _shape(genotype: Genotype) -> TreeShape:
 def _individuals(pop: Population) -> list[IndividualRecord]:
     return [
         IndividualRecord(
-            i,
-            pop.origins[i],
-            g.to_xml(),
-            pop.hashes[i],
-            r.fitness,
-            r.valid,
-            r.reason,
-            r.direction_deg,
-            r.displacement_m,
-            pop.fidelity[i],
-            pop.parents[i],
-            _shape(g),
-            pop.mutated[i],
+            idx=i,
+            origin=pop.origins[i],
+            genotype_xml=g.to_xml(),
+            tables_hash=pop.hashes[i],
+            fitness=r.fitness,
+            valid=r.valid,
+            reason=r.reason,
+            displacement_m=r.displacement_m,
+            direction_deg=r.direction_deg,
+            fidelity=pop.fidelity[i],
+            parents=pop.parents[i],
+            shape=_shape(g),
+            mutated=pop.mutated[i],
         )  # fmt: skip
         for i, (g, r) in enumerate(zip(pop.genotypes, pop.results, strict=True))
     ]

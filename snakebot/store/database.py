@@ -437,8 +437,8 @@ class Store:
                 fitness=r["fitness"],
                 valid=bool(r["valid"]),
                 reason=r["reason"],
-                direction_deg=r["direction_deg"],
                 displacement_m=r["displacement_m"],
+                direction_deg=r["direction_deg"],
                 cpu_s=r["cpu_s"],
                 dx=r.get("dx"),
                 dy=r.get("dy"),
@@ -595,8 +595,8 @@ def _individual(r: dict[str, Any]) -> IndividualRecord:
     return IndividualRecord(
         idx=r["idx"], origin=r["origin"], genotype_xml=r["genotype_xml"],
         tables_hash=r["tables_hash"], fitness=r["fitness"], valid=bool(r["valid"]),
-        reason=r["reason"], direction_deg=r["direction_deg"],
-        displacement_m=r["displacement_m"], fidelity=r.get("fidelity") or "full",
+        reason=r["reason"], displacement_m=r["displacement_m"],
+        direction_deg=r["direction_deg"], fidelity=r.get("fidelity") or "full",
         parents=tuple(p for p in (r.get("parent_a"), r.get("parent_b")) if p is not None),
         shape=shape,
         mutated=(
