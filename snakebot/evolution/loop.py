@@ -33,15 +33,15 @@ from __future__ import annotations
 import dataclasses
 import time
 from collections.abc import Callable, Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any, Protocol
 
 import numpy as np
 
 from snakebot.config import EvolutionConfig
-from snakebot.evolution.fitness import Evaluator, Measured
+from snakebot.evolution import selection
+from snakebot.evolution.fitness import Evaluator
 from snakebot.evolution.operators import Operators
-from snakebot.evolution.selection import Individual
 from snakebot.gp import Genotype
 from snakebot.grammar.cfg import LearningGrammar, RuleSet, counting, usage
 from snakebot.physics import TrialResult
@@ -94,87 +94,91 @@ class RunOutcome:
     reference_fitness: float | None = None  # the best at the stop confirmation's reference
 
 
-@dataclass
-class Population:
-    """A generation's individuals: genotypes with where they came from and their fitness."""
-
-    genotypes: list[Genotype] = field(default_factory=list)
-    origins: list[str] = field(default_factory=list)
-    parents: list[tuple[int, ...]] = field(default_factory=list)  # in the previous generation
-    results: list[TrialResult] = field(default_factory=list)
-    hashes: list[str] = field(default_factory=list)
-    fidelity: list[str] = field(default_factory=list)
-    # Individuals a racing confirmation stopped: they keep their screen fitness for
-    # selection but rank below every other, so they never become an elite or a best.
-    stopped: list[bool] = field(default_factory=list)
-    mutated: list[tuple[str, int] | None] = field(default_factory=list)  # mutation points
-
-    def ranking(self) -> list[int]:
-        """Indices from the fittest down, stopped ones last; ties go to the earlier index."""
-        return sorted(
-            range(len(self.results)),
-            key=lambda i: (self.stopped[i], -self.results[i].fitness, i),
-        )
-
-    def threshold(self, n: int, level: str) -> float:
-        """The n-th best fitness among the individuals measured at ``level`` (what a
-        newcomer must beat to enter their top n); -inf while there are fewer."""
-        fitness = sorted(
-            r.fitness for r, f in zip(self.results, self.fidelity, strict=True) if f == level
-        )
-        return fitness[-n] if len(fitness) >= n else -np.inf
-
-    def carried(self, indices: Sequence[int], origin: str) -> Population:
-        """The individuals at ``indices``, unchanged, as the start of the next generation."""
-        return Population(
-            [self.genotypes[i] for i in indices], [origin] * len(indices),
-            [(i,) for i in indices], [self.results[i] for i in indices],
-            [self.hashes[i] for i in indices], [self.fidelity[i] for i in indices],
-            [self.stopped[i] for i in indices],
-            [None] * len(indices),
-        )  # fmt: skip
-
-    def extend(self, offspring: Offspring, measured: Measured) -> None:
-        self.genotypes += offspring.genotypes
-        self.origins += offspring.origins
-        self.parents += offspring.parents
-        self.results += measured.results
-        self.hashes += measured.hashes
-        self.fidelity += [measured.fidelity] * len(measured.results)
-        self.stopped += [False] * len(measured.results)
-        self.mutated += offspring.mutated
-
-
-@dataclass
-class Offspring:
-    """New genotypes of a generation, not yet measured, and how the grammar made them.
+@dataclass(frozen=True)
+class Newcomer:
+    """A genotype new to a generation, not yet measured, and how it was made.
 
     Origins: ``seed`` (a given genotype), ``init`` (drawn from the grammar), ``copy``
     (a selected parent, by default a tournament winner), ``crossover``, ``mutation``
     (of a copy: one parent; of a crossover child: two). Parents are indices in the
-    previous generation, the parent whose tree the child keeps first. ``mutated`` is
-    the mutation point, ``usage`` the grammar's counters over the generation's
-    choices (:func:`snakebot.grammar.usage`).
+    previous generation, the parent whose tree the child keeps first; ``mutated`` is
+    the mutation point (expression, preorder index of the new subtree's root).
     """
 
-    genotypes: list[Genotype] = field(default_factory=list)
-    origins: list[str] = field(default_factory=list)
-    parents: list[tuple[int, ...]] = field(default_factory=list)
-    mutated: list[tuple[str, int] | None] = field(default_factory=list)
-    usage: dict[str, int] = field(default_factory=dict)
+    genotype: Genotype
+    origin: str
+    parents: tuple[int, ...] = ()
+    mutated: tuple[str, int] | None = None
 
-    def add(self, genotype: Genotype, origin: str, parents: tuple[int, ...]) -> None:
-        self.genotypes.append(genotype)
-        self.origins.append(origin)
-        self.parents.append(parents)
-        self.mutated.append(None)
+
+@dataclass(frozen=True)
+class Offspring:
+    """A generation's newcomers, in order, and the grammar's counters over the choices
+    that made them (:func:`snakebot.grammar.usage`)."""
+
+    newcomers: tuple[Newcomer, ...]
+    usage: dict[str, int]
+
+
+@dataclass(frozen=True)
+class Individual:
+    """One individual of a generation: its genotype, where it came from, and its
+    fitness (``result``, measured at ``fidelity``) with the hash of its angle tables."""
+
+    genotype: Genotype
+    origin: str
+    parents: tuple[int, ...]  # indices in the previous generation, the main parent first
+    mutated: tuple[str, int] | None  # the mutation point (see Newcomer)
+    result: TrialResult
+    tables_hash: str
+    fidelity: str  # "full", "screen" or "reference"
+    # Stopped by a racing confirmation: it keeps its screen fitness for selection but
+    # ranks below every other, so it never becomes an elite or a best.
+    stopped: bool = False
+
+    @property
+    def fitness(self) -> float:
+        return self.result.fitness
+
+    def carried(self, index: int, origin: str) -> Individual:
+        """This individual, unchanged, at the start of the next generation (its parent:
+        ``index``, its position in this one)."""
+        return dataclasses.replace(self, origin=origin, parents=(index,), mutated=None)
+
+    def as_record(self, idx: int) -> IndividualRecord:
+        """The individual as the store keeps it, at position ``idx``."""
+        r = self.result
+        return IndividualRecord(
+            idx=idx, origin=self.origin, genotype_xml=self.genotype.to_xml(),
+            tables_hash=self.tables_hash, fitness=r.fitness, valid=r.valid, reason=r.reason,
+            displacement_m=r.displacement_m, direction_deg=r.direction_deg,
+            fidelity=self.fidelity, parents=self.parents, shape=_shape(self.genotype),
+            mutated=self.mutated,
+        )  # fmt: skip
+
+
+#: A generation's individuals, in order.
+Population = tuple[Individual, ...]
+
+
+def ranking(pop: Sequence[Individual]) -> list[int]:
+    """Indices from the fittest down, stopped ones last; ties go to the earlier index."""
+    return sorted(range(len(pop)), key=lambda i: (pop[i].stopped, -pop[i].fitness, i))
+
+
+def threshold(pop: Sequence[Individual], n: int, level: str) -> float:
+    """The n-th best fitness among the individuals measured at ``level`` (what a
+    newcomer must beat to enter their top n); -inf while there are fewer."""
+    fitness = sorted(i.fitness for i in pop if i.fidelity == level)
+    return fitness[-n] if len(fitness) >= n else -np.inf
 
 
 @dataclass(frozen=True)
 class Generation:
-    """One generation as a step makes it: its number, its individuals, its logbook
-    line (``record``) and the fitnesses measured for it (``trials``: what a resumed
-    run rebuilds its caches from; empty for a generation read back from a history)."""
+    """One generation as a step makes it: its number, its individuals (``population``),
+    its logbook line (``record``) and the fitnesses measured for it (``trials``: what a
+    resumed run rebuilds its caches from; empty for a generation read back from a
+    history)."""
 
     number: int
     population: Population
@@ -183,7 +187,7 @@ class Generation:
 
     def individuals(self) -> list[IndividualRecord]:
         """The individuals as records, in population order."""
-        return _individuals(self.population)
+        return [ind.as_record(i) for i, ind in enumerate(self.population)]
 
 
 #: A progress callback: told of each generation's logbook line (see :class:`Callback`).
@@ -236,102 +240,109 @@ def initial_population(
 ) -> Offspring:
     """Generation 0: the seed genotypes (at most a population), then the rest made by
     ``ops.initialize`` with the grammar."""
-    out = Offspring()
     seeded = list(seeds)[: ops.evo.population]
-    for genotype in seeded:
-        out.add(genotype, "seed", ())
+    newcomers = [Newcomer(genotype, "seed") for genotype in seeded]
     grammar = counting(ops.grammar)
-    for genotype in ops.initialize(grammar, rng, ops.evo.population - len(seeded), ops.limits):
-        out.add(genotype, "init", ())
-    out.usage = usage(grammar)
-    return out
+    newcomers += [
+        Newcomer(genotype, "init")
+        for genotype in ops.initialize(grammar, rng, ops.evo.population - len(seeded), ops.limits)
+    ]
+    return Offspring(tuple(newcomers), usage(grammar))
 
 
-def select_elites(pop: Population, evo: EvolutionConfig) -> list[int]:
-    return pop.ranking()[: evo.elitism]
+def select_elites(pop: Sequence[Individual], evo: EvolutionConfig) -> list[int]:
+    return ranking(pop)[: evo.elitism]
 
 
-def vary(pop: Population, rng: np.random.Generator, ops: Operators, room: int) -> Offspring:
+def vary(
+    pop: Sequence[Individual], rng: np.random.Generator, ops: Operators, room: int
+) -> Offspring:
     """``room`` offspring: copies of selected parents (reproduction ratio), then
     crossover children of selected pairs (without crossover: more copies), then
     mutation of each with its probability."""
     evo = ops.evo
-    fitness = [r.fitness for r in pop.results]
-    out = Offspring()
+    fitness = [ind.fitness for ind in pop]
     grammar = counting(ops.grammar)
-    seen: Sequence[float] | Sequence[Individual] = fitness
+    seen: Sequence[float] | Sequence[selection.Individual] = fitness
     if ops.sees_individuals:  # a selection of individuals (parsimony, one's own)
-        seen = tuple(
-            Individual.of(i, g, f)
-            for i, (g, f) in enumerate(zip(pop.genotypes, fitness, strict=True))
-        )
+        seen = tuple(selection.Individual.of(i, ind.genotype, ind.fitness)
+                     for i, ind in enumerate(pop))  # fmt: skip
 
     def pick() -> int:
         return ops.select(seen, rng, evo)  # type: ignore[arg-type]
 
-    copies = round(evo.reproduction_ratio * len(pop.genotypes)) if ops.crossover else room
+    made: list[Newcomer] = []
+    copies = round(evo.reproduction_ratio * len(pop)) if ops.crossover else room
     for _ in range(min(copies, room)):
         i = pick()
-        out.add(pop.genotypes[i].copy(), "copy", (i,))
-    while ops.crossover and len(out.genotypes) < room:
+        made.append(Newcomer(pop[i].genotype.copy(), "copy", (i,)))
+    while ops.crossover and len(made) < room:
         a, b = pick(), pick()
-        children = ops.crossover(pop.genotypes[a], pop.genotypes[b], rng, ops.limits)
+        children = ops.crossover(pop[a].genotype, pop[b].genotype, rng, ops.limits)
         for child, parents in zip(children, ((a, b), (b, a)), strict=True):
-            if len(out.genotypes) < room:
-                out.add(child, "crossover", parents)
-    for i in range(len(out.genotypes)):
+            if len(made) < room:
+                made.append(Newcomer(child, "crossover", parents))
+    for i, newcomer in enumerate(made):
         if rng.random() < evo.mutation_probability:
-            out.genotypes[i], out.mutated[i] = ops.mutate(
-                out.genotypes[i], grammar, rng, ops.limits
-            )
-            out.origins[i] = "mutation"
-    out.usage = usage(grammar)
-    return out
+            genotype, point = ops.mutate(newcomer.genotype, grammar, rng, ops.limits)
+            made[i] = dataclasses.replace(newcomer, genotype=genotype, origin="mutation",
+                                          mutated=point)  # fmt: skip
+    return Offspring(tuple(made), usage(grammar))
 
 
-def confirm_target(pop: Population, evaluator: Evaluator, target: float, n: int) -> int:
+def confirm_target(
+    pop: Population, evaluator: Evaluator, target: float, n: int
+) -> tuple[Population, int]:
     """With a stop confirmation (``evaluator.reference``): while the best of ``pop`` is
     above ``target`` and not yet measured at the reference, measure it there, which is
     its fitness from then on, and confirm the new top ``n`` (:func:`confirm_top`). So a
     best above the target has held at the reference, and a run stops only on one that
-    did; a best that did not is ranked by its reference fitness. Returns how many were
-    simulated."""
+    did; a best that did not is ranked by its reference fitness. Returns the population
+    so measured and how many were simulated."""
     reference = evaluator.reference
     if reference is None:
-        return 0
+        return pop, 0
     simulated = 0
     while True:
-        top = pop.ranking()[0]
-        if pop.results[top].fitness <= target or pop.fidelity[top] == reference.name:
-            return simulated
-        measured = evaluator.evaluate_tables([evaluator.tables(pop.genotypes[top])], reference)
-        pop.results[top] = measured.results[0]
-        pop.fidelity[top] = reference.name
-        simulated += measured.simulated + confirm_top(pop, evaluator, n)
+        top = ranking(pop)[0]
+        best = pop[top]
+        if best.fitness <= target or best.fidelity == reference.name:
+            return pop, simulated
+        tables = evaluator.tables(best.genotype)
+        measured = evaluator.evaluate_tables([tables], reference)
+        held = dataclasses.replace(best, result=measured.results[0], fidelity=reference.name)
+        pop, confirmed = confirm_top(_with(pop, {top: held}), evaluator, n)
+        simulated += measured.simulated + confirmed
 
 
-def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> int:
+def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> tuple[Population, int]:
     """Measure at full fidelity every individual that ranks among the top ``n``
     until the top ``n`` are all full-fidelity (with racing: or stopped, and so
-    out of the top); returns how many were simulated."""
+    out of the top); returns the population so measured and how many were
+    simulated."""
     if evaluator.screen is None:
-        return 0
+        return pop, 0
     full = evaluator.full.name
     # measured at the stop confirmation's reference: past full fidelity already
     done = {full} if evaluator.reference is None else {full, evaluator.reference.name}
     simulated = 0
     while todo := [
-        i for i in pop.ranking()[:n] if pop.fidelity[i] not in done and not pop.stopped[i]
+        i for i in ranking(pop)[:n] if pop[i].fidelity not in done and not pop[i].stopped
     ]:
-        confirmed = evaluator.confirm([pop.genotypes[i] for i in todo], pop.threshold(n, full))
-        for i, result in zip(todo, confirmed.results, strict=True):
-            if result is None:
-                pop.stopped[i] = True
-            else:
-                pop.results[i] = result
-                pop.fidelity[i] = full
+        confirmed = evaluator.confirm([pop[i].genotype for i in todo], threshold(pop, n, full))
+        changes = {
+            i: dataclasses.replace(pop[i], stopped=True) if result is None
+            else dataclasses.replace(pop[i], result=result, fidelity=full)
+            for i, result in zip(todo, confirmed.results, strict=True)
+        }  # fmt: skip
+        pop = _with(pop, changes)
         simulated += confirmed.simulated
-    return simulated
+    return pop, simulated
+
+
+def _with(pop: Population, changes: Mapping[int, Individual]) -> Population:
+    """``pop`` with the individuals at the keys of ``changes`` replaced."""
+    return tuple(changes.get(i, ind) for i, ind in enumerate(pop))
 
 
 def terminated(
@@ -357,7 +368,7 @@ def first_generation(
     the top confirmed."""
     started, state = time.perf_counter(), rng.bit_generator.state
     offspring = initial_population(seeds, ops, rng)
-    return _measured(0, Population(), offspring, ops, evaluator, started, state)
+    return _measured(0, (), offspring, ops, evaluator, started, state)
 
 
 def step(
@@ -367,27 +378,33 @@ def step(
     offspring, measured, the top confirmed."""
     started, state = time.perf_counter(), rng.bit_generator.state
     parents = previous.population
-    pop = parents.carried(select_elites(parents, ops.evo), "elite")
-    offspring = vary(parents, rng, ops, len(parents.genotypes) - len(pop.genotypes))
-    return _measured(previous.number + 1, pop, offspring, ops, evaluator, started, state)
+    elites = tuple(parents[i].carried(i, "elite") for i in select_elites(parents, ops.evo))
+    offspring = vary(parents, rng, ops, len(parents) - len(elites))
+    return _measured(previous.number + 1, elites, offspring, ops, evaluator, started, state)
 
 
 def _measured(
     number: int,
-    pop: Population,
+    elites: Population,
     offspring: Offspring,
     ops: Operators,
     evaluator: Evaluator,
     started: float,
     rng_state: Mapping[str, Any],
 ) -> Generation:
-    """Generation ``number``: ``pop`` (the elites) and ``offspring`` once measured, and
+    """Generation ``number``: the ``elites`` and the ``offspring`` once measured, and
     its top confirmed at full fidelity."""
-    measured = evaluator.evaluate(offspring.genotypes)
-    pop.extend(offspring, measured)
+    newcomers = offspring.newcomers
+    measured = evaluator.evaluate([n.genotype for n in newcomers])
+    pop = elites + tuple(
+        Individual(genotype=n.genotype, origin=n.origin, parents=n.parents, mutated=n.mutated,
+                   result=result, tables_hash=key, fidelity=measured.fidelity)
+        for n, result, key in zip(newcomers, measured.results, measured.hashes, strict=True)
+    )  # fmt: skip
     top_n = max(ops.evo.elitism, 1)
-    simulated = measured.simulated + confirm_top(pop, evaluator, top_n)
-    simulated += confirm_target(pop, evaluator, ops.evo.target_fitness, top_n)
+    pop, confirmed = confirm_top(pop, evaluator, top_n)
+    pop, held = confirm_target(pop, evaluator, ops.evo.target_fitness, top_n)
+    simulated = measured.simulated + confirmed + held
     trials = evaluator.take_fresh(number)
     extra: dict[str, Any] = {}
     if evaluator.screen is not None:  # how many fitnesses were measured at full fidelity
@@ -395,11 +412,11 @@ def _measured(
     if evaluator.racing is not None:  # racing: trials measured, individuals stopped
         prefix = f"{evaluator.full.name}#"
         extra["confirmation_trials"] = sum(t.fidelity.startswith(prefix) for t in trials)
-        extra["stopped"] = sum(pop.stopped)
+        extra["stopped"] = sum(ind.stopped for ind in pop)
     extra["grammar"] = offspring.usage  # the grammar's choices and fallbacks
     if isinstance(ops.grammar, LearningGrammar):  # G*+: learns from this generation
         extra[ops.grammar.record_key] = learn_online(ops.grammar, pop)
-    record = _record(number, pop, len(offspring.genotypes), simulated, trials,
+    record = _record(number, pop, len(newcomers), simulated, trials,
                      time.perf_counter() - started, rng_state, extra)  # fmt: skip
     return Generation(number, pop, record, tuple(trials))
 
@@ -435,38 +452,39 @@ def run_evolution(
         if generation.record.best > best:
             best, best_generation = generation.record.best, generation.number
         _tell(observers, spec, generation)
-    pop = generation.population
-    top = pop.ranking()[0]
-    result = pop.results[top]
+    top = ranking(generation.population)[0]
+    best_of_run = generation.population[top]
+    result = best_of_run.result
     return RunOutcome(
-        spec.key, reason, result.fitness, best_generation, top, pop.genotypes[top].to_xml(),
-        generation.number, result.direction_deg, result.displacement_m, pop.fidelity[top],
-        _at_reference(pop, top, evaluator),
+        key=spec.key, termination=reason, best_fitness=result.fitness,
+        best_generation=best_generation, best_index=top, best_xml=best_of_run.genotype.to_xml(),
+        last_generation=generation.number, direction_deg=result.direction_deg,
+        displacement_m=result.displacement_m, best_fidelity=best_of_run.fidelity,
+        reference_fitness=_at_reference(best_of_run, evaluator),
     )  # fmt: skip
 
 
-def _at_reference(pop: Population, i: int, evaluator: Evaluator) -> float | None:
-    """Individual ``i``'s fitness at the evaluator's stop confirmation (None without one):
+def _at_reference(individual: Individual, evaluator: Evaluator) -> float | None:
+    """The individual's fitness at the evaluator's stop confirmation (None without one):
     every best-of-run is measured there, whichever way its run ended."""
     reference = evaluator.reference
     if reference is None:
         return None
-    if pop.fidelity[i] == reference.name:
-        return pop.results[i].fitness
-    tables = evaluator.tables(pop.genotypes[i])
+    if individual.fidelity == reference.name:
+        return individual.fitness
+    tables = evaluator.tables(individual.genotype)
     return evaluator.evaluate_tables([tables], reference).results[0].fitness
 
 
 # -- a grammar that learns during the run (G*+) -------------------------------------------
 
 
-def learn_online(grammar: LearningGrammar, pop: Population) -> dict[str, Any]:
+def learn_online(grammar: LearningGrammar, pop: Sequence[Individual]) -> dict[str, Any]:
     """The hook of a :class:`~snakebot.grammar.cfg.LearningGrammar`: once a generation
     is measured (its top confirmed), the run's grammar learns from it, so the next
     generation varies with the result. Returns what it changed, for the generation's
     record."""
-    ranked = [(pop.genotypes[i], pop.results[i].fitness) for i in pop.ranking()
-              if not pop.stopped[i]]  # fmt: skip
+    ranked = [(pop[i].genotype, pop[i].fitness) for i in ranking(pop) if not pop[i].stopped]
     return grammar.learn_generation(ranked)
 
 
@@ -519,19 +537,17 @@ def restore(
         trials = [_trial_of(gen, rec) for gen, rec in rows]
     for trial in trials:
         evaluator.remember(trial)
-    pop = Population()
-    for gen, rec in rows:
-        if gen == last.generation:
-            pop.genotypes.append(Genotype.from_xml(rec.genotype_xml, rules))
-            pop.origins.append(rec.origin)
-            pop.parents.append(rec.parents)
-            pop.results.append(evaluator.caches[rec.fidelity][rec.tables_hash])
-            pop.hashes.append(rec.tables_hash)
-            pop.fidelity.append(rec.fidelity)
-            pop.stopped.append(
-                rec.fidelity != evaluator.full.name and evaluator.raced_out(rec.tables_hash)
-            )
-            pop.mutated.append(rec.mutated)
+    pop = tuple(
+        Individual(
+            genotype=Genotype.from_xml(rec.genotype_xml, rules), origin=rec.origin,
+            parents=rec.parents, mutated=rec.mutated,
+            result=evaluator.caches[rec.fidelity][rec.tables_hash],
+            tables_hash=rec.tables_hash, fidelity=rec.fidelity,
+            stopped=rec.fidelity != evaluator.full.name and evaluator.raced_out(rec.tables_hash),
+        )
+        for gen, rec in rows
+        if gen == last.generation
+    )  # fmt: skip
     return Generation(last.generation, pop, last)
 
 
@@ -551,27 +567,6 @@ def _shape(genotype: Genotype) -> TreeShape:
         genotype.horizontal.size, genotype.horizontal.depth,
         genotype.vertical.size, genotype.vertical.depth,
     )  # fmt: skip
-
-
-def _individuals(pop: Population) -> list[IndividualRecord]:
-    return [
-        IndividualRecord(
-            idx=i,
-            origin=pop.origins[i],
-            genotype_xml=g.to_xml(),
-            tables_hash=pop.hashes[i],
-            fitness=r.fitness,
-            valid=r.valid,
-            reason=r.reason,
-            displacement_m=r.displacement_m,
-            direction_deg=r.direction_deg,
-            fidelity=pop.fidelity[i],
-            parents=pop.parents[i],
-            shape=_shape(g),
-            mutated=pop.mutated[i],
-        )  # fmt: skip
-        for i, (g, r) in enumerate(zip(pop.genotypes, pop.results, strict=True))
-    ]
 
 
 def fidelity_stats(fitness: np.ndarray, fidelity: Sequence[str]) -> dict[str, Any]:
@@ -602,20 +597,21 @@ def _record(
     rng_state: Mapping[str, Any],
     extra: dict[str, Any],
 ) -> GenerationRecord:
-    fitness = np.array([r.fitness for r in pop.results])
-    shapes = [_shape(g) for g in pop.genotypes]
+    fitness = np.array([ind.fitness for ind in pop])
+    shapes = [_shape(ind.genotype) for ind in pop]
     sizes: dict[str, float] = {}
     for name in ("size_h", "depth_h", "size_v", "depth_v"):
         values = [getattr(s, name) for s in shapes]
         sizes[f"{name}_mean"] = float(np.mean(values))
         sizes[f"{name}_max"] = int(max(values))
-    best = pop.results[pop.ranking()[0]].fitness  # never a stopped individual's
-    extra = {**extra, **fidelity_stats(fitness, pop.fidelity)}
+    best = pop[ranking(pop)[0]].fitness  # never a stopped individual's
+    extra = {**extra, **fidelity_stats(fitness, [ind.fidelity for ind in pop])}
     return GenerationRecord(
         generation=generation, best=float(best), mean=float(fitness.mean()),
         median=float(np.median(fitness)), worst=float(fitness.min()),
-        diversity=len({g.key() for g in pop.genotypes}) / len(pop.genotypes),
-        requested=requested, simulated=simulated, invalid=sum(not r.valid for r in pop.results),
+        diversity=len({ind.genotype.key() for ind in pop}) / len(pop),
+        requested=requested, simulated=simulated,
+        invalid=sum(not ind.result.valid for ind in pop),
         wall_s=wall_s, rng_state=dict(rng_state), extra=extra, std=float(fitness.std()),
         cpu_s=sum(t.cpu_s for t in trials), sizes=sizes,
     )  # fmt: skip

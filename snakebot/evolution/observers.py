@@ -70,11 +70,10 @@ class HallOfFame:
         pass
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
-        pop = generation.population
-        for genotype, result, level in zip(pop.genotypes, pop.results, pop.fidelity, strict=True):
-            known = self._fame.get(key := genotype.key())
-            if level == self.fidelity and (known is None or result.fitness > known.fitness):
-                self._fame[key] = Fame(result.fitness, genotype, spec.key, generation.number)
+        for ind in generation.population:
+            known = self._fame.get(key := ind.genotype.key())
+            if ind.fidelity == self.fidelity and (known is None or ind.fitness > known.fitness):
+                self._fame[key] = Fame(ind.fitness, ind.genotype, spec.key, generation.number)
         ranked = sorted(self._fame.items(), key=lambda item: -item[1].fitness)  # stable
         self._fame = dict(ranked[: self.size])
 

@@ -51,7 +51,7 @@ def test_the_docs_examples_run_and_honour_the_grammar_file(tmp_path):
     evolved = run_example(one_call, path)["evolved"]
     scope = run_example(by_hand, path)
     # every program of generation 0 is of the config's grammar: no sqrt, no division
-    programs = [g.sexprs() for g in scope["generation"].population.genotypes]
+    programs = [i.genotype.sexprs() for i in scope["generation"].population]
     programs += [evolved.genotype().sexprs()]
     text = " ".join(h + " " + v for h, v in programs)
     assert "sqrt" not in text and "/" not in text
