@@ -22,6 +22,7 @@ from typing import Any, Literal, TypeVar, get_args, get_origin
 import yaml
 
 from snakebot.errors import ConfigError
+from snakebot.migrations import CONFIG_VERSION, CONFIG_VERSIONS, UNVERSIONED_CONFIG
 from snakebot.reading import LIMITS, read_text
 
 T = TypeVar("T")
@@ -547,7 +548,7 @@ class AdaptationConfig:
 class ExperimentConfig:
     """One experiment: how many runs, seeded how, evaluated where, and with what."""
 
-    config_version: int = 5  # CONFIG_VERSION: what keys a config omits mean
+    config_version: int = CONFIG_VERSION  # what the keys a config omits mean
     name: str = "experiment"
     purpose: Literal["results", "test"] = "results"  # "test": every report says so
     seed: int = 0
@@ -888,39 +889,19 @@ def load_config(
     return config
 
 
-#: The version of the config format. Version 2 added ``physics.rolling_model``,
-#: ``physics.step_memory_reserve``, ``physics.initial_heading`` and ``fidelity``, and
-#: changed the default physics (rows at 5 ms became a screened torque model whose
-#: fitness is the mean of four headings at 1.25 ms); a version-1 config means the
-#: defaults of then.
-#: Version 3 added ``physics.friction_directions`` and ``fidelity.racing*`` and made
-#: confirmations cheaper (docs/physics.md, "The confirmation study").
-#: Version 4 added ``adaptation.initialization`` (default: generation 0 drawn from the
-#: grammar under test; before, ramped half-and-half), ``adaptation.seed_champions``
-#: and ``adaptation.crossover``.
-#: Version 5 added ``fidelity.stop_confirmation`` (a run stops only on a best that holds
-#: at the reference; before, on its full-fidelity fitness) and the readings
-#: ``physics.damage_mode``, ``physics.time_unit`` and ``physics.angle_saturation``.
-CONFIG_VERSION = 5
-#: What versions 1-4 meant by a run's stop on the target fitness.
-_FULL_STOP: dict[str, dict[str, Any]] = {"fidelity": {"stop_confirmation": "full"}}
-#: What versions 1-3 meant by the adaptation's initial population.
-_RAMPED: dict[str, dict[str, Any]] = merge(_FULL_STOP, {"adaptation": {"initialization": "ramped"}})
-#: What version 2 meant by the keys whose defaults version 3 changed or added.
-_VERSION_2_VALUES: dict[str, dict[str, Any]] = merge(_RAMPED, {
-    "physics": {"solver": "step", "friction_directions": "axes"},
-    "fidelity": {"heading_step_deg": 22.5, "racing": False},
-})  # fmt: skip
-LEGACY_VALUES: dict[int, dict[str, Any]] = {
-    1: merge(_VERSION_2_VALUES, {
-        "physics": {"rolling_model": "rows", "step_memory_reserve": 65536,
-                    "initial_heading": 0.0, "solver": "step", "substeps": 10},
-        "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
-    }),
-    2: _VERSION_2_VALUES,
-    3: _RAMPED,
-    4: _FULL_STOP,
-}  # fmt: skip
+def _legacy_values() -> dict[int, dict[str, Any]]:
+    """For each older config version, the values of its time for the keys every later
+    version changed or added (snakebot.migrations.CONFIG_VERSIONS)."""
+    out: dict[int, dict[str, Any]] = {}
+    values: dict[str, Any] = {}
+    for version in reversed(CONFIG_VERSIONS[1:]):
+        values = merge(values, version.before)
+        out[version.number - 1] = values
+    return out
+
+
+#: What a config of each older version means by the keys it omits.
+LEGACY_VALUES = _legacy_values()
 
 
 def with_version_defaults(data: Mapping[str, Any]) -> dict[str, Any]:
@@ -936,7 +917,7 @@ def load_experiment_config(path: str | Path) -> ExperimentConfig:
     """An experiment directory's own config.yaml: one without ``config_version`` was
     written before versions existed (version 1), whatever today's defaults are."""
     data = load_config_file(path)
-    data.setdefault("config_version", 1)
+    data.setdefault("config_version", UNVERSIONED_CONFIG)
     return load_config(ExperimentConfig, None, data)
 
 

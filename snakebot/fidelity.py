@@ -26,6 +26,13 @@ import numpy as np
 from snakebot.config import ExperimentConfig, OperatorChoice, PhysicsConfig
 from snakebot.errors import ConfigError
 from snakebot.measures import fitness_choice, rescored
+from snakebot.migrations import (
+    FIDELITY_KEY_FIELDS,
+    FIRST_KEY_FORMAT,
+    KEY_FORMAT,
+    PHYSICS_KEY_FIELDS,
+    in_key,
+)
 from snakebot.physics import Recording, TrialResult, record, simulate_batch
 
 Aggregate = Literal["mean", "min"]
@@ -99,24 +106,26 @@ class Fidelity:
         }
 
     def cache_salt(self, damaged: Sequence[int]) -> bytes:
-        """Everything a fitness at this fidelity depends on besides the angle tables."""
-        if self.headings_deg == (0.0,) and _legacy_physics(self.physics):
-            # Single trials of the original physics keep the salt of the first
-            # store format, so an experiment started before fidelity levels
-            # existed resumes with its cache intact.
-            return repr((_LegacyRepr(self.physics), tuple(damaged))).encode()
-        # Fields added since config_version 2 appear only when they change the
-        # physics, so an experiment of version 2 resumes with the keys it stored.
-        # The engine appears only when it is not ODE, so ODE's keys are those of before.
-        engine = "" if self.engine == "ode" else f", engine={self.engine!r}"
-        # The fitness appears only when it is not the distance, so its keys stay as before.
-        if self.fitness is not None:
-            engine += f", fitness={self.fitness.name!r}, params={self.fitness.params!r}"
-        fidelity = (
-            f"Fidelity(name={self.name!r}, physics={_SaltRepr(self.physics)!r}, "
-            f"headings_deg={self.headings_deg!r}, aggregate={self.aggregate!r}{engine})"
-        )
-        return f"({fidelity}, {tuple(damaged)!r})".encode()
+        """Everything a fitness at this fidelity depends on besides the angle tables, in
+        the key format of :mod:`snakebot.migrations` that keeps the keys of the version
+        that measured it."""
+        damage = repr(tuple(damaged))
+        if self.headings_deg == (0.0,) and _first_format(self.physics):
+            # A single trial of the original physics keeps the key of the first store
+            # format, so an experiment begun before fidelity levels resumes intact.
+            return f"({_physics_repr(self.physics, FIRST_KEY_FORMAT)}, {damage})".encode()
+        named = []
+        for key_field in FIDELITY_KEY_FIELDS:
+            value = getattr(self, key_field.name)
+            if not in_key(key_field, value, KEY_FORMAT):
+                continue
+            if key_field.name == "physics":
+                named.append(f"physics={_physics_repr(value, KEY_FORMAT)}")
+            elif key_field.name == "fitness":
+                named.append(f"fitness={value.name!r}, params={value.params!r}")
+            else:
+                named.append(f"{key_field.name}={value!r}")
+        return f"(Fidelity({', '.join(named)}), {damage})".encode()
 
 
 def measure(
@@ -268,62 +277,22 @@ def reference_fidelity(
     )
 
 
-#: The fields of the first PhysicsConfig, in its order, and the values the
-#: fields added since then must have for a config to mean the same physics.
-_LEGACY_FIELDS = (
-    "segments", "radius", "mass", "angle_limit", "servo_gain", "max_torque", "friction_mu",
-    "rolling_friction", "contact_erp", "contact_cfm", "self_collision", "gravity", "erp", "cfm",
-    "solver", "substeps", "iterations", "ode_seed", "control_steps", "control_dt", "max_speed",
-    "max_joint_gap",
-)  # fmt: skip
-LEGACY_PHYSICS_VALUES: dict[str, Any] = {
-    "rolling_model": "rows",
-    "step_memory_reserve": 65536,
-    "initial_heading": 0.0,
-    "friction_directions": "axes",
-    "damage_mode": "limp",
-    "time_unit": "step",
-    "angle_saturation": "clamp",
-}
-#: Fields added to PhysicsConfig after config_version 2, with the value that means
-#: the physics of before (a cache salt leaves them out at that value).
-ADDED_PHYSICS_VALUES: dict[str, Any] = {
-    "friction_directions": "axes",
-    "damage_mode": "limp",
-    "time_unit": "step",
-    "angle_saturation": "clamp",
-}
+def _first_format(physics: PhysicsConfig) -> bool:
+    """Whether the physics is one the first key format can name: every field added
+    since then holds its neutral value."""
+    return all(
+        getattr(physics, f.name) == f.neutral
+        for f in PHYSICS_KEY_FIELDS
+        if f.since > FIRST_KEY_FORMAT
+    )
 
 
-def _legacy_physics(physics: PhysicsConfig) -> bool:
-    return all(getattr(physics, k) == v for k, v in LEGACY_PHYSICS_VALUES.items())
-
-
-class _SaltRepr:
-    """Prints a PhysicsConfig as its dataclass repr, without the fields added since
-    config_version 2 that hold their neutral value."""
-
-    def __init__(self, physics: PhysicsConfig) -> None:
-        self._physics = physics
-
-    def __repr__(self) -> str:
-        fields = ", ".join(
-            f"{f.name}={getattr(self._physics, f.name)!r}"
-            for f in dataclasses.fields(self._physics)
-            if ADDED_PHYSICS_VALUES.get(f.name, _ABSENT) != getattr(self._physics, f.name)
-        )
-        return f"PhysicsConfig({fields})"
-
-
-_ABSENT = object()
-
-
-class _LegacyRepr:
-    """Prints a PhysicsConfig as the first PhysicsConfig's repr did."""
-
-    def __init__(self, physics: PhysicsConfig) -> None:
-        self._physics = physics
-
-    def __repr__(self) -> str:
-        fields = ", ".join(f"{k}={getattr(self._physics, k)!r}" for k in _LEGACY_FIELDS)
-        return f"PhysicsConfig({fields})"
+def _physics_repr(physics: PhysicsConfig, key_format: int) -> str:
+    """The physics as a key of ``key_format`` names it: as its dataclass repr did, with
+    the fields that format names."""
+    fields = ", ".join(
+        f"{f.name}={getattr(physics, f.name)!r}"
+        for f in PHYSICS_KEY_FIELDS
+        if in_key(f, getattr(physics, f.name), key_format)
+    )
+    return f"PhysicsConfig({fields})"

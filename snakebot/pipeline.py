@@ -43,6 +43,7 @@ from snakebot.fidelity import reference_fidelity, transfer_fidelity
 from snakebot.gp import measure_genotype
 from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
+from snakebot.migrations import learned_grammar_digest
 from snakebot.reading import read_bytes, read_text
 from snakebot.report import write_reports
 from snakebot.report.adapt import banner, sweep_stats
@@ -247,8 +248,8 @@ def _tables(grammar_json: str) -> dict[str, Any]:
     was learned over the packaged one."""
     data = json.loads(grammar_json)
     data.pop("source", None)
-    record = data.pop("grammar", None)
-    data["grammar_sha256"] = record["sha256"] if record else default_rules().digest
+    data["grammar_sha256"] = learned_grammar_digest(data.pop("grammar", None),
+                                                    default_rules().digest)  # fmt: skip
     return dict(data)
 
 

@@ -533,7 +533,7 @@ def restore(
     the run's grammar), and the run's caches of fitnesses."""
     rows = history.individuals(spec.key)
     trials = history.trials(spec.key)
-    if not trials:  # a store of schema 1: every fitness was a full-fidelity single trial
+    if not trials:  # schema 1 kept no trials (snakebot.migrations): each a full-fidelity one
         trials = [_trial_of(gen, rec) for gen, rec in rows]
     for trial in trials:
         evaluator.remember(trial)

@@ -54,6 +54,7 @@ from snakebot.analysis.stats import (
     wilcoxon_signed_rank,
 )
 from snakebot.config import ARMS
+from snakebot.migrations import fd_fh
 from snakebot.records import RunRecord
 from snakebot.report.mechanism import drift_table, mechanism, mechanism_table
 from snakebot.report.tables import Column, Table, to_csv, to_markdown
@@ -330,7 +331,7 @@ def sweep_stats(exp: ExperimentDir) -> tuple[float, list[LevelStats]]:
     damage = {int(k): tuple(v) for k, v in json.loads(exp.store.meta("damage") or "{}").items()}
     curves: dict[int, dict[str, dict[int, list[float]]]] = {}
     for run in exp.store.finished_runs():
-        series = [g.extra.get("fd_fh", g.best / fh) for g in exp.store.generations(run.key)]
+        series = [fd_fh(g.extra, g.best, fh) for g in exp.store.generations(run.key)]
         arm = curves.setdefault(len(run.damaged), {}).setdefault(run.grammar, {})
         arm[run_index(run)] = series
     arms = tuple(exp.config().adaptation.arms)
@@ -563,7 +564,7 @@ def banner(exp: ExperimentDir) -> str:
 def _curves(exp: ExperimentDir, damage: int, arm: str, length: int) -> np.ndarray:
     fh = float(exp.store.meta("fh") or "nan")
     runs = [
-        [g.extra.get("fd_fh", g.best / fh) for g in exp.store.generations(run.key)]
+        [fd_fh(g.extra, g.best, fh) for g in exp.store.generations(run.key)]
         for run in exp.store.finished_runs()
         if len(run.damaged) == damage and run.grammar == arm
     ]

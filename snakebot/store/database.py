@@ -21,6 +21,12 @@ from pathlib import Path
 from typing import Any
 
 from snakebot.errors import OutputError, StoreError
+from snakebot.migrations import (
+    SCHEMA_1_FIDELITY,
+    SCHEMA_VERSION,
+    STORE_SCHEMAS,
+    added_columns,
+)
 from snakebot.records import (
     GenerationRecord,
     IndividualRecord,
@@ -29,7 +35,6 @@ from snakebot.records import (
     TrialRecord,
 )
 
-SCHEMA_VERSION = 2
 DB_NAME = "store.sqlite"
 
 SCHEMA = """
@@ -78,30 +83,10 @@ CREATE TABLE IF NOT EXISTS individuals (
 );
 """
 
-#: Added by schema 2 to the tables of schema 1 (a store of schema 1 is migrated
-#: when it is resumed, and read as it is otherwise): the logbook's spread and
-#: tree sizes, each individual's fidelity, parents and sizes, and every
-#: measured fitness (the evaluation cache) in ``trials``.
-ADDED_COLUMNS = {
-    "generations": [
-        ("std", "REAL"), ("cpu_s", "REAL NOT NULL DEFAULT 0"),
-        ("size_h_mean", "REAL"), ("size_h_max", "INTEGER"),
-        ("depth_h_mean", "REAL"), ("depth_h_max", "INTEGER"),
-        ("size_v_mean", "REAL"), ("size_v_max", "INTEGER"),
-        ("depth_v_mean", "REAL"), ("depth_v_max", "INTEGER"),
-    ],
-    "individuals": [
-        ("fidelity", "TEXT NOT NULL DEFAULT 'full'"),
-        ("parent_a", "INTEGER"), ("parent_b", "INTEGER"),
-        ("size_h", "INTEGER"), ("depth_h", "INTEGER"),
-        ("size_v", "INTEGER"), ("depth_v", "INTEGER"),
-        # where a mutation put its grammar-derived subtree (NULL: no mutation, or a
-        # store written before these columns): the expression and the preorder index
-        ("mutated_expression", "TEXT"), ("mutated_node", "INTEGER"),
-    ],
-    # the raw measures of a fitness (NULL in a store written before they were kept)
-    "trials": [("dx", "REAL"), ("dy", "REAL")],
-}  # fmt: skip
+#: Every column added since schema 1 (snakebot.migrations.STORE_SCHEMAS): a store of an
+#: older schema is migrated when it is resumed, and read as it is otherwise. Schema 2
+#: also added the ``trials`` table (every measured fitness: the evaluation cache).
+ADDED_COLUMNS = added_columns()
 TRIALS_SCHEMA = """
 CREATE TABLE IF NOT EXISTS trials (
     run_key TEXT NOT NULL,
@@ -265,7 +250,7 @@ class Store:
         if "meta" not in tables or "runs" not in tables:
             raise StoreError(f"{self.path} is not a snakegp results store (no meta or runs table)")
         version = self.meta("schema_version")
-        if version not in {str(v) for v in range(1, SCHEMA_VERSION + 1)}:
+        if version not in {str(schema.number) for schema in STORE_SCHEMAS}:
             raise StoreError(
                 f"{self.path}: store schema {version!r}, this snakegp reads 1..{SCHEMA_VERSION}"
             )
@@ -596,7 +581,7 @@ def _individual(r: dict[str, Any]) -> IndividualRecord:
         idx=r["idx"], origin=r["origin"], genotype_xml=r["genotype_xml"],
         tables_hash=r["tables_hash"], fitness=r["fitness"], valid=bool(r["valid"]),
         reason=r["reason"], displacement_m=r["displacement_m"],
-        direction_deg=r["direction_deg"], fidelity=r.get("fidelity") or "full",
+        direction_deg=r["direction_deg"], fidelity=r.get("fidelity") or SCHEMA_1_FIDELITY,
         parents=tuple(p for p in (r.get("parent_a"), r.get("parent_b")) if p is not None),
         shape=shape,
         mutated=(

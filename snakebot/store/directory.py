@@ -45,6 +45,7 @@ from snakebot.config import (
     to_mapping,
 )
 from snakebot.errors import ConfigError, OutputError, SnakegpError, StoreError
+from snakebot.migrations import UNVERSIONED_CONFIG
 from snakebot.physics import physics_settings
 from snakebot.reading import read_bytes, read_text
 from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
@@ -583,7 +584,7 @@ def config_from_text(config_yaml: str, directory: Path | None = None) -> Experim
     config.yaml; its grammar file relative to ``directory``, the experiment's)."""
     data = yaml.safe_load(config_yaml)
     data = dict(data) if isinstance(data, dict) else {}
-    data.setdefault("config_version", 1)
+    data.setdefault("config_version", UNVERSIONED_CONFIG)
     if directory is not None:
         data = resolve_paths(data, directory)
     return load_config(ExperimentConfig, None, data)
@@ -613,7 +614,7 @@ def _plain(config_yaml: str) -> dict[str, Any] | None:
         return None
     if not isinstance(data, dict):
         return {}
-    data = {"config_version": 1, **data}
+    data = {"config_version": UNVERSIONED_CONFIG, **data}
     try:
         plain = to_mapping(load_config(ExperimentConfig, None, data))
     except ConfigError:
