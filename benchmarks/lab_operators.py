@@ -48,4 +48,3 @@ def _is_number(symbol: str) -> bool:
     except ValueError:
         return False
     return True
-

@@ -22,7 +22,8 @@ class RunRecord:
     best_fitness: float | None = None
     best_generation: int | None = None
     best_index: int | None = None
-    generations: int | None = None  # the last generation's number
+    # the last generation's number (the store's column and the export's "generations")
+    last_generation: int | None = None
     result: dict[str, Any] = field(default_factory=dict)  # best files, direction, gait
 
     @property
@@ -57,8 +58,8 @@ class IndividualRecord:
     fitness: float
     valid: bool
     reason: str
-    direction_deg: float
     displacement_m: float
+    direction_deg: float
     fidelity: str = "full"  # the fidelity of this fitness: "full", "screen" or "reference"
     parents: tuple[int, ...] = ()  # indices in the previous generation, the main parent first
     shape: TreeShape | None = None
@@ -76,8 +77,8 @@ class TrialRecord:
     fitness: float
     valid: bool
     reason: str
-    direction_deg: float
     displacement_m: float
+    direction_deg: float
     cpu_s: float
     # the displacement (m) as the trials' result holds it (turned back to heading 0 over
     # several headings): with the rest, the measures a fitness is a function of

@@ -32,8 +32,10 @@ def test_help_imports_no_heavy_module():
 
 #: What a command imports only when it runs: the GP, evolution, reports and physics
 #: layers (a command's --help needs none of them).
-LIBRARY = ("snakebot.report", "snakebot.pipeline", "snakebot.experiments", "snakebot.analysis",
-           "snakebot.evolution", "snakebot.gp", "snakebot.results", "snakebot.fidelity")  # fmt: skip
+LIBRARY = (
+    "snakebot.report", "snakebot.pipeline", "snakebot.experiments", "snakebot.analysis",
+    "snakebot.evolution", "snakebot.gp", "snakebot.results", "snakebot.fidelity",
+)  # fmt: skip
 
 
 def test_every_commands_help_imports_no_heavy_module_and_no_layer_above_the_config():

@@ -17,8 +17,8 @@ import snakebot
 from snakebot.config import ExperimentConfig, load_config
 from snakebot.errors import ConfigError, OperatorError
 from snakebot.gp import Genotype, grid_tables
-from snakebot.gp.genotype import genotype_from_sexprs
 from snakebot.gp.functions import bind_functions
+from snakebot.gp.genotype import genotype_from_sexprs
 from snakebot.gp.language import load_grammar_file
 from snakebot.gp.readable import readable
 from snakebot.grammar.cfg import DEFAULT_NAME, default_rules

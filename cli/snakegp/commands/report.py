@@ -24,7 +24,8 @@ from snakegp.options import experiment_from
     help="With --html: first render the missing DIR/animations/RUN.gif and gait analysis.",
 )
 def report(directory: Path, html: bool, animations: bool) -> None:
-    """Rebuild summary.json, tables, figures and programs.md of an experiment (--from DIR) without simulating."""
+    """Rebuild summary.json, tables, figures and programs.md of an experiment (--from
+    DIR) without simulating."""
     from snakebot.report import write_reports
     from snakebot.report.adapt import extension_table, recovery_table, sweep_stats
     from snakebot.report.evolve import runs_table
