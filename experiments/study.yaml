@@ -10,12 +10,12 @@ seed: 11
 runs: 10
 batch_size: 4
 evolution:
-  population: 40
+  population: 30
   elitism: 2
   mutation_probability: 0.3
   target_fitness: 1000.0        # out of reach: every run has the same budget
-  max_generations: 12
-  stagnation_generations: 12
+  max_generations: 10
+  stagnation_generations: 10
 adaptation:
   damage_levels: [4]
   runs: 10
