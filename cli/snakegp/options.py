@@ -89,7 +89,7 @@ def parse_segments(
 
 
 def parse_arms(text: str | None) -> list[str] | None:
-    """``--grammars G,G*,G*+``: the adaptation arms (adaptation.arms), each known and
+    """``--arms G,G*,G*+``: the adaptation arms (adaptation.arms), each known and
     named once (None: not given)."""
     from snakebot.config import ARMS
 
@@ -100,10 +100,10 @@ def parse_arms(text: str | None) -> list[str] | None:
     for name in names:
         if name not in ARMS:
             shown = repr(name) if name else "an empty name"
-            raise ConfigError(f"--grammars: {shown} is not a grammar (choose from {known})")
+            raise ConfigError(f"--arms: {shown} is not an arm (choose from {known})")
     if len(set(names)) != len(names):
         twice = next(n for n in names if names.count(n) > 1)
-        raise ConfigError(f"--grammars names {twice} twice")
+        raise ConfigError(f"--arms names {twice} twice")
     return names
 
 
@@ -265,13 +265,51 @@ def genotype_from(
 # -- experiments: evolve and adapt ------------------------------------------------------
 
 
-#: ``--bnf FILE.bnf`` on evolve and adapt: the grammar G (config key grammar_file). Not
-#: ``--grammar``: on adapt that names the learned table G* (grammar.json).
-BNF_OPTION = click.option(
-    "--bnf", "bnf", type=click.Path(dir_okay=False), metavar="FILE.bnf",
-    help="The grammar file of the programs (grammar_file; default: the paper's Fig. 4, "
-    "snakebot.bnf; docs/gp.md).",
-)  # fmt: skip
+def _note_old_spelling(old: str, new: str) -> None:
+    """Say, after a command that succeeded, that it was given an old spelling (an error
+    stays one line: the note is not printed then)."""
+    click.echo(f"note: {old} is spelt {new} now; the old spelling still works", err=True)
+
+
+def old_spelling(old: str, new: str, parameter: str, **option: Any) -> Callable[[F], F]:
+    """Keep ``old``, the former spelling of the option ``new`` (whose parameter is
+    ``parameter``), working: hidden from --help, it gives the command the same value,
+    and the command then notes the new spelling (docs/glossary.md says why the names
+    changed). Both at once is a usage error."""
+    hidden = f"old_{parameter}"
+
+    def decorate(command: F) -> F:
+        @functools.wraps(command)
+        def with_old(**kwargs: Any) -> Any:
+            given = kwargs.pop(hidden)
+            if given is not None:
+                if kwargs.get(parameter) is not None:
+                    raise click.UsageError(f"give {new} once (not also {old})")
+                kwargs[parameter] = given
+            done = command(**kwargs)
+            if given is not None:
+                _note_old_spelling(old, new)
+            return done
+
+        return click.option(old, hidden, hidden=True, **option)(with_old)  # type: ignore[return-value]
+
+    return decorate
+
+
+def grammar_file_option(command: F) -> F:
+    """``--grammar-file FILE.bnf`` on evolve and adapt: the grammar file of the programs
+    (config key grammar_file); ``--bnf`` is its old spelling."""
+    command = old_spelling("--bnf", "--grammar-file", "bnf",
+                           type=click.Path(dir_okay=False))(command)  # fmt: skip
+    return click.option(  # type: ignore[no-any-return]
+        "--grammar-file", "bnf", type=click.Path(dir_okay=False), metavar="FILE.bnf",
+        help="The grammar file of the programs (grammar_file; default: the paper's Fig. 4, "
+        "snakebot.bnf; docs/gp.md).",
+    )(command)  # fmt: skip
+
+
+#: The decorator evolve and adapt take the grammar file with (the name it had).
+BNF_OPTION = grammar_file_option
 
 
 def experiment_from(command: F) -> F:
@@ -289,11 +327,7 @@ def experiment_from(command: F) -> F:
             raise click.UsageError("give the experiment directory: --from DIR")
         done = command(directory=from_dir or old_dir, **kwargs)
         if old_dir is not None:
-            click.echo(
-                f"note: 'snakegp {name} DIR' is spelt 'snakegp {name} --from DIR' now; "
-                "the old spelling still works",
-                err=True,
-            )
+            _note_old_spelling(f"'snakegp {name} DIR'", f"'snakegp {name} --from DIR'")
         return done
 
     decorated = click.argument(

@@ -140,7 +140,7 @@ def check_same_grammar(rules: RuleSet, healthy: Path) -> None:
         raise ConfigError(
             f"the adaptation's grammar {rules.name} (sha256 {rules.digest[:12]}) is not that "
             f"of {healthy}, {theirs.name} ({theirs.digest[:12]}): its champions and G* were "
-            "made with that one; leave grammar_file out of the config (and adapt's --bnf)"
+            "made with that one; leave grammar_file out of the config (and adapt's --grammar-file)"
         )
 
 
@@ -189,7 +189,7 @@ class HealthySnapshot:
         elif not grammar_path.exists():  # anything else there, the reader names (/dev/null)
             raise StoreError(
                 f"no learned grammar at {grammar_path}: run `snakegp learn-grammar "
-                f"--from {healthy}` first, or give --grammar FILE"
+                f"--from {healthy}` first, or give --gstar FILE"
             )
         else:
             grammar = load_learned_grammar(grammar_path, rules)
@@ -319,14 +319,14 @@ def run_adapt(
 
 
 def check_resumed_grammar(out: Path, given: Path, rules: RuleSet) -> None:
-    """A --grammar on resume must be the G* the sweep started with (its store's copy);
+    """A --gstar on resume must be the G* the sweep started with (its store's copy);
     checked before the sweep is opened for writing, so a refusal changes nothing."""
     with ExperimentDir.open(out) as exp:
         stored = HealthySnapshot.stored({key: exp.store.meta(key) for key in SNAPSHOT_KEYS})
     if stored is not None and to_json(load_learned_grammar(given, rules)) != stored.grammar_json:
         raise StoreError(
-            f"{out}: --grammar {given} is not the G* the sweep started with (kept in its "
-            "store): resume without --grammar"
+            f"{out}: --gstar {given} is not the G* the sweep started with (kept in its "
+            "store): resume without --gstar"
         )
 
 

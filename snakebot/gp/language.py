@@ -1,7 +1,7 @@
 """Grammar files: the BNF of an experiment's programs, checked for everything GP assumes.
 
 The paper's Fig. 4 (the packaged ``snakebot.bnf``) is the default; config key
-``grammar_file`` (``--bnf``) names another. :func:`load_grammar_file` reads one
+``grammar_file`` (``--grammar-file``) names another. :func:`load_grammar_file` reads one
 and refuses, in one line naming the file and line, what the GP code could not
 use: a syntax error, a duplicate rule id, an unreachable rule, recursion with no
 way out, a start rule other than ``GP ::= STM``, a statement not of the shapes

@@ -285,7 +285,7 @@ class ExperimentDir:
             raise StoreError(
                 f"{path}: the grammar file ({given}) is not the grammar the experiment "
                 f"started with ({kept}, kept in its store): resume without --config and "
-                "--bnf"
+                "--grammar-file"
             )
         changed = operator_difference(store.meta(OPERATORS_META), operators or {})
         if changed is not None:

@@ -9,7 +9,8 @@ from pathlib import Path
 from click.testing import CliRunner
 from snakegp.main import main
 
-SMOKE = Path(__file__).resolve().parents[2] / "experiments" / "smoke.yaml"
+REPO_ROOT = Path(__file__).resolve().parents[2]
+SMOKE = REPO_ROOT / "experiments" / "smoke.yaml"
 
 
 def run(*args: object):
@@ -98,3 +99,37 @@ def test_analyze_run_is_one_run_and_names_an_unknown_one(tmp_path):
     assert unknown.exit_code == 2 and "no finished run 'run-07'" in unknown.output
     alone = run("analyze", "--run", "run-00", "--program", "x.xml")
     assert alone.exit_code == 2 and "give --from too" in alone.output
+
+
+def test_the_grammar_options_have_names_that_cannot_be_confused():
+    shown = run("adapt", "--help").output
+    for new in ("--gstar", "--arms", "--grammar-file"):
+        assert new in shown
+    for old in ("--grammars", "--bnf", "--grammar "):
+        assert old not in shown  # hidden: still accepted, never suggested
+    assert "--grammar-file" in run("evolve", "--help").output
+
+
+def test_the_old_spellings_work_alike_and_say_the_new_one(tmp_path):
+    bnf = REPO_ROOT / "snakebot" / "grammar" / "snakebot.bnf"
+    outs = {}
+    for spelling in ("--grammar-file", "--bnf"):
+        out = tmp_path / spelling.strip("-")
+        result = run("evolve", "--config", SMOKE, "--out", out, spelling, bnf, "--quiet",
+                     "--set", "runs=1", "--set", "evolution.max_generations=1")  # fmt: skip
+        assert result.exit_code == 0, result.output
+        outs[spelling] = (result, generations(out))
+    assert outs["--bnf"][1] == outs["--grammar-file"][1]
+    assert outs["--grammar-file"][0].stderr == ""
+    assert outs["--bnf"][0].stderr.strip() == (
+        "note: --bnf is spelt --grammar-file now; the old spelling still works"
+    )
+    both = run("evolve", "--config", SMOKE, "--out", tmp_path / "b", "--bnf", bnf,
+               "--grammar-file", bnf)  # fmt: skip
+    assert both.exit_code == 2 and "give --grammar-file once (not also --bnf)" in both.output
+    for old, new in (("--grammars", "--arms"), ("--grammar", "--gstar")):
+        value = "G,X" if old == "--grammars" else str(tmp_path / "none.json")
+        errors = [run("adapt", "--damaged", "2", "--from", tmp_path / "none", flag, value)
+                  for flag in (old, new)]  # fmt: skip
+        assert errors[0].exit_code == errors[1].exit_code == 2
+        assert errors[0].output == errors[1].output  # the same check, the same one line

@@ -13,6 +13,7 @@ from snakegp.options import (
     check_resume_flags,
     experiment_options,
     inherited_config,
+    old_spelling,
     overrides,
     parse_arms,
     parse_int_list,
@@ -41,19 +42,25 @@ from snakegp.options import (
     "--segments", metavar="S,S,...", help="Choose the damaged segments by hand (one damage level)."
 )
 @click.option(
-    "--grammar",
+    "--gstar",
     "grammar_path",
     type=click.Path(dir_okay=False, path_type=Path),
-    help="Learned grammar G* (default: grammar.json in the --from directory); the grammar "
-    "file of the programs is --bnf.",
+    metavar="FILE.json",
+    help="The learned grammar G* (default: grammar.json in the --from directory); the "
+    "grammar file of the programs is --grammar-file.",
+)
+@old_spelling(
+    "--grammar", "--gstar", "grammar_path", type=click.Path(dir_okay=False, path_type=Path)
 )
 @BNF_OPTION
 @click.option(
-    "--grammars",
+    "--arms",
+    "grammars",
     metavar="G,G*,G*+",
     help="The arms of the sweep (adaptation.arms): G, G* (the paper's) and G*+ (G* "
     "learned online).",
 )
+@old_spelling("--grammars", "--arms", "grammars")
 @click.option(
     "--allow-partial", is_flag=True,
     help="Accept a healthy experiment with unfinished runs (seed from the finished ones).",
@@ -73,7 +80,7 @@ def adapt(
     generations, other_physics,
 ) -> None:  # fmt: skip
     """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G* (and,
-    with --grammars, G*+: G* learned online).
+    with --arms, G*+: G* learned online).
 
     The settings are the --from experiment's own (its config.yaml), with what --config,
     --set and the options change on top; a physics or fidelity other than the healthy
