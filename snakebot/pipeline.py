@@ -228,7 +228,7 @@ def _check_adapt_sources(pipeline: Pipeline) -> None:
         return
     seeds = tuple(p.genotype.to_xml() for p in best_programs(pipeline.healthy, kind="evolve"))
     grammar = _tables(to_json(load_learned_grammar(pipeline.healthy / "grammar.json")))
-    if snapshot.seeds_xml != seeds or _tables(snapshot.grammar_json) != grammar:
+    if snapshot.champions_xml != seeds or _tables(snapshot.grammar_json) != grammar:
         raise StoreError(
             f"{pipeline.adapt} was adapted from another healthy experiment or G* than "
             f"{pipeline.healthy} holds now: move one of them away and run the command again"

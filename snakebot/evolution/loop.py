@@ -57,19 +57,21 @@ class RunSpec:
     seed: int  # the experiment seed
     spawn_key: tuple[int, ...]  # this run's branch of the experiment's SeedSequence
     damaged: tuple[int, ...] = ()
-    grammar: str = "G"
-    seeds_xml: tuple[str, ...] = ()  # genotypes placed unchanged in generation 0
+    arm: str = "G"  # the grammar the run varies programs with (G, G*, G*+)
+    champions_xml: tuple[str, ...] = ()  # genotypes placed unchanged in generation 0
     stop_early: bool = True  # target fitness and stagnation end the run
     fh: float | None = None  # healthy reference fitness (adaptation): records Fd/Fh
 
     def as_dict(self) -> dict[str, object]:
+        """What the store keeps of the spec, under its stored names (the arm as
+        ``grammar``, the champions' count as ``seeds``: docs/glossary.md)."""
         return {
             "key": self.key,
             "seed": self.seed,
             "spawn_key": list(self.spawn_key),
             "damaged": list(self.damaged),
-            "grammar": self.grammar,
-            "seeds": len(self.seeds_xml),
+            "grammar": self.arm,
+            "seeds": len(self.champions_xml),
             "stop_early": self.stop_early,
             "fh": self.fh,
         }
@@ -441,7 +443,7 @@ def run_evolution(
     if history is not None and records:
         generation = restore(history, spec, records[-1], evaluator, ops.grammar.rules)
     else:
-        seeds = [Genotype.from_xml(x, ops.grammar.rules) for x in spec.seeds_xml]
+        seeds = [Genotype.from_xml(x, ops.grammar.rules) for x in spec.champions_xml]
         generation = _relative(first_generation(spec.rng(0), ops, evaluator, seeds), spec.fh)
         records = [generation.record]
         _tell(observers, spec, generation)

@@ -155,7 +155,7 @@ class HealthySnapshot:
 
     healthy: str  # the healthy directory it was taken from (informative)
     runs: tuple[str, ...]  # the healthy run keys of the seeds
-    seeds_xml: tuple[str, ...]  # the healthy best-of-run genotypes, in run order
+    champions_xml: tuple[str, ...]  # the healthy best-of-run genotypes, in run order
     fh: float  # the best of their healthy full-fidelity fitnesses
     grammar_json: str  # G*, as grammar.json holds it
 
@@ -166,7 +166,7 @@ class HealthySnapshot:
     def meta(self) -> dict[str, str]:
         return {
             "healthy": self.healthy, "healthy_runs": json.dumps(list(self.runs)),
-            "healthy_seeds": json.dumps(list(self.seeds_xml)), "fh": repr(self.fh),
+            "healthy_seeds": json.dumps(list(self.champions_xml)), "fh": repr(self.fh),
             "grammar": self.grammar_json,
         }  # fmt: skip
 
@@ -221,7 +221,7 @@ def adapt_specs(
     config: ExperimentConfig, damage: Mapping[int, tuple[int, ...]], snapshot: HealthySnapshot
 ) -> list[RunSpec]:
     specs: list[RunSpec] = []
-    seeds = snapshot.seeds_xml if config.adaptation.seed_champions else ()
+    seeds = snapshot.champions_xml if config.adaptation.seed_champions else ()
     arms = [arm for arm in ARMS if arm in config.adaptation.arms]
     for level, segments in damage.items():
         for arm in arms:
@@ -230,7 +230,7 @@ def adapt_specs(
                 specs.append(RunSpec(
                     key=f"d{level}-{arm_key(arm)}-run-{k:02d}", ordinal=len(specs),
                     seed=config.seed, spawn_key=(ADAPT_BRANCH, level, k), damaged=segments,
-                    grammar=arm, seeds_xml=seeds,
+                    arm=arm, champions_xml=seeds,
                     stop_early=config.adaptation.stop_early, fh=snapshot.fh,
                 ))  # fmt: skip
     return specs
@@ -361,7 +361,7 @@ def _run_sweep(
     gstar = snapshot.grammar(rules)
 
     def operators_for(spec: RunSpec) -> Operators:
-        grammar = arm_grammar(spec.grammar, rules, gstar, config.adaptation)
+        grammar = arm_grammar(spec.arm, rules, gstar, config.adaptation)
         return Operators.chosen(grammar, evo, config.gp, INITIALIZATION_KEY)
 
     run_experiment(

@@ -41,7 +41,7 @@ def of_arm(rows: dict[str, list[tuple]], arm_key: str) -> dict[str, list[tuple]]
 def three_arms(smoke_adapt, smoke_evolve, tmp_path_factory) -> Path:
     # smoke_adapt learned G* into smoke_evolve: this sweep adapts from the same G*.
     out = tmp_path_factory.mktemp("three") / "adapt"
-    return adapt(smoke_evolve, out, "--grammars", "G,G*,G*+")
+    return adapt(smoke_evolve, out, "--arms", "G,G*,G*+")
 
 
 def test_a_three_arm_sweep_has_the_g_and_gstar_runs_of_a_two_arm_sweep(smoke_adapt, three_arms):
@@ -113,16 +113,16 @@ def test_a_gstarplus_run_killed_mid_way_resumes_bit_identical(three_arms, smoke_
 @pytest.mark.parametrize(
     ("extra", "names"),
     [
-        (["--grammars", "G,H"], "--grammars"),
-        (["--grammars", "G*+,G*+"], "--grammars"),
-        (["--grammars", ""], "--grammars"),
+        (["--arms", "G,H"], "--arms"),
+        (["--arms", "G*+,G*+"], "--arms"),
+        (["--arms", ""], "--arms"),
         (["--set", "adaptation.arms=[]"], "adaptation.arms"),
         (["--set", "adaptation.arms=[G, Gstar]"], "adaptation.arms[1]"),
         (["--set", "adaptation.online_rate=1.5"], "adaptation.online_rate"),
         (["--set", "adaptation.online_rate=-0.1"], "adaptation.online_rate"),
         (["--set", "adaptation.online_programs=0"], "adaptation.online_programs"),
         (["--set", "adaptation.online_programs=11"], "adaptation.online_programs"),  # > 10
-        (["--grammars", "G", "--set", "adaptation.arms=[G]"], "adaptation.arms"),
+        (["--arms", "G", "--set", "adaptation.arms=[G]"], "adaptation.arms"),
     ],
 )
 def test_bad_arms_and_online_settings_are_one_line_errors(smoke_evolve, tmp_path, extra, names):
