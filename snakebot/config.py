@@ -887,6 +887,25 @@ def settings(items: Sequence[str]) -> dict[str, Any]:
     return out
 
 
+def with_settings(extra: Mapping[str, Any], sets: Sequence[str]) -> dict[str, Any]:
+    """The overrides of a command's options, ``extra``, plus those of its ``--set``
+    items; a key that both give is an error (which one would win is not obvious)."""
+    given = settings(sets)
+    if (both := _common_key(extra, given, "")) is not None:
+        raise ConfigError(f"--set {both} repeats an option that sets {both}: give one of them")
+    return merge(extra, given)
+
+
+def _common_key(a: Mapping[str, Any], b: Mapping[str, Any], prefix: str) -> str | None:
+    for key in a.keys() & b.keys():
+        if isinstance(a[key], Mapping) and isinstance(b[key], Mapping):
+            if (inner := _common_key(a[key], b[key], f"{prefix}{key}.")) is not None:
+                return inner
+        else:
+            return f"{prefix}{key}"
+    return None
+
+
 def _show(value: Any) -> str:
     """A value for an error message, bounded (a YAML alias flood must not be expanded)."""
     return _SHORT.repr(value)

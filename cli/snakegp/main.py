@@ -18,12 +18,15 @@ import sys
 try:  # every import: Ctrl-C can come during any of them
     import errno
     from pathlib import Path
-    from typing import Any
+    from typing import TYPE_CHECKING, Any
 
     import click
     from click.exceptions import NoArgsIsHelpError
 
     from snakebot.errors import OutputError, SnakegpError
+
+    if TYPE_CHECKING:
+        from snakebot.store.interruption import Interruption
 except KeyboardInterrupt:  # Ctrl-C while Python starts: one line, not a traceback
     sys.stderr.write("Interrupted while starting: nothing was done\n")
     raise SystemExit(130) from None
@@ -57,8 +60,14 @@ class SnakegpGroup(click.Group):
 
     def main(self, *args: Any, standalone_mode: bool = True, **kwargs: Any) -> Any:  # type: ignore[override]
         _tolerant_streams()
+        interruption: Interruption | None = None
         try:
             try:
+                # what Ctrl-C says and cleans (a command tells it: options.set_resume_hint)
+                from snakebot.store.interruption import Interruption
+
+                interruption = Interruption()
+                kwargs.setdefault("obj", interruption)
                 code = super().main(*args, standalone_mode=False, **kwargs)  # type: ignore[call-overload]
             except Exception as exc:  # Ctrl-C while a command's module is imported
                 if not _by_ctrl_c(exc):
@@ -75,22 +84,25 @@ class SnakegpGroup(click.Group):
             click.echo(f"Error: {exc.format_message()}", err=True)
             code = exc.exit_code
         except (click.Abort, KeyboardInterrupt):
-            click.echo(_interrupted_message(), err=True)
+            click.echo(_interrupted_message(interruption), err=True)
             code = INTERRUPTED
         if not standalone_mode:
             return code
         sys.exit(code if isinstance(code, int) else 0)
 
 
-def _interrupted_message() -> str:
-    """What an interrupted command says. Ctrl-C may have come while the options module
-    (or what it imports: the config, yaml) was half imported; importing it again then
-    fails, and the command was still starting, so nothing was done."""
+def _interrupted_message(interruption: Interruption | None) -> str:
+    """What an interrupted command says (its :class:`Interruption`'s message). Ctrl-C
+    may have come before there was one, or while a module its message imports was half
+    imported (importing it again then fails): the command was still starting, so
+    nothing was done."""
+    from_start = "Interrupted while starting: nothing was done"
+    if interruption is None:
+        return from_start
     try:
-        from snakegp.options import interrupted
+        return interruption.message()
     except Exception:  # a module left half-initialised by the interrupt
-        return "Interrupted while starting: nothing was done"
-    return interrupted()
+        return from_start
 
 
 def _tolerant_streams() -> None:
@@ -159,7 +171,12 @@ class LazyGroup(SnakegpGroup):
     def get_command(self, ctx: click.Context, cmd_name: str) -> click.Command | None:
         if cmd_name not in COMMANDS:
             return None
-        return load_command(cmd_name)
+        command = load_command(cmd_name)
+        from snakebot.store.interruption import Interruption
+
+        if isinstance(ctx.obj, Interruption):  # loaded: from now on, the command's work
+            ctx.obj.starting = False
+        return command
 
     def format_commands(self, ctx: click.Context, formatter: click.HelpFormatter) -> None:
         # click's own would import every command for its short help

@@ -1,4 +1,4 @@
-"""What the commands share: option groups, option parsers, config resolution, executors.
+"""What the commands share: option groups, option parsers, output checks, executors.
 
 Every parser turns bad input into a one-line :class:`~snakebot.errors.SnakegpError`
 (exit code 2, no traceback) naming the option.
@@ -14,9 +14,8 @@ from typing import TYPE_CHECKING, Any, TypeVar
 
 import click
 
-from snakebot.config import ExperimentConfig, PhysicsConfig, load_config, load_experiment_config
+from snakebot.config import ExperimentConfig, PhysicsConfig
 from snakebot.errors import ConfigError, DamageError
-from snakebot.store.database import DB_NAME
 
 if TYPE_CHECKING:  # imported where used: `snakegp CMD --help` must start fast
     from snakebot.evolution.loop import OnGeneration
@@ -176,7 +175,8 @@ _GENOTYPE_OPTIONS = [
     click.option("--vertical", metavar="SEXPR", help="Vertical actuator (yaw) expression."),
 ]
 
-#: ``--set SECTION.KEY=VALUE`` on every command that takes a config (:func:`with_settings`).
+#: ``--set SECTION.KEY=VALUE`` on every command that takes a config
+#: (:func:`snakebot.config.with_settings`).
 SET_OPTION = click.option(
     "--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
     help="Override one config key, checked as in the YAML file (repeatable): "
@@ -385,27 +385,6 @@ def overrides(**options: Any) -> dict[str, Any]:
     return out
 
 
-def with_settings(extra: dict[str, Any], sets: Sequence[str]) -> dict[str, Any]:
-    """The overrides of the options plus those of ``--set``; a key that both give is an
-    error (which one would win is not obvious)."""
-    from snakebot.config import merge, settings
-
-    given = settings(sets)
-    if (both := _common_key(extra, given, "")) is not None:
-        raise ConfigError(f"--set {both} repeats an option that sets {both}: give one of them")
-    return merge(extra, given)
-
-
-def _common_key(a: dict[str, Any], b: dict[str, Any], prefix: str) -> str | None:
-    for key in a.keys() & b.keys():
-        if isinstance(a[key], dict) and isinstance(b[key], dict):
-            if (inner := _common_key(a[key], b[key], f"{prefix}{key}.")) is not None:
-                return inner
-        else:
-            return f"{prefix}{key}"
-    return None
-
-
 def check_resume_flags(resume: bool, force: bool, out: object) -> None:
     """The usage rules that --resume and --force share in every experiment command."""
     if resume and force:
@@ -414,182 +393,16 @@ def check_resume_flags(resume: bool, force: bool, out: object) -> None:
         raise click.UsageError("--resume needs --out DIR")
 
 
-def resolve_config(
-    config_path: str | Path | None,
-    out: Path | None,
-    resume: bool,
-    extra: dict[str, Any],
-    sets: Sequence[str] = (),
-) -> ExperimentConfig:
-    """The config: from --config, or on --resume from the experiment directory itself,
-    with the options' overrides ``extra`` and the ``--set`` items ``sets``.
-
-    An experiment directory's own config.yaml (given to --config, or found on
-    --resume) is read as what it meant when it was written."""
-    extra = with_settings(extra, sets)
-    if resume and config_path is None and out is not None:
-        from snakebot.store.directory import config_from_text, recover_siblings, started_config
-
-        recover_siblings(out)  # a --force killed between its renames put the old one aside
-        if not (out / "config.yaml").is_file() and (started := started_config(out)):
-            from snakebot.config import merge, to_mapping
-
-            base = to_mapping(config_from_text(started, out))
-            return load_config(ExperimentConfig, None, merge(base, extra))
-        if (out / "config.yaml").is_file():
-            config_path = out / "config.yaml"
-            check_kept_config(out, config_path)
-    if config_path is not None and is_experiment_config(Path(config_path)):
-        from snakebot.config import merge, to_mapping
-
-        base = to_mapping(load_experiment_config(config_path))
-        return load_config(ExperimentConfig, None, merge(base, extra))
-    return load_config(ExperimentConfig, config_path, extra)
-
-
-def check_kept_config(out: Path, path: Path) -> None:
-    """Refuse to resume from a DIR/config.yaml that is no longer the config the store
-    started with (edited, emptied), naming the file: no --config was given to blame."""
-    from snakebot.errors import StoreError
-    from snakebot.store.directory import config_difference, experiment_config_yaml, started_config
-
-    started = started_config(out)
-    if started is None:
-        return
-    difference = config_difference(started, experiment_config_yaml(load_experiment_config(path)))
-    if difference is not None:
-        raise StoreError(
-            f"{path} is not the config the experiment started with ({difference} differs): "
-            "restore it, or remove it to resume with the config its store keeps"
-        )
-
-
-def inherited_config(
-    healthy: Path,
-    config_path: str | Path | None,
-    out: Path | None,
-    resume: bool,
-    extra: dict[str, Any],
-    sets: Sequence[str] = (),
-) -> tuple[ExperimentConfig, str | None]:
-    """An adaptation's config: the ``--from`` experiment's own config.yaml, with the keys
-    --config gives, then the options and --set on top (on --resume: the adaptation's
-    own, as :func:`resolve_config`); and the line that says where it came from."""
-    from snakebot.config import load_config_file, merge, to_mapping, with_version_defaults
-    from snakebot.errors import StoreError
-
-    if resume:
-        return resolve_config(config_path, out, resume, extra, sets), None
-    source = healthy / "config.yaml"
-    if not healthy.is_dir():
-        raise StoreError(f"{healthy}: no such healthy experiment directory")
-    if not is_experiment_config(source):
-        raise StoreError(f"{healthy} holds no healthy experiment (no config.yaml, {DB_NAME})")
-    data = to_mapping(load_experiment_config(source))
-    note = f"settings from {source} (the --from experiment)"
-    if config_path is not None:
-        path = Path(config_path)
-        if is_experiment_config(path):
-            given = to_mapping(load_experiment_config(path))
-        else:
-            raw = load_config_file(path)
-            version = raw.get("config_version", data["config_version"])
-            if version != data["config_version"]:
-                # An old version would bring its physics along, which the healthy
-                # experiment's then differs from: name the key the user gave.
-                raise ConfigError(
-                    f"{config_path} gives config_version {version!r}, but {healthy} is an "
-                    f"experiment of version {data['config_version']}: leave config_version "
-                    "out (an adaptation inherits its healthy experiment's)"
-                )
-            given = with_version_defaults(raw)
-        data = merge(data, given)
-        keys = ", ".join(k for k in given if k != "config_version") or "nothing"
-        note += f"; {config_path} sets {keys}"
-    extra = with_settings(extra, sets)
-    if sets:
-        note += f"; --set {', '.join(s.partition('=')[0].strip() for s in sets)}"
-    return load_config(ExperimentConfig, None, merge(data, extra)), note
-
-
-def is_experiment_config(path: Path) -> bool:
-    """Whether ``path`` is the config.yaml of an experiment directory."""
-    return path.name == "config.yaml" and (path.parent / DB_NAME).is_file()
-
-
-_RESUME_HINT: list[str] = []
-#: The experiment directory of the running command and what it held before it started
-#: (None: it did not exist), for what Ctrl-C says and cleans (:func:`interrupted`).
-_STARTED: list[tuple[Path, frozenset[str] | None]] = []
-#: Whether the running command replaces the experiment in its directory (--force).
-_REPLACING: list[bool] = [False]
-
-
 def set_resume_hint(command: str, out: Path | None = None, replacing: bool = False) -> None:
     """The command that continues what is running, for the message Ctrl-C prints; with
     ``out``, the experiment directory it writes (called before anything is written),
-    and whether it replaces the one there (``--force``)."""
-    _RESUME_HINT[:] = [command]
-    if out is not None:
-        held = frozenset(p.name for p in out.iterdir()) if out.is_dir() else None
-        _STARTED[:] = [(out, held)]
-        _REPLACING[0] = replacing and held is not None and DB_NAME in held
+    and whether it replaces the one there (``--force``). Kept by the running command's
+    :class:`~snakebot.store.interruption.Interruption` (the entry point's, snakegp.main)."""
+    from snakebot.store.interruption import Interruption
 
-
-def resume_hint() -> str | None:
-    return _RESUME_HINT[0] if _RESUME_HINT else None
-
-
-def interrupted() -> str:
-    """What Ctrl-C says: what is kept and how to continue; when nothing was committed
-    yet, that nothing was saved, after removing what the command had begun to write."""
-    hint = resume_hint()
-    if _STARTED and _REPLACING[0]:
-        from snakebot.store.directory import REPLACED
-
-        out = _STARTED[0][0]
-        if out not in REPLACED and out.resolve() not in REPLACED:
-            # the new experiment was built aside and removed; the old one was not touched
-            return (
-                "Interrupted before the new experiment committed a generation: nothing of it "
-                f"was saved, and the experiment in {out} is kept as it was"
-            )
-    if _STARTED and not _committed(*_STARTED[0]):
-        out, held = _STARTED[0]
-        if not held:
-            import shutil
-
-            begun = out.is_dir() and any(out.iterdir())
-            if held is None:
-                shutil.rmtree(out, ignore_errors=True)
-            elif out.is_dir():  # an empty directory the user gave: keep it empty
-                for path in out.iterdir():
-                    shutil.rmtree(path) if path.is_dir() else path.unlink(missing_ok=True)
-            removed = f" ({out} removed)" if begun else ""
-            return f"Interrupted before anything was committed: nothing was saved{removed}"
-        return "Interrupted before anything new was committed"
-    more = f"; continue with: {hint}" if hint else ""
-    return f"Interrupted: every committed generation is kept{more}"
-
-
-def _committed(out: Path, held: frozenset[str] | None) -> bool:
-    """Whether the store in ``out`` holds a committed generation (a store this command
-    did not begin and cannot read is not ours to judge, nor to remove)."""
-    from snakebot.errors import SnakegpError
-    from snakebot.store.database import Store
-
-    if not (out / DB_NAME).is_file():
-        return False
-    try:
-        store = Store.open(out, readonly=True)
-    except SnakegpError:
-        return bool(held)
-    try:
-        return store.counts() != (0, 0)
-    except SnakegpError:
-        return bool(held)
-    finally:
-        store.close()
+    interruption = click.get_current_context().find_object(Interruption)
+    if interruption is not None:  # None: the command was invoked without snakegp.main
+        interruption.expect(command, out, replacing)
 
 
 def resume_command(command: str, out: Path, *extra: str) -> str:

@@ -12,7 +12,6 @@ from snakegp.options import (
     BNF_OPTION,
     check_resume_flags,
     experiment_options,
-    inherited_config,
     overrides,
     parse_arms,
     parse_int_list,
@@ -93,6 +92,8 @@ def adapt(
            "adaptation.damage_levels": list(levels) or None,
            "adaptation.arms": parse_arms(grammars)},
     )  # fmt: skip
+    from snakebot.experiments.configs import inherited_config
+
     config, note = inherited_config(healthy, config_path, out, resume, extra, sets)
     if note is not None:
         click.echo(note)

@@ -15,7 +15,6 @@ from snakegp.options import (
     genotype_options,
     json_with,
     parse_segments,
-    resolve_config,
     trial_options,
 )
 
@@ -117,6 +116,8 @@ def _analyze_genotype(
     # A genotype's analysis names its source; an experiment's (or anything else) does not.
     check_output(out_dir / ANALYSIS_NAME, force, lambda p: json_with(p, "source"),
                  "the gait analysis of a genotype")  # fmt: skip
+    from snakebot.experiments.configs import resolve_config
+
     config = resolve_config(config_path, None, False, {}, sets)
     physics = config.physics
     genotype = genotype_from(program, horizontal, vertical, config)

@@ -7,9 +7,15 @@ from pathlib import Path
 
 import click
 
-from snakebot.config import MAX_GENERATIONS, MAX_POPULATION, ExperimentConfig, load_config
+from snakebot.config import (
+    MAX_GENERATIONS,
+    MAX_POPULATION,
+    ExperimentConfig,
+    load_config,
+    with_settings,
+)
 from snakebot.errors import ConfigError
-from snakegp.options import SET_OPTION, check_output, json_with, parse_int_list, with_settings
+from snakegp.options import SET_OPTION, check_output, json_with, parse_int_list
 
 
 @click.command()

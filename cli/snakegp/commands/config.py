@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from snakegp.options import SET_OPTION, resolve_config
+from snakegp.options import SET_OPTION
 
 
 @click.command()
@@ -20,5 +20,6 @@ def config(config_path: str | None, sets: tuple[str, ...]) -> None:
     Nothing runs and nothing is written; the config is checked as evolve checks it
     (operators by their form only). docs/config.md describes every key."""
     from snakebot.config import dump_yaml
+    from snakebot.experiments.configs import resolve_config
 
     click.echo(dump_yaml(resolve_config(config_path, None, False, {}, sets)), nl=False)

@@ -9,7 +9,6 @@ from snakegp.options import (
     check_resume_flags,
     experiment_options,
     overrides,
-    resolve_config,
     resume_command,
     run_with_progress,
     set_resume_hint,
@@ -54,6 +53,8 @@ def evolve(
         grammar_file=bnf,
         **{"evolution.population": population, "evolution.max_generations": generations},
     )  # fmt: skip
+    from snakebot.experiments.configs import resolve_config
+
     config = resolve_config(config_path, out, resume, extra, sets)
     out = out or default_out("evolve")
     set_resume_hint(resume_command("evolve", out), out, replacing=force)

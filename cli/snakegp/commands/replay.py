@@ -12,7 +12,6 @@ from snakegp.options import (
     genotype_given,
     genotype_options,
     parse_segments,
-    resolve_config,
     trial_options,
 )
 
@@ -83,6 +82,7 @@ def replay(
     else:
         if run_key is not None:
             raise click.UsageError("--run goes with --from DIR")
+        from snakebot.experiments.configs import resolve_config
         from snakebot.fidelity import full_fidelity
         from snakebot.gp import angle_tables, recorded_trial
 

@@ -6,8 +6,8 @@ from pathlib import Path
 
 import click
 
-from snakebot.config import ExperimentConfig, load_config
-from snakegp.options import SET_OPTION, run_with_progress, set_resume_hint, with_settings
+from snakebot.config import ExperimentConfig, load_config, with_settings
+from snakegp.options import SET_OPTION, run_with_progress, set_resume_hint
 
 
 @click.command("reproduce")
