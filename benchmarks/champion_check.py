@@ -36,9 +36,8 @@ from typing import Any
 from snakebot import mujoco_engine
 from snakebot.execution import make_executor
 from snakebot.experiments.best_of_run import best_genotype
-from snakebot.fidelity import Fidelity, reference_fidelity, transfer_fidelity
+from snakebot.fidelity import ARTEFACT_KEEP, Fidelity, reference_fidelity, transfer_fidelity
 from snakebot.gp import Genotype, measure_genotype
-from snakebot.pipeline import ARTEFACT_KEEP
 from snakebot.store.directory import ExperimentDir
 
 

@@ -58,9 +58,8 @@ from snakebot.config import (  # noqa: E402
 from snakebot.execution import make_executor  # noqa: E402
 from snakebot.experiments.best_of_run import best_genotype  # noqa: E402
 from snakebot.experiments.evolve import run_evolve  # noqa: E402
-from snakebot.fidelity import Fidelity, full_fidelity  # noqa: E402
+from snakebot.fidelity import ARTEFACT_KEEP, Fidelity, full_fidelity  # noqa: E402
 from snakebot.gp import Genotype, measure_genotype  # noqa: E402
-from snakebot.pipeline import ARTEFACT_KEEP  # noqa: E402
 from snakebot.store.directory import ExperimentDir  # noqa: E402
 
 ROOT = Path(__file__).resolve().parent.parent

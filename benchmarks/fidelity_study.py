@@ -41,10 +41,16 @@ from scipy import stats
 from snakebot.config import ExperimentConfig, from_mapping, load_yaml, merge
 from snakebot.execution import make_executor
 from snakebot.experiments.evolve import run_evolve
-from snakebot.fidelity import Fidelity, full_fidelity, measure, reference_fidelity, screen_fidelity
+from snakebot.fidelity import (
+    ARTEFACT_KEEP,
+    Fidelity,
+    full_fidelity,
+    measure,
+    reference_fidelity,
+    screen_fidelity,
+)
 from snakebot.gp import Genotype, angle_tables, genotype_from_sexprs, ramped_population
 from snakebot.grammar.cfg import context_free_grammar
-from snakebot.pipeline import ARTEFACT_KEEP
 from snakebot.store.directory import ExperimentDir
 
 ROOT = Path(__file__).resolve().parent.parent

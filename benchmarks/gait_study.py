@@ -59,9 +59,8 @@ from snakebot.execution import make_executor
 from snakebot.experiments.adapt import evenly_damaged
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
-from snakebot.fidelity import Fidelity, full_fidelity, reference_fidelity
+from snakebot.fidelity import ARTEFACT_KEEP, Fidelity, full_fidelity, reference_fidelity
 from snakebot.gp import Genotype, angle_tables, measure_genotype, recorded_trial
-from snakebot.pipeline import ARTEFACT_KEEP
 from snakebot.store.directory import ExperimentDir
 
 ROOT = Path(__file__).resolve().parent.parent

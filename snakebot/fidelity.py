@@ -44,6 +44,10 @@ ENGINES: tuple[Engine, ...] = ("ode", "mujoco")
 #: The study's reference: dWorldStep at this step, over REFERENCE_HEADINGS_DEG.
 REFERENCE_DT_S = 0.00125
 REFERENCE_HEADINGS_DEG = (0.0, 22.5, 45.0, 67.5)
+#: A fitness that keeps less than this share of itself at the reference (or in MuJoCo)
+#: is an artefact of the simulator (docs/physics.md): simulate --check-fidelity, the
+#: pipeline's champion check and the benchmarks judge by it.
+ARTEFACT_KEEP = 0.8
 
 
 @dataclass(frozen=True)
@@ -275,6 +279,46 @@ def reference_fidelity(
         "mean",
         fitness=fitness,
     )
+
+
+def kept_share(fitness: float, recorded: float) -> float | None:
+    """The share of a ``recorded`` fitness that ``fitness`` (measured elsewhere) keeps;
+    None when nothing positive was recorded."""
+    return fitness / recorded if recorded > 0 else None
+
+
+def is_artefact(keeps: float | None) -> bool:
+    """Whether a fitness that keeps the share ``keeps`` (:func:`kept_share`) is an
+    artefact of the simulator (less than :data:`ARTEFACT_KEEP`)."""
+    return keeps is not None and keeps < ARTEFACT_KEEP
+
+
+@dataclass(frozen=True)
+class ReferenceCheck:
+    """A gait measured at the reference: each heading's trial and their combination."""
+
+    fidelity: Fidelity
+    trials: tuple[TrialResult, ...]
+    result: TrialResult
+
+    def keeps(self, fitness: float) -> float | None:
+        """The share of ``fitness`` (measured elsewhere) that the reference keeps."""
+        return kept_share(self.result.fitness, fitness)
+
+
+def reference_check(
+    physics: PhysicsConfig, pitch: np.ndarray, yaw: np.ndarray, damaged: Sequence[int]
+) -> ReferenceCheck:
+    """The (steps, joints) tables measured at :func:`reference_fidelity` of ``physics``,
+    one trial per heading, and the trials combined as the reference combines them."""
+    reference = reference_fidelity(physics)
+    trials = [
+        measure(dataclasses.replace(reference, headings_deg=(h,)), pitch[None], yaw[None],
+                damaged)[0]
+        for h in reference.headings_deg
+    ]  # fmt: skip
+    result = combine(trials, reference.headings_deg, reference.aggregate)
+    return ReferenceCheck(reference, tuple(trials), result)
 
 
 def _first_format(physics: PhysicsConfig) -> bool:

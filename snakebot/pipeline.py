@@ -38,7 +38,13 @@ from snakebot.experiments.adapt import (
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
 from snakebot.experiments.healthy import best_programs, learn_from_experiment
-from snakebot.fidelity import reference_fidelity, transfer_fidelity
+from snakebot.fidelity import (
+    ARTEFACT_KEEP,
+    is_artefact,
+    kept_share,
+    reference_fidelity,
+    transfer_fidelity,
+)
 from snakebot.gp import measure_genotype
 from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
@@ -61,9 +67,6 @@ from snakebot.store.files import dump_json, write_atomic
 STAGES = ("healthy", "grammar", "adapt", "report")
 PIPELINE_NAME = "pipeline.json"
 CHAMPIONS_NAME = "champions.json"
-#: A champion that keeps less than this share of its fitness at the reference is an
-#: artefact of the simulator (docs/physics.md); the benchmarks judge their checks by it too.
-ARTEFACT_KEEP = 0.8
 
 Say = Callable[[str], None]
 
@@ -310,23 +313,18 @@ def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
             at_reference = measure_genotype(reference, genotype).fitness
             recorded = float(run.best_fitness or 0.0)
             in_mujoco = None if transfer is None else measure_genotype(transfer, genotype).fitness
-            keeps = _share(at_reference, recorded)
-            transfers = None if in_mujoco is None else _share(in_mujoco, recorded)
+            keeps = kept_share(at_reference, recorded)
+            transfers = None if in_mujoco is None else kept_share(in_mujoco, recorded)
             rows.append({
                 "run": run.key, "fitness": recorded, "reference": at_reference,
-                "keeps": keeps, "artefact": keeps is not None and keeps < ARTEFACT_KEEP,
+                "keeps": keeps, "artefact": is_artefact(keeps),
                 "mujoco": in_mujoco, "mujoco_keeps": transfers,
-                "mujoco_artefact": None if in_mujoco is None
-                else transfers is not None and transfers < ARTEFACT_KEEP,
+                "mujoco_artefact": None if in_mujoco is None else is_artefact(transfers),
             })  # fmt: skip
     engines = {"mujoco": None if transfer is None else transfer.describe()}
     write_atomic(path, dump_json({"reference": reference.describe(), **engines,
                                   "champions": rows}))  # fmt: skip
     return rows
-
-
-def _share(fitness: float, recorded: float) -> float | None:
-    return fitness / recorded if recorded > 0 else None
 
 
 def overview_html(

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import dataclasses
 import json
 
 import click
@@ -13,7 +12,6 @@ from snakegp.options import (
     genotype_options,
     parse_floats,
     parse_segments,
-    resolve_config,
     trial_options,
 )
 
@@ -58,7 +56,8 @@ def simulate(
     The fitness is measured as an experiment with the config measures it (its
     physics, and the mean of its fidelity.trials headings), so the config.yaml
     of an experiment recomputes a recorded fitness exactly."""
-    from snakebot.fidelity import combine, full_fidelity, measure, reference_fidelity, with_engine
+    from snakebot.experiments.configs import resolve_config
+    from snakebot.fidelity import ARTEFACT_KEEP, full_fidelity, reference_check, with_engine
     from snakebot.physics import physics_settings, serpenoid_tables
 
     config = resolve_config(config_path, None, False, {}, sets)
@@ -111,17 +110,11 @@ def simulate(
     if engine == "mujoco":
         out["engine"] = {"name": "mujoco", "version": mujoco_engine.version()}
     if check_fidelity:
-        reference = reference_fidelity(physics)
-        trials = [
-            measure(dataclasses.replace(reference, headings_deg=(h,)), pitch[None], yaw[None],
-                    segments)[0]
-            for h in reference.headings_deg
-        ]  # fmt: skip
-        ref = combine(trials, reference.headings_deg, reference.aggregate)
+        check = reference_check(physics, pitch, yaw, segments)
         out["reference"] = {
-            **reference.describe(), "fitness": ref.fitness, "valid": ref.valid,
-            "trials": [t.fitness for t in trials],
-            "keeps": ref.fitness / result.fitness if result.fitness > 0 else None,
+            **check.fidelity.describe(), "fitness": check.result.fitness,
+            "valid": check.result.valid, "trials": [t.fitness for t in check.trials],
+            "keeps": check.keeps(result.fitness),
         }  # fmt: skip
     if as_json:
         click.echo(json.dumps(out, indent=2))
@@ -154,7 +147,8 @@ def simulate(
         assert isinstance(ref_out, dict)
         keeps = ref_out["keeps"]
         verdict = "" if keeps is None else (
-            f", keeps {keeps:.0%}" + (" (an artefact: < 80%)" if keeps < 0.8 else "")
+            f", keeps {keeps:.0%}"
+            + (f" (an artefact: < {ARTEFACT_KEEP:.0%})" if keeps < ARTEFACT_KEEP else "")
         )  # fmt: skip
         click.echo(f"reference      {ref_out['fitness']:.3f} (dWorldStep 1.25 ms, mean of "
                    f"{', '.join(f'{f:.1f}' for f in ref_out['trials'])}){verdict}")  # fmt: skip
