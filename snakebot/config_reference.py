@@ -16,10 +16,11 @@ from collections.abc import Iterator
 from typing import Any, Literal, get_args, get_origin
 
 from snakebot.config import ExperimentConfig, FunctionBindings, OperatorChoice, to_mapping
+from snakebot.migrations import CONFIG_VERSION
 
 #: Every config key (dotted): its range (or choices) and what it means.
 KEYS: dict[str, tuple[str, str]] = {
-    "config_version": ("1..5", "what the keys a config omits mean: a config of an older version means the defaults of its time (docs/fidelity.md)"),
+    "config_version": (f"1..{CONFIG_VERSION}", "what the keys a config omits mean: a config of an older version means the defaults of its time (docs/fidelity.md)"),
     "name": ("any", "the experiment's name, shown in its reports"),
     "purpose": ("", "`test`: every report says the numbers are not results"),
     "seed": ("0..2^128-1", "the experiment seed: every random stream of every run is drawn from it"),
@@ -145,7 +146,7 @@ def reference() -> str:
         "# Config reference",
         "",
         "Every key of an experiment config (YAML; `--set SECTION.KEY=VALUE` sets one from",
-        "the command line), generated from the config classes of `snakebot/config.py` by",
+        "the command line), generated from the config classes of `snakebot/config/schema.py` by",
         "`python -m snakebot.config_reference` (tests/test_config_reference.py checks it",
         "covers them all). `snakegp config --config F --set K=V` prints a resolved config.",
         "A value out of its range is a one-line error naming the key. An operator is a",
