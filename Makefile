@@ -3,7 +3,7 @@ VENV ?= .venv
 PY := $(VENV)/bin/python
 SNAKEGP := $(VENV)/bin/snakegp
 
-.PHONY: setup demo test lint bench clean
+.PHONY: setup demo test lint docs bench clean
 
 setup:
 	@bash scripts/setup.sh
@@ -22,6 +22,13 @@ lint: setup
 	$(VENV)/bin/ruff format --check snakebot cli tests benchmarks
 	$(VENV)/bin/mypy snakebot cli
 	$(VENV)/bin/lint-imports --no-cache
+
+# The API reference of the library (not the CLI), from its docstrings (reStructuredText,
+# rendered by pdoc): build/docs/snakebot.html. A warning is an error (scripts/api_docs.py);
+# tests/test_api_reference.py builds it the same way.
+docs: setup
+	rm -rf build/docs
+	$(PY) scripts/api_docs.py build/docs
 
 bench: setup
 	$(SNAKEGP) bench

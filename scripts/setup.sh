@@ -48,7 +48,7 @@ PIP="$VENV/bin/python -m pip --disable-pip-version-check -q"
 stamp="$VENV/.deps-$(cat pyproject.toml | sha1sum | cut -c1-12)"
 if [ ! -f "$stamp" ]; then
     $PIP install "scikit-build-core>=0.10" "pybind11>=2.12" cmake ninja 2> >(grep -v "is ignored: it is neither" >&2)
-    $PIP install -e ".[test,dask,viz,results,mujoco]" --no-build-isolation 2> >(grep -v "is ignored: it is neither" >&2)
+    $PIP install -e ".[test,docs,dask,viz,results,mujoco]" --no-build-isolation 2> >(grep -v "is ignored: it is neither" >&2)
     touch "$stamp"
 else
     # Rebuild the extension (fast when nothing changed: CMake is incremental).
