@@ -70,23 +70,30 @@ class TimingExecutor:
         self.tasks = 0
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
+        """The inner executor's ``submit``, untimed."""
         return self.inner.submit(fn, *args)
 
     def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """The inner executor's ``map``, with each task's time inside its worker added to
+        ``task_seconds``."""
         timed = self.inner.map(_timed, [(fn, item) for item in items])
         self.task_seconds += sum(seconds for _, seconds in timed)
         self.tasks += len(timed)
         return [out for out, _ in timed]
 
     def close(self) -> None:
+        """Close the inner executor."""
         self.inner.close()
 
     def describe(self) -> dict[str, Any]:
+        """The inner executor's description."""
         return self.inner.describe()
 
 
 @dataclass(frozen=True)
 class PopulationTiming:
+    """What one population took on one backend: wall time, time in the physics, trials."""
+
     backend: str
     workers: int
     trials: int
@@ -97,10 +104,12 @@ class PopulationTiming:
 
     @property
     def trials_per_s(self) -> float:
+        """Trials per second of wall time: the throughput ``snakegp bench`` compares."""
         return self.trials / self.wall_s
 
     @property
     def us_per_step(self) -> float:
+        """Microseconds of physics per simulation step, inside the workers."""
         return 1e6 * self.physics_s / max(1, self.physics_steps)
 
     @property
@@ -109,6 +118,7 @@ class PopulationTiming:
         return max(0.0, 1.0 - self.physics_s / (self.workers * self.wall_s))
 
     def as_dict(self) -> dict[str, Any]:
+        """The timing and its derived rates, as ``snakegp bench`` writes them."""
         return {
             "backend": self.backend,
             "workers": self.workers,

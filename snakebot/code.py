@@ -132,6 +132,7 @@ class OperatorSource:
     params: tuple[tuple[str, Any], ...] = ()  # the keywords the config gives it
 
     def record(self) -> dict[str, Any]:
+        """The name, file, hash and parameters, as the manifest keeps them (not the text)."""
         out: dict[str, Any] = {"name": self.name, "file": self.file, "sha256": self.sha256}
         if self.params:
             out["params"] = {k: list(v) if isinstance(v, tuple) else v for k, v in self.params}

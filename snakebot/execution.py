@@ -33,13 +33,17 @@ class Executor(Protocol):
 
     workers: int
 
-    def submit(self, fn: Callable[..., R], /, *args: Any) -> Future[R]: ...
+    def submit(self, fn: Callable[..., R], /, *args: Any) -> Future[R]:
+        """Start one call ``fn(*args)``; its result (or exception) comes through the future."""
 
-    def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]: ...
+    def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``fn`` of every item, in the items' order, whatever order they ran in."""
 
-    def close(self) -> None: ...
+    def close(self) -> None:
+        """Stop the workers; the executor is not used again."""
 
-    def describe(self) -> dict[str, Any]: ...
+    def describe(self) -> dict[str, Any]:
+        """The backend and its worker count, as the manifest records them."""
 
 
 class InlineExecutor:
@@ -48,6 +52,7 @@ class InlineExecutor:
     workers = 1
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Future[R]:
+        """Run the call now; a future already done with its result or exception."""
         future: Future[R] = Future()
         try:
             future.set_result(fn(*args))
@@ -56,12 +61,15 @@ class InlineExecutor:
         return future
 
     def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``fn`` of every item, one after the other, in this process."""
         return [fn(item) for item in items]
 
     def close(self) -> None:
+        """Nothing to stop."""
         pass
 
     def describe(self) -> dict[str, Any]:
+        """``{"backend": "inline", "workers": 1}``."""
         return {"backend": "inline", "workers": 1}
 
     def __enter__(self) -> InlineExecutor:
@@ -89,9 +97,12 @@ class ProcessExecutor:
         self.replaced_pools = 0
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Future[R]:
+        """Start one call in a worker process."""
         return self._pool.submit(fn, *args)
 
     def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``fn`` of every item, in order, across the worker processes; a broken pool is
+        replaced and the tasks run again, up to :attr:`ATTEMPTS` times."""
         items = list(items)
         for _ in range(self.ATTEMPTS):
             pool = self._pool
@@ -115,10 +126,12 @@ class ProcessExecutor:
         broken.shutdown(wait=False, cancel_futures=True)
 
     def close(self) -> None:
+        """Stop the worker processes, cancelling what has not started."""
         self._closed = True
         self._pool.shutdown(wait=True, cancel_futures=True)
 
     def describe(self) -> dict[str, Any]:
+        """``{"backend": "processes", "workers": N}``."""
         return {"backend": "processes", "workers": self.workers}
 
     def __enter__(self) -> ProcessExecutor:
@@ -233,20 +246,25 @@ class DaskExecutor:
 
     @property
     def client(self) -> Any:
+        """The ``distributed.Client`` this executor submits through."""
         return self._client
 
     def submit(self, fn: Callable[..., R], /, *args: Any) -> Any:
+        """Start one call on the cluster (a Dask future; ``pure=False``: never deduplicated)."""
         return self._client.submit(fn, *args, pure=False)
 
     def map(self, fn: Callable[[T], R], items: Iterable[T]) -> list[R]:
+        """``fn`` of every item on the cluster, gathered in order."""
         futures = self._client.map(fn, list(items), pure=False)
         return list(self._client.gather(futures))
 
     def describe(self) -> dict[str, Any]:
+        """The backend, the address given, the worker count and the scheduler's address."""
         return {"backend": "dask", "address": self.address, "workers": self.workers,
                 "scheduler": self._client.scheduler.address}  # fmt: skip
 
     def close(self) -> None:
+        """Close the client, and the local cluster if this executor started one."""
         client = getattr(self, "_client", None)
         if client is not None:
             client.close()

@@ -69,6 +69,7 @@ class Fidelity:
 
     @property
     def trials(self) -> int:
+        """How many trials (headings) one measurement at this fidelity runs."""
         return len(self.headings_deg)
 
     def single_trials(self) -> list[Fidelity]:
@@ -80,6 +81,7 @@ class Fidelity:
         ]
 
     def describe(self) -> dict[str, Any]:
+        """The physics and aggregate of this fidelity, as the manifest records them."""
         out = self._describe()
         if self.fitness is not None:
             out["fitness"] = self.fitness.as_data()

@@ -54,6 +54,7 @@ class MujocoSettings:
     servo_kv: float | None = None
 
     def substeps(self, physics: PhysicsConfig) -> int:
+        """MuJoCo steps per control step of ``physics`` (at least one)."""
         return max(1, round(physics.control_dt / self.timestep))
 
 
@@ -93,6 +94,7 @@ def _ignore(_message: str) -> None:
 
 
 def version() -> str:
+    """The installed MuJoCo's version (an ExecutionError if it is not installed)."""
     return str(_mujoco().__version__)
 
 
@@ -108,6 +110,8 @@ def tail_inertia(physics: PhysicsConfig) -> float:
 
 
 def servo_kv(physics: PhysicsConfig, settings: MujocoSettings) -> float:
+    """The servos' velocity gain: the settings' own, or the one that lets the tail
+    segment's servo relax in SERVO_RELAX_STEPS MuJoCo steps."""
     if settings.servo_kv is not None:
         return settings.servo_kv
     return tail_inertia(physics) / (SERVO_RELAX_STEPS * settings.timestep)

@@ -41,9 +41,11 @@ class TrialResult:
 
     @property
     def direction_class(self) -> str:
+        """Where the trial went against the body's axis (:func:`direction_class`)."""
         return direction_class(self.direction_deg, self.displacement_m)
 
     def as_dict(self) -> dict[str, object]:
+        """The result's fields and its direction class, for JSON."""
         out: dict[str, object] = asdict(self)
         out["direction_class"] = self.direction_class
         return out

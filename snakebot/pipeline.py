@@ -70,15 +70,19 @@ Say = Callable[[str], None]
 
 @dataclass(frozen=True)
 class Pipeline:
+    """The ``reproduce`` pipeline of one config in ``out``: its stages' directories."""
+
     config: ExperimentConfig
     out: Path
 
     @property
     def healthy(self) -> Path:
+        """The healthy experiment's directory, ``OUT/healthy``."""
         return self.out / "healthy"
 
     @property
     def adapt(self) -> Path:
+        """The adaptation sweep's directory, ``OUT/adapt``."""
         return self.out / "adapt"
 
     def total_generations(self) -> int:
@@ -98,6 +102,7 @@ class PipelineLocks:
         self._locks = locks
 
     def release(self) -> None:
+        """Release every lock, the stages' first."""
         for lock in reversed(self._locks):
             lock.release()
 

@@ -28,14 +28,17 @@ class RunRecord:
 
     @property
     def finished(self) -> bool:
+        """Whether the run finished (its best-of-run files are written)."""
         return self.status == "finished"
 
     @property
     def damaged(self) -> tuple[int, ...]:
+        """The run's damaged segments (none: the healthy body)."""
         return tuple(int(s) for s in self.spec.get("damaged", []))
 
     @property
     def grammar(self) -> str:
+        """The grammar the run evolved with (``G``, ``G*``, ...)."""
         return str(self.spec.get("grammar", "G"))
 
 
@@ -51,6 +54,9 @@ class TreeShape:
 
 @dataclass(frozen=True)
 class IndividualRecord:
+    """One individual of a generation as the store keeps it: its genotype, where it came
+    from, and its fitness at ``fidelity`` with what the trial measured."""
+
     idx: int
     origin: str  # init | seed | elite | copy | crossover | mutation (snakebot.evolution.loop)
     genotype_xml: str
@@ -89,6 +95,10 @@ class TrialRecord:
 
 @dataclass(frozen=True)
 class GenerationRecord:
+    """A generation's logbook line: its fitness statistics, what it cost (trials
+    requested and simulated, seconds), the random state it ended with and ``extra``
+    (the grammar's choices and fallbacks, the confirmations, what G*+ learned)."""
+
     generation: int
     best: float
     mean: float

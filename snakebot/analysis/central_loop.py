@@ -45,6 +45,7 @@ class CentralLoop:
     closure: float  # NaN without a full turn
 
     def metrics(self) -> dict[str, float | int]:
+        """The loop as the gait analysis reports it, one ``loop_*`` number each."""
         return {
             "loop_segment": self.segment,
             "loop_radius_m": self.radius_m,

@@ -48,6 +48,7 @@ class Wave:
     coherence: float  # in [0, 1]
 
     def as_dict(self) -> dict[str, Any]:
+        """The wave's fields, NaN as None (JSON has no NaN)."""
         return {
             k: (None if isinstance(v, float) and not math.isfinite(v) else v)
             for k, v in asdict(self).items()

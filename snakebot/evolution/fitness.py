@@ -75,13 +75,17 @@ class Evaluator:
 
     @property
     def levels(self) -> list[Fidelity]:
+        """The fidelities a new individual passes through: the screen (if any), then full."""
         return [self.full] if self.screen is None else [self.screen, self.full]
 
     def tables(self, genotype: Genotype) -> tuple[np.ndarray, np.ndarray]:
+        """The (pitch, yaw) angle tables ``genotype`` runs, what a trial really depends on."""
         p = self.full.physics
         return angle_tables(genotype, p)
 
     def table_hash(self, pitch: np.ndarray, yaw: np.ndarray) -> str:
+        """The cache key of a pair of angle tables on this run's body (physics and damage
+        are in the salt): two genotypes with the same tables share one measurement."""
         digest = hashlib.blake2b(self._salt, digest_size=16)
         digest.update(pitch.tobytes())
         digest.update(yaw.tobytes())

@@ -63,6 +63,7 @@ class RunSpec:
     fh: float | None = None  # healthy reference fitness (adaptation): records Fd/Fh
 
     def as_dict(self) -> dict[str, object]:
+        """The spec as the store keeps it with the run (the seed genotypes counted, not copied)."""
         return {
             "key": self.key,
             "seed": self.seed,
@@ -75,12 +76,17 @@ class RunSpec:
         }
 
     def rng(self, generation: int) -> np.random.Generator:
+        """The random generator of one generation of this run: its own branch of the
+        experiment's SeedSequence, so a resumed run draws what it would have drawn."""
         seq = np.random.SeedSequence(self.seed, spawn_key=(*self.spawn_key, generation))
         return np.random.Generator(np.random.PCG64(seq))
 
 
 @dataclass(frozen=True)
 class RunOutcome:
+    """How a run ended (``termination``: why) and its best individual: fitness, the
+    generation that first reached it, its genotype and where it went."""
+
     key: str
     termination: str
     best_fitness: float
@@ -138,6 +144,7 @@ class Individual:
 
     @property
     def fitness(self) -> float:
+        """The fitness of ``result``, at ``fidelity``."""
         return self.result.fitness
 
     def carried(self, index: int, origin: str) -> Individual:
@@ -200,9 +207,11 @@ class Observer(Protocol):
     store is one (it commits each generation); :mod:`snakebot.evolution.observers`
     has in-memory ones. An observer that raises ends the run there."""
 
-    def started(self, spec: RunSpec) -> None: ...
+    def started(self, spec: RunSpec) -> None:
+        """Told once, before the run's first new generation."""
 
-    def generation(self, spec: RunSpec, generation: Generation) -> None: ...
+    def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """Told of every generation the run makes, in order."""
 
 
 class RunHistory(Protocol):
@@ -210,13 +219,16 @@ class RunHistory(Protocol):
     :class:`~snakebot.evolution.observers.RunMemory`): the logbook lines, the
     individuals of every generation, and every fitness measured."""
 
-    def generations(self, run_key: str) -> list[GenerationRecord]: ...
+    def generations(self, run_key: str) -> list[GenerationRecord]:
+        """The logbook lines of a run's kept generations, in order."""
 
     def individuals(
         self, run_key: str, generation: int | None = None
-    ) -> list[tuple[int, IndividualRecord]]: ...
+    ) -> list[tuple[int, IndividualRecord]]:
+        """``(generation, individual)`` pairs of a run, of one generation when given."""
 
-    def trials(self, run_key: str) -> list[TrialRecord]: ...
+    def trials(self, run_key: str) -> list[TrialRecord]:
+        """Every fitness measured for a run (what a resumed run rebuilds its caches from)."""
 
 
 @dataclass(frozen=True)
@@ -226,9 +238,11 @@ class Callback:
     on_generation: OnGeneration
 
     def started(self, spec: RunSpec) -> None:
+        """Nothing to tell at the start."""
         pass
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """Pass the generation's logbook line to ``on_generation``."""
         self.on_generation(spec, generation.record)
 
 
@@ -251,6 +265,8 @@ def initial_population(
 
 
 def select_elites(pop: Sequence[Individual], evo: EvolutionConfig) -> list[int]:
+    """The indices of the ``evo.elitism`` fittest individuals (:func:`ranking`'s order),
+    carried unchanged into the next generation."""
     return ranking(pop)[: evo.elitism]
 
 

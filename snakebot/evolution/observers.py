@@ -31,9 +31,11 @@ class Logbook:
     records: dict[str, list[GenerationRecord]] = field(default_factory=dict)
 
     def started(self, spec: RunSpec) -> None:
+        """Start the run's list of lines."""
         self.records.setdefault(spec.key, [])
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """Keep the generation's logbook line."""
         self.records.setdefault(spec.key, []).append(generation.record)
 
     def column(self, run_key: str, name: str) -> list[float]:
@@ -67,9 +69,12 @@ class HallOfFame:
         return list(self._fame.values())
 
     def started(self, spec: RunSpec) -> None:
+        """Nothing to keep at the start."""
         pass
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """Enter the generation's individuals measured at ``fidelity`` that beat their
+        genotype's known fitness, then keep the ``size`` fittest."""
         for ind in generation.population:
             known = self._fame.get(key := ind.genotype.key())
             if ind.fidelity == self.fidelity and (known is None or ind.fitness > known.fitness):
@@ -89,23 +94,28 @@ class RunMemory:
         self._trials: dict[str, list[TrialRecord]] = {}
 
     def started(self, spec: RunSpec) -> None:
+        """Start the run's lists (kept empty until its first generation)."""
         for kept in (self._generations, self._individuals, self._trials):
             kept.setdefault(spec.key, [])
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """Keep the generation's logbook line, individuals and trials."""
         self.started(spec)
         self._generations[spec.key].append(generation.record)
         self._individuals[spec.key] += [(generation.number, r) for r in generation.individuals()]
         self._trials[spec.key] += generation.trials
 
     def generations(self, run_key: str) -> list[GenerationRecord]:
+        """The run's logbook lines, in order (a copy)."""
         return list(self._generations.get(run_key, []))
 
     def individuals(
         self, run_key: str, generation: int | None = None
     ) -> list[tuple[int, IndividualRecord]]:
+        """``(generation, individual)`` pairs of the run, of one generation when given."""
         rows = self._individuals.get(run_key, [])
         return [(g, r) for g, r in rows if generation is None or g == generation]
 
     def trials(self, run_key: str) -> list[TrialRecord]:
+        """Every fitness measured for the run, in order (a copy)."""
         return list(self._trials.get(run_key, []))

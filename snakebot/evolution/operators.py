@@ -191,6 +191,7 @@ class MutationMix:
         return self.operators[self.pick(rng)](genotype, grammar, rng, limits)
 
     def pick(self, rng: np.random.Generator) -> int:
+        """The index of the operator to use, from one draw of ``rng``."""
         left = float(rng.random()) * sum(self.rates)
         for i, rate in enumerate(self.rates):
             left -= rate

@@ -39,6 +39,7 @@ class Individual:
 
     @classmethod
     def of(cls, index: int, genotype: Genotype, fitness: float) -> Individual:
+        """The individual at ``index``, its size and depth computed from ``genotype``."""
         return cls(index, genotype, fitness, sum(genotype.sizes()), max(genotype.depths()))
 
 

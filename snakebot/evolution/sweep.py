@@ -60,12 +60,16 @@ class Sweep:
     # The sweep observes every run: after each generation the observers before it
     # have seen (the store: committed), the run ends if the sweep is stopping.
     def started(self, spec: RunSpec) -> None:
+        """Nothing to do at a run's start."""
         pass
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """After a committed generation: end this run if the sweep is stopping (:meth:`check`)."""
         self.check()
 
     def run(self, specs: Sequence[RunSpec]) -> None:
+        """Run every spec, ``parallel`` at a time in threads, until all are done or one
+        fails; the first error (or Ctrl-C) is re-raised here."""
         if self._parallel <= 1:
             for spec in specs:
                 self._run_one(spec)

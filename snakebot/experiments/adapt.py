@@ -164,6 +164,7 @@ class HealthySnapshot:
         return from_dict(json.loads(self.grammar_json), rules, label="the sweep's copy of G*")
 
     def meta(self) -> dict[str, str]:
+        """The snapshot as the sweep's store keeps it in its meta table (:meth:`stored`)."""
         return {
             "healthy": self.healthy, "healthy_runs": json.dumps(list(self.runs)),
             "healthy_seeds": json.dumps(list(self.seeds_xml)), "fh": repr(self.fh),
@@ -179,6 +180,10 @@ class HealthySnapshot:
         allow_partial: bool = False,
         rules: RuleSet | None = None,
     ) -> HealthySnapshot:
+        """Take the snapshot from the healthy experiment at ``healthy`` and the G* at
+        ``grammar_path``: the best-of-run genotypes, Fh (their best full-fidelity fitness
+        under ``config``'s physics) and G*. An unfinished healthy experiment is refused
+        unless ``allow_partial``; without G*, only a sweep with no arm using it goes on."""
         if not healthy.is_dir():
             raise StoreError(f"{healthy}: no such healthy experiment directory")
         if not grammar_path.exists() and not any(
@@ -220,6 +225,9 @@ SNAPSHOT_KEYS = ("healthy", "healthy_runs", "healthy_seeds", "fh", "grammar")
 def adapt_specs(
     config: ExperimentConfig, damage: Mapping[int, tuple[int, ...]], snapshot: HealthySnapshot
 ) -> list[RunSpec]:
+    """The specs of the sweep: for every damage level, every configured arm and every run,
+    one run on the damaged ``segments``, seeded with the healthy champions (unless
+    ``adaptation.seed_champions`` is off). The arms of one level share their seeds."""
     specs: list[RunSpec] = []
     seeds = snapshot.seeds_xml if config.adaptation.seed_champions else ()
     arms = [arm for arm in ARMS if arm in config.adaptation.arms]

@@ -19,10 +19,13 @@ EVOLVE_BRANCH = 0
 
 
 def run_key(k: int) -> str:
+    """The key of healthy run ``k``: ``run-03``."""
     return f"run-{k:02d}"
 
 
 def evolve_specs(config: ExperimentConfig) -> list[RunSpec]:
+    """The specs of the config's healthy runs (``first_run`` on, ``runs`` of them), each on
+    its own branch of the experiment seed."""
     return [
         RunSpec(key=run_key(k), ordinal=k, seed=config.seed, spawn_key=(EVOLVE_BRANCH, k))
         for k in range(config.first_run, config.first_run + config.runs)

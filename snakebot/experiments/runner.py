@@ -45,9 +45,11 @@ class StoreRecorder:
         self.committed = committed  # told after every commit (ExperimentDir.settle)
 
     def started(self, spec: RunSpec) -> None:
+        """Record the run in the store (kept if it is already there: a resume)."""
         self.store.ensure_run(spec.key, spec.ordinal, spec.as_dict())
 
     def generation(self, spec: RunSpec, generation: Generation) -> None:
+        """Commit the generation, its individuals and trials, in one transaction."""
         self.store.commit_generation(
             spec.key, generation.record, generation.individuals(), generation.trials
         )

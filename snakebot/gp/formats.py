@@ -119,6 +119,8 @@ class Codec:
                     )
 
     def constants_text(self) -> str:
+        """The constants the grammar can write, for messages: the integer range as k/INT_SCALE,
+        then the numbers."""
         parts = []
         if self.int_leaf is not None:
             lo, hi = self.int_leaf[2], self.int_leaf[3]
@@ -130,6 +132,7 @@ class Codec:
         return ", ".join(parts)
 
     def function_names(self) -> list[str]:
+        """The function symbols of the grammar, in file order, then their input aliases."""
         names: list[str] = []
         for name, _arity in self.functions:
             if name not in names:
@@ -143,6 +146,7 @@ class Codec:
 
 @lru_cache(maxsize=8)
 def codec(rules: RuleSet | None = None) -> Codec:
+    """The codec of ``rules`` (None: the packaged grammar), built once per rule set."""
     return Codec(rules if rules is not None else default_rules())
 
 
@@ -469,6 +473,8 @@ def tree_from_xml(text: str, expression: str = HORIZONTAL, rules: RuleSet | None
 
 
 def parse_xml_text(text: str, label: str) -> ET.Element:
+    """Parse genotype XML safely: DTDs and entities are refused, and malformed XML is a
+    :class:`GenotypeError` naming ``label``, the line and the column."""
     if "<!DOCTYPE" in text or "<!ENTITY" in text:
         raise GenotypeError(f"{label}: DTDs and entities are not allowed in genotype XML")
     try:

@@ -53,6 +53,7 @@ class NamedFunction:
 
     @property
     def label(self) -> str:
+        """How messages name the binding: its config key and the function's name."""
         return f"{self.key or 'grammar_functions.' + self.symbol} ({self.name})"
 
     def callable(self, arity: int) -> Callable[..., Any]:
@@ -74,9 +75,11 @@ class PythonFunction:
 
     @property
     def label(self) -> str:
+        """How messages name the binding."""
         return f"the function bound to {self.symbol!r}"
 
     def callable(self, arity: int) -> Callable[..., Any]:
+        """The bound callable (``arity`` is not checked: the caller gave it)."""
         return self.function
 
     def evaluate(self, operands: list[tuple[Any, float]]) -> tuple[Any, float]:

@@ -28,6 +28,7 @@ class Genotype:
     vertical: Node
 
     def tree(self, expression: str) -> Node:
+        """The tree of one expression, ``"horizontal"`` or ``"vertical"`` (``genotype[e]``)."""
         if expression == HORIZONTAL:
             return self.horizontal
         if expression == VERTICAL:
@@ -57,9 +58,11 @@ class Genotype:
         return self.tree(expression).steps()
 
     def sizes(self) -> tuple[int, int]:
+        """The symbol counts of the (horizontal, vertical) trees."""
         return self.horizontal.size, self.vertical.size
 
     def depths(self) -> tuple[int, int]:
+        """The depths of the (horizontal, vertical) trees."""
         return self.horizontal.depth, self.vertical.depth
 
     def check(self, rules: RuleSet | None = None) -> None:
@@ -70,15 +73,19 @@ class Genotype:
     # -- text forms ----------------------------------------------------------------
 
     def horizontal_sexpr(self) -> str:
+        """The horizontal expression as a prefix S-expression."""
         return to_sexpr(self.horizontal)
 
     def vertical_sexpr(self) -> str:
+        """The vertical expression as a prefix S-expression."""
         return to_sexpr(self.vertical)
 
     def sexprs(self) -> tuple[str, str]:
+        """Both expressions as S-expressions, (horizontal, vertical)."""
         return to_sexpr(self.horizontal), to_sexpr(self.vertical)
 
     def infix(self) -> tuple[str, str]:
+        """Both expressions in infix, for people (:func:`~snakebot.gp.formats.to_infix`)."""
         return to_infix(self.horizontal), to_infix(self.vertical)
 
     def key(self) -> str:
@@ -105,6 +112,8 @@ class Genotype:
 
     @classmethod
     def from_xml(cls, text: str, rules: RuleSet | None = None, label: str = "XML") -> Genotype:
+        """Read the stored XML form (:meth:`to_xml`), each tree checked against ``rules``;
+        a :class:`GenotypeError` naming ``label`` otherwise."""
         root = parse_xml_text(text, label)
         if root.tag != "genotype":
             raise GenotypeError(f"{label}: the root element must be <genotype>, not <{root.tag}>")
@@ -139,6 +148,8 @@ class Genotype:
     def from_sexp_text(
         cls, text: str, rules: RuleSet | None = None, label: str = "genotype"
     ) -> Genotype:
+        """Read the two-line ``.sexp`` form (:meth:`to_sexp_text`; blank lines and ``#``
+        or ``;`` comments skipped); else a :class:`GenotypeError` naming ``label`` and the line."""
         found: dict[str, str] = {}
         for number, raw in enumerate(text.splitlines(), start=1):
             line = raw.strip()

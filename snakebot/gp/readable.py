@@ -72,6 +72,7 @@ class pdiv(sp.Function):  # noqa: N801  (named as it is printed)
 
     @classmethod
     def eval(cls, x: sp.Expr, y: sp.Expr) -> sp.Expr | None:
+        """sympy's evaluation: 1 for ``pdiv(x, x)``, the quotient or 1 for a number ``y``."""
         if x == y:
             return sp.Integer(1)  # x / x where |x| >= 1e-6, 1 elsewhere
         if y.is_number and y.is_comparable:
@@ -87,6 +88,7 @@ class clip(sp.Function):  # noqa: N801
 
     @classmethod
     def eval(cls, x: sp.Expr) -> sp.Expr | None:
+        """sympy's evaluation: a number clipped; ``clip(clip(x))`` is ``clip(x)``."""
         if isinstance(x, clip):
             return x
         if x.is_number and x.is_comparable:
@@ -135,6 +137,7 @@ class ReadableGenotype:
     limit: float
 
     def expressions(self) -> tuple[ReadableExpression, ReadableExpression]:
+        """The (horizontal, vertical) expressions."""
         return self.horizontal, self.vertical
 
 
@@ -288,10 +291,12 @@ def _for_display(value: sp.Expr) -> sp.Expr:
 
 
 def display_text(value: sp.Expr) -> str:
+    """``value`` as text, its numbers rounded to ``DISPLAY_DIGITS`` significant digits."""
     return sp.sstr(_for_display(value), full_prec=False)
 
 
 def display_latex(value: sp.Expr) -> str:
+    """``value`` as LaTeX (``t`` for time, ``j`` for segment_id), numbers rounded for display."""
     return sp.latex(_for_display(value), symbol_names=_LATEX_NAMES, full_prec=False)
 
 

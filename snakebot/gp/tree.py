@@ -76,6 +76,7 @@ class Node:
             stack.extend(reversed(node.children))
 
     def nodes(self) -> list[Node]:
+        """All nodes, in preorder (:meth:`preorder`), as a list."""
         return list(self.preorder())
 
     def derivation(self) -> list[str]:

@@ -264,6 +264,7 @@ class RuleSet:
                     )
 
     def is_nonterminal(self, symbol: str) -> bool:
+        """Whether ``symbol`` is a nonterminal (has rules) of this grammar."""
         return symbol in self._nonterminals
 
     def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
@@ -288,9 +289,11 @@ class RuleSet:
         return self._by_id[rule_id]
 
     def get(self, rule_id: str) -> Alternative | None:
+        """The alternative with this id, or None."""
         return self._by_id.get(rule_id)
 
     def in_expression(self, alt: Alternative, expression: str) -> bool:
+        """Whether ``alt`` belongs to the grammar of ``expression`` (horizontal or vertical)."""
         return expression in self._expressions.get(alt.rule_id, frozenset())
 
     def int_range(self, alt: Alternative) -> tuple[int, int] | None:
@@ -298,6 +301,8 @@ class RuleSet:
         return self._ranges.get(alt.rule_id)
 
     def nonterminal_children(self, alt: Alternative) -> tuple[str, ...]:
+        """The nonterminals of ``alt``'s right-hand side, in order: the subtrees a node built
+        with it has."""
         return tuple(x for x in alt.rhs if x in self._nonterminals)
 
     def min_size(self, lhs: str, expression: str) -> int:
@@ -309,6 +314,7 @@ class RuleSet:
         return self._min_depth[(expression, lhs)]
 
     def alt_min_size(self, alt: Alternative, expression: str) -> int:
+        """Fewest terminal symbols a node built with ``alt`` can have."""
         return self._alt_size[(expression, alt.rule_id)]
 
     def alt_min_depth(self, alt: Alternative, expression: str) -> int:
@@ -429,9 +435,11 @@ class Grammar(Protocol):
     fallbacks: dict[str, int]
     choices: int  # choices among two or more alternatives since the last reset
 
-    def reset_counters(self) -> None: ...
+    def reset_counters(self) -> None:
+        """Zero :attr:`choices` and :attr:`fallbacks` (the loop does, before each generation)."""
 
-    def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]: ...
+    def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
+        """The alternatives of ``lhs`` in the grammar of ``expression`` (the rule set's)."""
 
     def choose(
         self,
@@ -472,9 +480,13 @@ class LearningGrammar(Grammar, Protocol):
     record_key: str
     updates: int  # generations learned from or replayed; 0 for a fresh grammar
 
-    def learn_generation(self, ranked: Iterable[tuple[Any, float]]) -> dict[str, Any]: ...
+    def learn_generation(self, ranked: Iterable[tuple[Any, float]]) -> dict[str, Any]:
+        """Learn from one measured generation, ``(individual, fitness)`` pairs fittest first;
+        the JSON data the record keeps (:meth:`replay_all` repeats the learning from it)."""
 
-    def replay_all(self, updates: Iterable[Mapping[str, Any] | None]) -> None: ...
+    def replay_all(self, updates: Iterable[Mapping[str, Any] | None]) -> None:
+        """Bring a fresh grammar to the state the kept generations left it in, from their
+        records (None: a generation that learned nothing)."""
 
 
 class ContextFreeGrammar:
@@ -488,6 +500,7 @@ class ContextFreeGrammar:
         self.choices = 0
 
     def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
+        """The rule set's alternatives of ``lhs`` in ``expression``."""
         return self.rules.alternatives(lhs, expression)
 
     def choose(
@@ -498,6 +511,8 @@ class ContextFreeGrammar:
         rng: np.random.Generator,
         allowed: tuple[Alternative, ...] | None = None,
     ) -> Alternative:
+        """One of the alternatives (or of ``allowed``), uniformly; a single one is taken
+        without a draw and is not counted as a choice."""
         alts = allowed if allowed is not None else self.rules.alternatives(lhs, expression)
         if not alts:
             raise ValueError(f"no alternative of {lhs} to choose from")
@@ -507,6 +522,7 @@ class ContextFreeGrammar:
         return alts[int(rng.integers(len(alts)))]
 
     def reset_counters(self) -> None:
+        """Zero :attr:`choices` (G never falls back)."""
         self.choices = 0
 
     def mass(
@@ -516,6 +532,7 @@ class ContextFreeGrammar:
         expression: str,
         subset: tuple[Alternative, ...],
     ) -> float:
+        """The share of ``lhs``'s alternatives that ``subset`` is (every one equally likely)."""
         return len(subset) / len(self.rules.alternatives(lhs, expression))
 
     def __repr__(self) -> str:

@@ -26,6 +26,8 @@ CSV_HEADER = ",".join(CSV_COLUMNS)
 
 
 def to_dict(grammar: LearnedGrammar) -> dict[str, Any]:
+    """G* as grammar.json holds it: its settings, the grammar it was learned over (name,
+    digest and BNF), the programs it was learned from and every table entry."""
     return {
         "format": FORMAT,
         "version": VERSION,
@@ -65,10 +67,12 @@ def to_dict(grammar: LearnedGrammar) -> dict[str, Any]:
 
 
 def to_json(grammar: LearnedGrammar) -> str:
+    """G* as the text of grammar.json (:func:`to_dict`, keys sorted)."""
     return json.dumps(to_dict(grammar), indent=1, sort_keys=True) + "\n"
 
 
 def to_csv(grammar: LearnedGrammar) -> str:
+    """G*'s table as grammar.csv: one row per context and alternative, with its ARV and pd."""
     buffer = io.StringIO()
     writer = csv.writer(buffer, lineterminator="\n")
     writer.writerow(CSV_COLUMNS)

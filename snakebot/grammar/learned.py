@@ -44,9 +44,11 @@ Key = tuple[str, tuple[str, ...], str]  # (expression, context, lhs)
 class Program(Protocol):
     """What G* needs of a program: its text and its leftmost derivations (a Genotype)."""
 
-    def sexprs(self) -> tuple[str, str]: ...
+    def sexprs(self) -> tuple[str, str]:
+        """The (horizontal, vertical) S-expressions."""
 
-    def derivation(self, expression: str) -> list[str]: ...
+    def derivation(self, expression: str) -> list[str]:
+        """The rule ids of one expression's leftmost derivation."""
 
 
 @dataclass(frozen=True)
@@ -68,6 +70,7 @@ class SourceProgram:
     def of(
         cls, program: Program, fitness: float, run: int | None = None, file: str | None = None
     ) -> SourceProgram:
+        """A program's texts and derivations, with its fitness and where it came from."""
         horizontal, vertical = program.sexprs()
         derivations = {e: tuple(program.derivation(e)) for e in EXPRESSIONS}
         return cls(horizontal, vertical, float(fitness), run, file, derivations)
@@ -300,6 +303,7 @@ class LearnedGrammar:
     # -- choosing ------------------------------------------------------------------
 
     def alternatives(self, lhs: str, expression: str) -> tuple[Alternative, ...]:
+        """The rule set's alternatives of ``lhs`` in ``expression``."""
         return self.rules.alternatives(lhs, expression)
 
     def choose(
@@ -369,6 +373,7 @@ class LearnedGrammar:
         return ranked if n is None else ranked[:n]
 
     def reset_counters(self) -> None:
+        """Zero :attr:`choices` and every count of :attr:`fallbacks`."""
         self.fallbacks = dict.fromkeys(FALLBACKS, 0)
         self.choices = 0
 
@@ -422,10 +427,14 @@ def total_variation(p: Mapping[str, float], q: Mapping[str, float]) -> float:
 
 
 def distance_from_uniform(distribution: Mapping[str, float]) -> float:
+    """How far a distribution is from the uniform one over its keys (total variation,
+    0 to 1): how much G* learned in a context."""
     n = len(distribution)
     return total_variation(distribution, dict.fromkeys(distribution, 1.0 / n)) if n else 0.0
 
 
 def table_order(rules: RuleSet) -> Any:
+    """The sort key of table entries ``(expression, context, lhs)``: horizontal first,
+    contexts in order, nonterminals in the rule set's order."""
     order = {lhs: i for i, lhs in enumerate(rules.nonterminals)}
     return lambda k: (EXPRESSIONS.index(k[0]), _context_sort(k[1]), order[k[2]])

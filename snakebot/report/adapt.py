@@ -111,10 +111,12 @@ class ArmStats:
 
     @property
     def share_reach_100(self) -> float:
+        """The share of runs that recovered Fh (Fd/Fh >= 1) at some generation."""
         return sum(t is not None for t in self.reach_100) / self.runs
 
     @property
     def share_reach_90(self) -> float:
+        """The share of runs that reached 90% of Fh at some generation."""
         return sum(t is not None for t in self.reach_90) / self.runs
 
 
@@ -133,6 +135,8 @@ class PairedStats:
     mdd_auc: dict[int, float]
 
     def phrase(self) -> str:
+        """The paired comparison in words: the pairs, Wilcoxon's p, the mean difference of the
+        final Fd/Fh and the difference 20 pairs could detect."""
         if not self.pairs:
             return "no pairs"
         mdd = self.mdd_final.get(20, math.nan)
@@ -177,6 +181,8 @@ class ArmComparison:
     paired: PairedStats
 
     def sentence(self, arms: dict[str, ArmStats]) -> str:
+        """The comparison in one sentence: both arms' final Fd/Fh, Mann-Whitney's p, A12 and
+        the paired test."""
         a, b = arms[self.grammar], arms[self.against]
         return (
             f"{self.grammar} against {self.against}: {a.final_mean:.2f} against "
@@ -205,9 +211,12 @@ class LevelStats:
 
     @property
     def has_paper_arms(self) -> bool:
+        """Whether the sweep has both of the paper's arms, G and G*, at this level."""
         return all(arm in self.arms for arm in PAPER_ARMS)
 
     def sentence(self) -> str:
+        """The level's result in one sentence: G* against G with their statistics and the
+        paper's numbers (or, without both arms, what each arm recovered to)."""
         if not self.has_paper_arms:
             present = ", ".join(
                 f"{arm} recovered to {a.final_mean:.2f} of Fh (n = {a.runs})"
@@ -241,6 +250,9 @@ class LevelStats:
 
 
 def arm_stats(grammar: str, curves: np.ndarray, rng: np.random.Generator) -> ArmStats:
+    """The statistics of one arm from its runs' Fd/Fh curves (one row a run): the mean
+    curve with its bootstrap band, the final Fd/Fh with a 95% interval, the area under
+    the curve and when each run reached 90% and 100% of Fh."""
     mean, low, high = curve_band(curves, method="bootstrap", rng=rng)
     final = curves[:, -1]
     final_mean, final_low, final_high = bootstrap_ci(final, rng, resamples=RESAMPLES)

@@ -47,6 +47,8 @@ def runs_table(exp: ExperimentDir) -> Table:
 
 
 def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> dict[str, Any]:
+    """One run as summary.json lists it: seed, best fitness, generations, termination,
+    gait, direction and best-of-run files (only its key and progress if unfinished)."""
     if not run.finished:
         return {"run": run.ordinal, "key": run.key, "status": "unfinished",
                 "generations": len(exp.store.generations(run.key)) - 1}  # fmt: skip

@@ -11,10 +11,12 @@ from snakebot.report.tables import Column, Table
 
 
 def context_text(context: Sequence[str]) -> str:
+    """A context as the tables print it: its symbols, ``(none)`` when empty."""
     return " ".join(context) if context else "(none)"
 
 
 def describe(grammar: LearnedGrammar) -> str:
+    """G* in one line: where it was learned, its settings, programs, contexts and grammar."""
     source = f" from {grammar.source}" if grammar.source else ""
     return (
         f"G*{source}: context depth {grammar.context_depth}, reward {grammar.reward}, "

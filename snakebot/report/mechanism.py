@@ -71,7 +71,8 @@ class Drifting(Protocol):
     """A grammar that says how far it moved from where it started: numbers by name
     (G*+: ``contexts``, ``moved``, ``mean_tv``, ``max_tv``, and ``updates``)."""
 
-    def drift(self) -> Mapping[str, float | int]: ...
+    def drift(self) -> Mapping[str, float | int]:
+        """How far the grammar moved from where it started, numbers by name."""
 
 
 def operator_of(origin: str, parents: Sequence[int]) -> str:

@@ -20,6 +20,8 @@ Cell = str | int | float | None
 
 @dataclass(frozen=True)
 class Column:
+    """A column of a :class:`Table`: its header for readers, its CSV key and its decimals."""
+
     name: str  # header, as a reader sees it
     key: str  # CSV header: a stable, machine-friendly name
     digits: int = 2  # decimals when formatted for reading
@@ -27,12 +29,15 @@ class Column:
 
 @dataclass
 class Table:
+    """A titled table of typed rows, with notes printed under it."""
+
     title: str
     columns: list[Column]
     rows: list[list[Cell]] = field(default_factory=list)
     notes: list[str] = field(default_factory=list)
 
     def add(self, *cells: Cell) -> None:
+        """Append a row, one cell per column (a ValueError otherwise)."""
         if len(cells) != len(self.columns):
             raise ValueError(f"{self.title}: {len(cells)} cells for {len(self.columns)} columns")
         self.rows.append(list(cells))
@@ -49,6 +54,8 @@ class Table:
 
 
 def format_cell(value: Cell, digits: int = 2) -> str:
+    """A cell for reading: ``-`` when missing, yes/no, numbers to ``digits`` decimals (tiny
+    ones in significant digits, so they do not read as 0)."""
     if value is None or (isinstance(value, float) and math.isnan(value)):
         return "-"
     if isinstance(value, bool):
@@ -61,6 +68,7 @@ def format_cell(value: Cell, digits: int = 2) -> str:
 
 
 def to_markdown(table: Table) -> str:
+    """The table as Markdown, its notes under it."""
     head = "| " + " | ".join(c.name for c in table.columns) + " |"
     rule = "|" + "|".join("---" for _ in table.columns) + "|"
     body = ["| " + " | ".join(cells) + " |" for cells in table.formatted()]
@@ -79,6 +87,8 @@ def to_csv(table: Table) -> str:
 
 
 def to_html(table: Table) -> str:
+    """The table as an HTML ``<table>`` (numbers in cells of class ``num``), its notes
+    as paragraphs after it."""
     head = "".join(f"<th>{escape(c.name)}</th>" for c in table.columns)
     body = []
     for row, cells in zip(table.rows, table.formatted(), strict=True):

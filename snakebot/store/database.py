@@ -257,6 +257,7 @@ class Store:
         return int(version)
 
     def close(self) -> None:
+        """Close the connection; everything committed is already on disk."""
         with self._lock:
             self._db.close()
 
@@ -277,17 +278,20 @@ class Store:
 
     # -- meta -------------------------------------------------------------------------
     def set_meta(self, items: dict[str, str]) -> None:
+        """Set these keys of the store's meta table (replacing their values), in one transaction."""
         with self._transaction():
             self._db.executemany(
                 "INSERT OR REPLACE INTO meta (key, value) VALUES (?, ?)", items.items()
             )
 
     def meta(self, key: str) -> str | None:
+        """One value of the meta table, None when the key is not there."""
         rows = self._fetch("SELECT value FROM meta WHERE key = ?", (key,))
         return rows[0][0] if rows else None
 
     # -- runs -------------------------------------------------------------------------
     def ensure_run(self, run_key: str, ordinal: int, spec: dict[str, Any]) -> None:
+        """Record a run as started; a run already there (a resume) is left as it is."""
         with self._transaction():
             self._db.execute(
                 "INSERT OR IGNORE INTO runs (run_key, ordinal, spec) VALUES (?, ?, ?)",
@@ -304,6 +308,7 @@ class Store:
         last_generation: int,
         result: dict[str, Any],
     ) -> None:
+        """Mark a run finished, with why it ended, its best and its outcome (``result``)."""
         with self._transaction():
             self._db.execute(
                 "UPDATE runs SET status = 'finished', termination = ?, best_fitness = ?, "
@@ -370,6 +375,7 @@ class Store:
             _insert(self._db, "trials", [{"run_key": run_key, **asdict(t)} for t in trials])
 
     def generations(self, run_key: str) -> list[GenerationRecord]:
+        """A run's logbook lines, in generation order."""
         rows = self._rows(
             "SELECT * FROM generations WHERE run_key = ? ORDER BY generation", (run_key,)
         )
@@ -550,6 +556,8 @@ def _disk_full(exc: sqlite3.Error, path: Path) -> bool:
 
 
 def sqlite_error_text(exc: sqlite3.Error, path: Path) -> str:
+    """What went wrong with the store at ``path``, in words for the user: a full disk,
+    a damaged file, a read-only one, or SQLite's own message."""
     text = str(exc)
     if _disk_full(exc, path):
         return str(OutputError.of(OSError(errno.ENOSPC, "No space left on device"), path))

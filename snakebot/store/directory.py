@@ -81,6 +81,7 @@ HALF_CREATED = frozenset({
 
 
 def default_out(command: str) -> Path:
+    """Where a command writes when no ``--out`` is given: ``runs/COMMAND-YYYYmmdd-HHMMSS``."""
     return Path("runs") / f"{command}-{dt.datetime.now().strftime('%Y%m%d-%H%M%S')}"
 
 
@@ -107,6 +108,7 @@ def git_commit() -> str:
 
 
 def now() -> str:
+    """The time now, in UTC, as the manifest writes it (ISO 8601, to the second)."""
     return dt.datetime.now(dt.UTC).isoformat(timespec="seconds")
 
 
@@ -441,6 +443,7 @@ class ExperimentDir:
         self.close()
 
     def write_text(self, name: str, text: str) -> Path:
+        """Write ``name`` in the experiment directory whole (atomically); its path."""
         path = self.path / name
         write_atomic(path, text)
         return path
@@ -448,6 +451,8 @@ class ExperimentDir:
     def write_manifest(
         self, config: ExperimentConfig, seeds: dict[str, Any], extra: dict[str, Any] | None = None
     ) -> None:
+        """Write manifest.json when the experiment starts (a resume keeps the first one):
+        the versions, host, command, seeds and physics it ran with, and ``extra``."""
         path = self.path / MANIFEST_NAME
         if path.exists():
             return
@@ -477,6 +482,7 @@ class ExperimentDir:
         write_atomic(path, dump_json(manifest))
 
     def finish_manifest(self) -> None:
+        """Add the time the experiment finished to manifest.json."""
         path = self.path / MANIFEST_NAME
         manifest = _read_json(path)
         manifest["finished_at"] = now()
@@ -491,6 +497,7 @@ class ExperimentDir:
 
     # -- best-of-run files ----------------------------------------------------------
     def best_paths(self, run_key: str) -> dict[str, Path]:
+        """The files of a run's best (``xml``, ``sexp``, ``recording``) under ``best/``."""
         best = self.path / "best"
         return {
             "xml": best / f"{run_key}.xml",
@@ -530,9 +537,11 @@ class ExperimentDir:
         return saved if _sound_recording(saved, shape, genotype_xml) else None
 
     def relative(self, path: Path) -> str:
+        """``path`` relative to the experiment directory, as the summary names files."""
         return str(path.relative_to(self.path))
 
     def write_summary(self, summary: dict[str, Any]) -> Path:
+        """Write summary.json whole; its path."""
         path = self.path / SUMMARY_NAME
         write_atomic(path, dump_json(summary))
         return path
@@ -748,6 +757,9 @@ class DirectoryLock:
 
     @classmethod
     def take(cls, directory: Path, lend: bool = False) -> DirectoryLock:
+        """Lock ``directory`` for this process (an exclusive flock on its lock file, which
+        holds our pid for messages), or raise StoreError if another process has it.
+        With ``lend``, later takes in this process share the lock instead of failing."""
         path = directory / LOCK_NAME
         try:
             fd = os.open(path, os.O_RDWR | os.O_CREAT | os.O_CLOEXEC, 0o644)
@@ -774,6 +786,8 @@ class DirectoryLock:
         return cls(path, key)
 
     def release(self) -> None:
+        """Give the lock up (once: a second release does nothing); the last holder in this
+        process closes the lock file, which ends the flock."""
         key, self._key = self._key, None
         held = self._held.get(key) if key is not None else None
         if held is None:

@@ -133,6 +133,8 @@ def process_alive(pid: int) -> bool:
 
 
 def dump_json(data: Any) -> str:
+    """``data`` as the JSON files of an experiment are written: indented, keys in their
+    order, paths as strings, ending with a newline."""
     return json.dumps(data, indent=2, sort_keys=False, default=_json_default) + "\n"
 
 
