@@ -17,9 +17,8 @@ PACKAGE = ROOT / "snakebot"
 #: What `make docs` runs (the Makefile), writing into the directory given after it.
 API_DOCS = [sys.executable, str(ROOT / "scripts" / "api_docs.py")]
 
-#: Being rewritten into the package snakebot/config/ elsewhere; their docstrings come
-#: with that rewrite. Remove them from here once it has landed.
-UNCHECKED = {"snakebot/config.py", "snakebot/config_reference.py"}
+#: Modules the checker leaves out (none: every public function has its docstring).
+UNCHECKED: set[str] = set()
 
 
 def undocumented(source: str, name: str) -> list[str]:

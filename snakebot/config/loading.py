@@ -156,4 +156,5 @@ def load_experiment_config(path: str | Path) -> ExperimentConfig:
 
 
 def dump_yaml(config: Any) -> str:
+    """A config as YAML, its keys in field order (what config.yaml holds)."""
     return yaml.safe_dump(to_mapping(config), sort_keys=False)

@@ -29,9 +29,11 @@ class OperatorChoice:
 
     @property
     def kwargs(self) -> dict[str, Any]:
+        """The parameters as the keyword arguments of a call."""
         return dict(self.params)
 
     def as_data(self, with_rate: bool = False) -> dict[str, Any]:
+        """The YAML form: ``{name, params}`` (and ``rate``, among several mutations)."""
         out: dict[str, Any] = {"name": self.name}
         if self.params:
             out["params"] = {k: _plain_param(v) for k, v in self.params}

@@ -92,10 +92,12 @@ class PhysicsConfig:
 
     @property
     def joints(self) -> int:
+        """Joints of the body: one between each two spheres."""
         return self.segments - 1
 
     @property
     def body_length(self) -> float:
+        """The body's length in metres (the spheres end to end)."""
         return 2.0 * self.radius * self.segments
 
     def validate(self, where: str = "physics") -> None:
@@ -259,6 +261,7 @@ class FidelityConfig:
 
     @property
     def screening(self) -> bool:
+        """Whether new individuals are screened at a cheaper fidelity first."""
         return self.screen_substeps > 0
 
     def validate(self, where: str = "fidelity") -> None:
@@ -361,6 +364,8 @@ class ExperimentConfig:
     fidelity: FidelityConfig = field(default_factory=FidelityConfig)
 
     def validate(self) -> None:
+        """Refuse, in one line naming the key, a value out of range or keys that
+        contradict each other (every section's checks, then those across sections)."""
         require(
             not isinstance(self.config_version, bool)
             and self.config_version in range(1, CONFIG_VERSION + 1),

@@ -29,6 +29,7 @@ class StrictLoader(yaml.SafeLoader):
         self.aliases = 0
 
     def compose_node(self, parent: Any, index: Any) -> Any:
+        """PyYAML's, counting aliases: more than MAX_ALIASES is an error (alias floods)."""
         if self.check_event(yaml.AliasEvent):
             self.aliases += 1
             if self.aliases > self.MAX_ALIASES:
@@ -36,6 +37,7 @@ class StrictLoader(yaml.SafeLoader):
         return super().compose_node(parent, index)
 
     def construct_mapping(self, node: Any, deep: bool = False) -> dict[Any, Any]:
+        """PyYAML's, refusing a key given twice (PyYAML keeps the last silently)."""
         seen: set[Any] = set()
         for key_node, _value_node in node.value:
             key = self.construct_object(key_node, deep=True)
