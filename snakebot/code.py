@@ -185,6 +185,21 @@ def _source_of(origin: str, value: str, key: str) -> OperatorSource:
 _STANDARD = frozenset({"builtins", "sys", "_io", "marshal", "posix", "time", "itertools"})
 
 
+def call_checked(function: Callable[..., Any], label: str, *args: Any, **kwargs: Any) -> Any:
+    """``function(*args, **kwargs)``, a researcher's code: what it raises (but snakegp's
+    own errors) becomes one line naming it (``label``), an :class:`OperatorError`, not a
+    traceback."""
+    try:
+        return function(*args, **kwargs)
+    except SnakegpError:
+        raise
+    except Exception as exc:  # a researcher's bug: one line naming the code
+        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
+        raise OperatorError(
+            f"{label} raised {type(exc).__name__}{': ' + reason if reason else ''}"
+        ) from None
+
+
 class CheckedOperator:
     """A researcher's function, called with its config's keyword ``params`` and checked
     at every call: what it raises and what ``check`` refuses of its result is an
@@ -205,15 +220,7 @@ class CheckedOperator:
         self.params = dict(params or {})
 
     def __call__(self, *args: Any) -> Any:
-        try:
-            result = self.function(*args, **self.params)
-        except SnakegpError:
-            raise
-        except Exception as exc:  # a researcher's bug: one line naming the operator
-            reason = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-            raise OperatorError(
-                f"{self.label} raised {type(exc).__name__}{': ' + reason if reason else ''}"
-            ) from None
+        result = call_checked(self.function, self.label, *args, **self.params)
         return self._check(result, args, self.label)
 
     def __repr__(self) -> str:

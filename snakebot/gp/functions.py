@@ -31,9 +31,9 @@ from typing import Any
 
 import numpy as np
 
-from snakebot.code import check_signature, import_operator
+from snakebot.code import call_checked, check_signature, import_operator
 from snakebot.config import FunctionBindings, OperatorChoice
-from snakebot.errors import ConfigError, OperatorError, SnakegpError
+from snakebot.errors import ConfigError, OperatorError
 from snakebot.gp.phenotype import BOUND
 from snakebot.grammar.cfg import RuleSet
 
@@ -108,16 +108,9 @@ def call_function(function: OwnFunction, operands: list[tuple[Any, float]]) -> t
     (value, bound): a float for float operands, else an array of their broadcast shape."""
     arrays = [np.asarray(value, dtype=np.float64) for value, _bound in operands]
     shape = np.broadcast_shapes(*(a.shape for a in arrays))
-    try:
-        result = function.callable(len(arrays))(*arrays)
-        out = np.asarray(result, dtype=np.float64)
-    except SnakegpError:
-        raise
-    except Exception as exc:  # a researcher's bug: one line naming the function
-        reason = str(exc).strip().splitlines()[0] if str(exc).strip() else ""
-        raise OperatorError(
-            f"{function.label} raised {type(exc).__name__}{': ' + reason if reason else ''}"
-        ) from None
+    found = function.callable(len(arrays))
+    result = call_checked(found, function.label, *arrays)
+    out = call_checked(np.asarray, function.label, result, dtype=np.float64)  # a bad type too
     if out.shape != shape:
         if out.size != 1:
             raise OperatorError(
