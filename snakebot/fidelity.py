@@ -171,10 +171,11 @@ def with_engine(fidelity: Fidelity, engine: str) -> Fidelity:
     return dataclasses.replace(fidelity, engine=engine)
 
 
-def transfer_fidelity(physics: PhysicsConfig) -> Fidelity:
+def transfer_fidelity(physics: PhysicsConfig, fitness: OperatorChoice | None = None) -> Fidelity:
     """The second opinion of the champion check: ``physics`` in MuJoCo, the mean of the
-    reference's four headings (docs/physics.md, "The body in MuJoCo")."""
-    return Fidelity("mujoco", physics, REFERENCE_HEADINGS_DEG, "mean", "mujoco")
+    reference's four headings (docs/physics.md, "The body in MuJoCo"), of ``fitness``
+    (an experiment's own)."""
+    return Fidelity("mujoco", physics, REFERENCE_HEADINGS_DEG, "mean", "mujoco", fitness=fitness)
 
 
 def combine(
@@ -309,11 +310,16 @@ class ReferenceCheck:
 
 
 def reference_check(
-    physics: PhysicsConfig, pitch: np.ndarray, yaw: np.ndarray, damaged: Sequence[int]
+    physics: PhysicsConfig,
+    pitch: np.ndarray,
+    yaw: np.ndarray,
+    damaged: Sequence[int],
+    fitness: OperatorChoice | None = None,
 ) -> ReferenceCheck:
-    """The (steps, joints) tables measured at :func:`reference_fidelity` of ``physics``,
-    one trial per heading, and the trials combined as the reference combines them."""
-    reference = reference_fidelity(physics)
+    """The (steps, joints) tables measured at :func:`reference_fidelity` of ``physics``
+    (with the experiment's ``fitness``, :func:`snakebot.measures.fitness_choice`), one
+    trial per heading, and the trials combined as the reference combines them."""
+    reference = reference_fidelity(physics, fitness=fitness)
     trials = [
         measure(dataclasses.replace(reference, headings_deg=(h,)), pitch[None], yaw[None],
                 damaged)[0]

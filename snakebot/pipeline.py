@@ -48,6 +48,7 @@ from snakebot.fidelity import (
 from snakebot.gp import measure_genotype
 from snakebot.grammar import default_rules, load_learned_grammar, save_grammar
 from snakebot.grammar.files import to_json
+from snakebot.measures import fitness_choice
 from snakebot.migrations import learned_grammar_digest
 from snakebot.reading import read_bytes, read_text
 from snakebot.report import write_reports
@@ -309,9 +310,12 @@ def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
     if path.is_file():
         return list(_read(path).get("champions", []))
     with ExperimentDir.open(pipeline.healthy) as exp:
-        physics = exp.config().physics
-        reference = reference_fidelity(physics)
-        transfer = transfer_fidelity(physics) if mujoco_engine.available() else None
+        config = exp.config()
+        physics = config.physics
+        # the fitness the experiment recorded, so that the shares compare like with like
+        fitness = fitness_choice(config.evolution.fitness)
+        reference = reference_fidelity(physics, fitness=fitness)
+        transfer = transfer_fidelity(physics, fitness) if mujoco_engine.available() else None
         rows = []
         for run in exp.store.finished_runs():
             genotype = best_genotype(exp, run)

@@ -101,3 +101,27 @@ def test_a_wrong_fitness_is_one_line_before_anything_is_made(tmp_path, value, fr
                  *ONE_TRIAL)  # fmt: skip
     one_line_error(result, "evolution.fitness", fragment)
     assert not out.exists()
+
+
+def test_the_reference_check_measures_the_experiments_own_fitness(tmp_path):
+    out = tmp_path / "v"
+    value = "{name: velocity_along, params: {heading_deg: 90}}"
+    made = run("evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}",
+               *ONE_TRIAL)  # fmt: skip
+    assert made.exit_code == 0, made.output
+    checked = run("simulate", "--program", out / "best" / "run-00.xml", "--config",
+                  out / "config.yaml", "--check-fidelity", "--json")  # fmt: skip
+    assert checked.exit_code == 0, checked.output
+    import json
+
+    from snakebot.fidelity import reference_fidelity
+    from snakebot.gp import load_genotype, measure_genotype
+    from snakebot.measures import fitness_choice
+
+    config = load_config(ExperimentConfig, out / "config.yaml")
+    genotype = load_genotype(out / "best" / "run-00.xml")
+    own = reference_fidelity(config.physics, fitness=fitness_choice(config.evolution.fitness))
+    distance = reference_fidelity(config.physics)
+    reported = json.loads(checked.stdout)["reference"]["fitness"]
+    assert reported == measure_genotype(own, genotype).fitness  # m/s sideways, as recorded
+    assert reported != measure_genotype(distance, genotype).fitness

@@ -110,7 +110,7 @@ def simulate(
     if engine == "mujoco":
         out["engine"] = {"name": "mujoco", "version": mujoco_engine.version()}
     if check_fidelity:
-        check = reference_check(physics, pitch, yaw, segments)
+        check = reference_check(physics, pitch, yaw, segments, full.fitness)
         out["reference"] = {
             **check.fidelity.describe(), "fitness": check.result.fitness,
             "valid": check.result.valid, "trials": [t.fitness for t in check.trials],
