@@ -7,9 +7,11 @@ from __future__ import annotations
 import contextlib
 import csv
 import io
+import json
 import re
 
 import yaml
+from cli_helpers import fresh_module
 from platform_helpers import REPO, SMOKE, run
 
 import snakebot
@@ -83,3 +85,51 @@ def test_an_exports_genotypes_decode_with_the_experiments_grammar(tmp_path):
     decoded = genotypes(xmls, out / "export")
     assert len(decoded) == len(xmls) and decoded == genotypes(xmls, out)
     assert [g.to_xml() for g in decoded] == xmls
+
+
+LAB = """
+import numpy as np
+from snakebot.gp import mutate_at
+
+
+def stepped(genotype, grammar, rng, limits, /, step=1):
+    child, point = genotype, None
+    for _ in range(step):
+        child, point = mutate_at(child, grammar, rng, limits)
+    return child, point
+
+
+def softsign(x):
+    return x / (1.0 + np.abs(x))
+"""
+
+
+def test_every_seam_at_once_in_memory_and_through_the_cli_alike(tmp_path, monkeypatch):
+    """A parameterised mutation of one's own, the parsimony tournament, a fitness other
+    than the distance and a grammar function of one's own, together: snakebot.evolve
+    makes the runs `snakegp evolve` records, bit for bit."""
+    lab = fresh_module(tmp_path, monkeypatch, "seams", LAB)
+    bnf = tmp_path / "own.bnf"
+    grammar = (REPO / "snakebot" / "grammar" / "snakebot.bnf").read_text()
+    grammar = grammar.replace("| sqr | sqrt", "| sqr | softsign")
+    bnf.write_text(grammar)
+    config = small_config(tmp_path, grammar_file=str(bnf),
+                          grammar_functions={"softsign": f"{lab}:softsign"})  # fmt: skip
+    data = yaml.safe_load(config.read_text())
+    data["evolution"].update({
+        "mutation": {"name": f"{lab}:stepped", "params": {"step": 2}},
+        "mutation_probability": 0.5,
+        "selection": {"name": "parsimony", "params": {"parsimony": 1.6}},
+        "fitness": {"name": "velocity_along", "params": {"heading_deg": 90}},
+        "target_fitness": 1000.0,
+    })  # fmt: skip
+    data["fidelity"] = {"trials": 1}
+    config.write_text(yaml.safe_dump(data))
+    evolved = snakebot.evolve(config)
+    out = tmp_path / "stored"
+    made = run("evolve", "--config", config, "--out", out, "--quiet", "--workers", "1")
+    assert made.exit_code == 0, made.output
+    summary = json.loads((out / "summary.json").read_text(encoding="utf-8"))
+    stored = {r["key"]: r["best_fitness"] for r in summary["runs"]}
+    assert {k: o.best_fitness for k, o in evolved.outcomes.items()} == stored
+    assert any(alt.meaning is not None for alt in evolved.rules.all_rules)
