@@ -4,8 +4,8 @@ A grammar file may name, where it names ``sin`` or ``+``, a function the phenoty
 does not have (``OP1 ::= sin | cos | tanh``). The symbol is then bound to a function
 of one or two operands:
 
-* from a config, ``grammar_functions: {tanh: mylab.functions:tanh}`` (or ``{name,
-  params}``): a :class:`NamedFunction`, imported only when a program is evaluated, so
+* from a config, ``grammar_functions: {tanh: mylab.functions:tanh}`` (or a name with
+  ``params``): a :class:`NamedFunction`, imported only when a program is evaluated, so
   reading an experiment (report, export, top, show-grammar) runs none of its code;
 * from Python, :func:`bind_functions` with a callable: a :class:`PythonFunction`.
 
