@@ -143,10 +143,10 @@ def test_a_new_arm_gets_its_diagnostics_without_any_report_code(smoke_adapt, tmp
         rules = snapshot.grammar().rules
         first = adapt.adapt_specs(config, {level: damage[level]}, snapshot)[0]
         spec = dataclasses.replace(first, key=f"d{level}-{adapt.arm_key('G*fav')}-run-00",
-                                   grammar="G*fav", ordinal=len(exp.store.runs()))  # fmt: skip
+                                   arm="G*fav", ordinal=len(exp.store.runs()))  # fmt: skip
 
         def operators_for(spec):
-            grammar = adapt.arm_grammar(spec.grammar, rules, snapshot.grammar(rules),
+            grammar = adapt.arm_grammar(spec.arm, rules, snapshot.grammar(rules),
                                         config.adaptation)  # fmt: skip
             return Operators.chosen(grammar, adapt.adaptation_settings(config), config.gp,
                                     adapt.INITIALIZATION_KEY)  # fmt: skip

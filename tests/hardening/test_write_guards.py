@@ -101,7 +101,7 @@ def test_adapt_resume_with_another_grammar_is_refused(healthy, tmp_path):
     before = files(sweep)
     result = run("adapt", "--from", healthy, "--out", sweep, "--resume", "--grammar",
                  other.with_suffix(".json"), *QUIET)  # fmt: skip
-    one_line_error(result, "--grammar", "not the G* the sweep started with")
+    one_line_error(result, "--gstar", "not the G* the sweep started with")
     assert files(sweep) == before
 
 
