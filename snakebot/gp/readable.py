@@ -45,6 +45,7 @@ from typing import Any
 import numpy as np
 import sympy as sp
 
+from snakebot.errors import ConfigError
 from snakebot.gp.formats import to_infix
 from snakebot.gp.genotype import Genotype
 from snakebot.gp.phenotype import BOUND, DIVISION_EPS, raw_values, tree_values
@@ -144,18 +145,33 @@ class ReadableGenotype:
 def readable(
     genotype: Genotype, steps: int = 180, joints: int = 14, limit: float = math.pi / 4
 ) -> ReadableGenotype:
-    """Both expressions of ``genotype`` in the three forms, on a steps x joints grid."""
-    raw_h, raw_v = raw_values(genotype, steps, joints)
+    """Both expressions of ``genotype`` in the three forms, on a steps x joints grid.
+
+    A program whose grammar functions of one's own cannot be imported here (reading
+    someone's experiment without their code) is still shown: every protection is
+    written where it could act (the grid cannot say where it does), nothing is
+    simplified, and the clamped share is NaN (unknown)."""
+    raw_h: np.ndarray | None
+    raw_v: np.ndarray | None
+    try:
+        raw_h, raw_v = raw_values(genotype, steps, joints)
+    except ConfigError:  # an own function's code is not importable: no grid values
+        if not _uses_own_function(genotype):
+            raise
+        raw_h = raw_v = None
     shape = (steps, joints)
-    adf = np.broadcast_to(raw_h, shape)
+    adf = None if raw_h is None else np.broadcast_to(raw_h, shape)
     forms = []
     for expression, tree, raw, env_adf in (
         (HORIZONTAL, genotype.horizontal, raw_h, None),
         (VERTICAL, genotype.vertical, raw_v, adf),
     ):
-        value = _Builder(steps, joints, env_adf).build(tree)
-        simplified, ok = simplify_bounded(value)
-        clamped = float(np.mean(np.abs(np.broadcast_to(raw, shape)) > limit))
+        on_grid = raw is not None
+        value = _Builder(steps, joints, env_adf, on_grid).build(tree)
+        simplified, ok = simplify_bounded(value) if on_grid else (value, False)
+        clamped = math.nan
+        if raw is not None:
+            clamped = float(np.mean(np.abs(np.broadcast_to(raw, shape)) > limit))
         forms.append(
             ReadableExpression(
                 expression=expression,
@@ -175,12 +191,16 @@ def readable(
 class _Builder:
     """Tree -> sympy, asking evaluate.py where a protection acts on the grid."""
 
-    def __init__(self, steps: int, joints: int, adf: np.ndarray | None) -> None:
+    def __init__(
+        self, steps: int, joints: int, adf: np.ndarray | None, on_grid: bool = True
+    ) -> None:
         self.steps = steps
         self.joints = joints
         self.adf = adf
+        self.on_grid = on_grid  # False: the values are unknown, every protection written
 
     def grid(self, node: Node) -> np.ndarray:
+        """evaluate.py's values of ``node`` on the grid."""
         return tree_values(node, self.steps, self.joints, adf=self.adf)
 
     def build(self, node: Node) -> sp.Expr:
@@ -216,7 +236,7 @@ class _Builder:
         elif op == "*":
             value = x * y
         elif op == "/":
-            guard = float(np.min(np.abs(self.grid(kids[2])))) < DIVISION_EPS
+            guard = not self.on_grid or float(np.min(np.abs(self.grid(kids[2])))) < DIVISION_EPS
             if y.is_number:  # decided by evaluate.py's float, not by the exact value
                 value = sp.Integer(1) if guard else x / y
             else:
@@ -229,8 +249,19 @@ class _Builder:
         """``clip(value)`` if evaluate.py's value of the statement reaches the bound."""
         if value.is_number:
             return clip(value)
+        if not self.on_grid:
+            return clip(value)
         reaches = float(np.max(np.abs(self.grid(statement)))) >= BOUND
         return clip(value) if reaches else value
+
+
+def _uses_own_function(genotype: Genotype) -> bool:
+    """Whether a tree of ``genotype`` holds a function of one's own."""
+    return any(
+        node.alt.meaning is not None
+        for tree in (genotype.horizontal, genotype.vertical)
+        for node in tree.preorder()
+    )
 
 
 def _leaf(node: Node) -> sp.Expr:

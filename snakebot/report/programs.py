@@ -9,6 +9,7 @@ evaluation grid.
 
 from __future__ import annotations
 
+import math
 from dataclasses import dataclass
 from pathlib import Path
 
@@ -70,6 +71,8 @@ def run_caption(program: BestProgram) -> str:
 
 def clamp_note(form: ReadableExpression, limit: float) -> str:
     """What the joint limit does to this expression's angles, in words."""
+    if math.isnan(form.clamped):
+        return "clamping unknown here: its grammar functions' code cannot be imported"
     if form.clamped == 0:
         return f"within ±{limit:.4g} rad everywhere: not clamped"
     return f"clamped to ±{limit:.4g} rad on {form.clamped:.0%} of the grid"

@@ -6,7 +6,10 @@ from __future__ import annotations
 
 import json
 import math
+import os
 import sqlite3
+import subprocess
+import sys
 
 import numpy as np
 import pytest
@@ -150,9 +153,14 @@ def test_evolve_with_functions_of_ones_own_end_to_end(lab, bnf, tmp_path):
     # the library recomputes the recorded fitness with the experiment's own functions
     assert snakebot.measure(out / "best" / "run-00.xml", out) == best
     assert not math.isnan(best)
-    # reading the experiment runs none of its code
-    report = run("report", out)
-    assert report.exit_code == 0, report.output
+    # reported where its code cannot be imported (a fresh process without the lab's
+    # folder on the path): the programs shown by their symbols, nothing simplified
+    env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
+    done = subprocess.run([sys.executable, "-m", "snakegp.main", "report", "--from", str(out)],
+                          capture_output=True, text=True, env=env)  # fmt: skip
+    assert done.returncode == 0, done.stderr
+    programs = (out / "programs.md").read_text()
+    assert "clamping unknown here" in programs or "softsign" not in programs
 
 
 def test_a_function_of_the_wrong_arity_is_refused_before_anything_is_made(lab, bnf, tmp_path):
@@ -175,3 +183,16 @@ def test_snakebot_evolve_binds_python_callables(bnf):
     assert math.isfinite(evolved.best.best_fitness)
     genotype = evolved.genotype()
     grid_tables(genotype)  # the best decodes and evaluates with the bound rules
+
+
+def test_readable_without_the_functions_code_shows_every_clip(bnf):
+    from snakebot.gp.functions import NamedFunction
+
+    missing = {"softsign": NamedFunction("softsign", "nowhere_lab:softsign"),
+               "hypot": NamedFunction("hypot", "nowhere_lab:hypot")}  # fmt: skip
+    rules = load_grammar_file(bnf, missing)
+    shown = readable(program(rules, "(* (softsign time) segment_id)"))
+    assert math.isnan(shown.horizontal.clamped) and not shown.horizontal.simplified_ok
+    assert shown.horizontal.simplified.replace(" ", "") == "clip(segment_id*clip(softsign(time)))"
+    with pytest.raises(ConfigError, match="cannot import module 'nowhere_lab'"):
+        grid_tables(program(rules, "(softsign time)"))  # evaluating needs the code
