@@ -14,7 +14,7 @@ import sys
 import numpy as np
 import pytest
 from cli_helpers import fresh_module
-from platform_helpers import SMOKE, one_line_error, run
+from platform_helpers import REPO, SMOKE, one_line_error, run
 
 import snakebot
 from snakebot.config import ExperimentConfig, load_config
@@ -196,3 +196,25 @@ def test_readable_without_the_functions_code_shows_every_clip(bnf):
     assert shown.horizontal.simplified.replace(" ", "") == "clip(segment_id*clip(softsign(time)))"
     with pytest.raises(ConfigError, match="cannot import module 'nowhere_lab'"):
         grid_tables(program(rules, "(softsign time)"))  # evaluating needs the code
+
+
+def test_the_docs_example_runs_as_written(tmp_path, monkeypatch):
+    """docs/extending.md's "Functions of your own in a grammar": its module and its
+    config, as the page gives them, evolve."""
+    import re
+
+    import yaml
+
+    doc = (REPO / "docs" / "extending.md").read_text(encoding="utf-8")
+    section = doc.split("## Functions of your own in a grammar")[1].split("\n## ")[0]
+    config_text = re.findall(r"```yaml\n(.*?)```", section, flags=re.S)[0]
+    module_text = re.findall(r"```python\n(.*?)```", section, flags=re.S)[0]
+    lab = fresh_module(tmp_path, monkeypatch, "docfuncs", module_text)
+    given = yaml.safe_load(config_text.replace("mylab.functions", lab))
+    bnf = tmp_path / "own.bnf"
+    bnf.write_text(GRAMMAR)  # the rules the example's comments describe
+    value = yaml.safe_dump(given["grammar_functions"], default_flow_style=True).strip()
+    out = tmp_path / "doc"
+    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"grammar_file={bnf}",
+                 "--set", f"grammar_functions={value}", *ONE_TRIAL)  # fmt: skip
+    assert result.exit_code == 0, result.output
