@@ -586,15 +586,20 @@ FIGURE_RESPONSES = (
 
 
 def effects_figure(data: dict[str, Any], path: Path) -> None:
-    """Main effects and interaction chains of the main responses, one panel each."""
+    """Main effects and interaction chains of the main responses, one panel each, and,
+    once the confirmation stage is measured, a bottom row with the paper-scale
+    confirmations: their generation-0 Fd/Fh per damage level and reading, and their
+    counts on the rule's criteria."""
     import matplotlib
 
     matplotlib.use("Agg")
     import matplotlib.pyplot as plt
 
     effects = data["effects"]
-    fig, axes = plt.subplots(2, 3, figsize=(13, 7), constrained_layout=True)
-    for ax, name in zip(axes.flat, FIGURE_RESPONSES, strict=True):
+    confirmed = [s for s in data.get("confirmed", []) if s.get("measured")]
+    rows = 3 if confirmed else 2
+    fig, axes = plt.subplots(rows, 3, figsize=(13, 3.6 * rows), constrained_layout=True)
+    for ax, name in zip(axes.flat, FIGURE_RESPONSES, strict=False):
         terms = list(effects[name])
         values = [effects[name][t] for t in terms]
         colours = ["tab:blue" if len(t) == 1 else "tab:grey" for t in terms]
@@ -603,17 +608,60 @@ def effects_figure(data: dict[str, Any], path: Path) -> None:
         ax.set_xticks(range(len(terms)))
         ax.set_xticklabels(terms, rotation=60, fontsize=8)
         ax.set_title(name, fontsize=10)
-    factors = "; ".join(
-        f"{k} {v['name']}: {v['low']} -> {v['high']}" for k, v in data["factors"].items()
-    )
+        if not any(values):  # a response that never varied: say so, not an empty box
+            ax.text(0.5, 0.5, "the same in every configuration:\nevery effect is 0",
+                    ha="center", va="center", transform=ax.transAxes, fontsize=9)  # fmt: skip
+    if confirmed:
+        _confirmation_panels(axes[2], confirmed)
+    names = [f"{k} {v['name']}: {v['low']} -> {v['high']}" for k, v in data["factors"].items()]
     fig.suptitle(
         f"Gait study, 2^(6-2) design, {data['runs_per_configuration']} runs per configuration: "
         "effect of each factor's high level (blue: main effects; grey: two-factor chains)\n"
-        + factors,
+        + "; ".join(names[:3])
+        + "\n"
+        + "; ".join(names[3:]),
         fontsize=9,
     )
     fig.savefig(path, dpi=110)
     plt.close(fig)
+
+
+def _label(summary: dict[str, Any]) -> str:
+    """A configuration's name for a legend ("c-" is today's default)."""
+    return "c- (today's)" if summary["name"] == "c-" else str(summary["name"])
+
+
+def _confirmation_panels(axes: Any, confirmed: list[dict[str, Any]]) -> None:
+    """The bottom row: generation-0 Fd/Fh of the confirmed readings under a limp and a
+    locked joint (below 1: damage costs velocity, as in the paper), and their counts on
+    the rule's criteria."""
+    for ax, mode in zip(axes[:2], ("limp", "locked"), strict=True):
+        for s in confirmed:
+            values = [s["generation0_fd_fh"][mode][str(n)] for n in DAMAGE_LEVELS]
+            ax.plot(range(len(DAMAGE_LEVELS)), values, marker="o", label=_label(s))
+        ax.axhline(1, color="black", linewidth=0.6)
+        ax.set_xticks(range(len(DAMAGE_LEVELS)))
+        ax.set_xticklabels([str(n) for n in DAMAGE_LEVELS])
+        ax.set_xlabel("damaged segments", fontsize=9)
+        ax.set_title(f"paper scale (10 runs): generation-0 Fd/Fh, {mode} joint", fontsize=10)
+        ax.legend(fontsize=8)
+    ax = axes[2]
+    criteria = {
+        "sidewind\n(i: >= 7)": lambda s: s["sidewinding"],
+        "pass 100\n(iv: >= 8)": lambda s: s["passed_target"],
+        "artefact at\nreference (iii: <= 1)": lambda s: s["artefacts"]["reference"],
+        "travelling\nwave": lambda s: s["travelling_wave"],
+    }
+    width = 0.8 / len(confirmed)
+    for i, s in enumerate(confirmed):
+        xs = [j + (i - (len(confirmed) - 1) / 2) * width for j in range(len(criteria))]
+        ax.bar(xs, [f(s) for f in criteria.values()], width=width, label=_label(s))
+    ax.set_xticks(range(len(criteria)))
+    ax.set_xticklabels(list(criteria), fontsize=8)
+    ax.set_ylim(0, 10.5)
+    ax.set_ylabel("champions or runs, of 10", fontsize=9)
+    ax.set_title("paper scale: the rule's criteria", fontsize=10)
+    ax.legend(fontsize=8)
 
 
 def main() -> None:

@@ -29,13 +29,7 @@ import json
 from pathlib import Path
 from typing import Any
 
-from snakebot.analysis.stats import (
-    mean_ci,
-    minimal_detectable_difference,
-    pair_differences_sd,
-    vargha_delaney_a12,
-    wilcoxon_signed_rank,
-)
+from snakebot.analysis.stats import paired_comparison
 
 ALPHA = 0.05
 DAMAGE = 1
@@ -54,20 +48,8 @@ def pairs(summary_path: Path) -> dict[str, tuple[list[float], list[float]]]:
 
 
 def tests(g: list[float], gstar: list[float]) -> dict[str, Any]:
-    diffs = [b - a for a, b in zip(g, gstar, strict=True)]
-    mean, low, high = mean_ci(diffs)
-    sd = pair_differences_sd(gstar, g)
-    return {
-        "pairs": len(diffs),
-        "mean_g": sum(g) / len(g),
-        "mean_gstar": sum(gstar) / len(gstar),
-        "mean_difference": mean,
-        "difference_ci95": [low, high],
-        "wilcoxon_p": wilcoxon_signed_rank(gstar, g),
-        "a12": vargha_delaney_a12(gstar, g),
-        "mdd_power_0.8": minimal_detectable_difference(sd, len(diffs)),
-        "g_star_larger": sum(d > 0 for d in diffs),
-    }
+    """G* against G over the pairs: ``a`` is G*, ``b`` is G (differences G* - G)."""
+    return {"a": "G*", "b": "G", **paired_comparison(gstar, g)}
 
 
 def main() -> None:

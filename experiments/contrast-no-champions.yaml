@@ -6,11 +6,15 @@
 #   snakegp adapt --from runs/paper/healthy --config experiments/contrast-no-champions.yaml \
 #                 --out runs/contrast-no-champions
 #
-# (the healthy experiment and G* of the decisive run: `snakegp reproduce --config
-# experiments/paper.yaml --out runs/paper`). Cost: not measured. The decisive run's
+# (the healthy experiment and G* of the decisive run, config_version 4: `snakegp
+# evolve --config experiments/paper.yaml --set config_version=4 --out runs/paper/healthy`
+# then `snakegp learn-grammar --from runs/paper/healthy`; or the whole decisive run,
+# `snakegp reproduce --config experiments/paper.yaml --set config_version=4 --out runs/paper`).
+# Cost: not measured. The decisive run's
 # damage 1 and 4 cost 4.2-4.3 core-seconds per generation of 200, so 80 runs of 31
 # generations are about 1.5 h of both cores if this contrast costs the same; it may
 # not: these runs start from scratch (no champions to cache).
+config_version: 4     # the reading of the decisive run it starts from
 name: contrast-no-champions
 seed: 2007
 runs: 10

@@ -61,3 +61,22 @@ def test_the_choice_is_the_cheapest_that_meets_the_rule_else_the_default_is_kept
     )
     assert none["adopted"] is None and none["closest"] == "c-B"
     assert 0 <= study.score(summary(study)) <= 4
+
+
+def test_the_committed_results_follow_the_declared_rule(tmp_path):
+    """benchmarks/results/gait_study.json: its candidates and its choice are what the
+    declared functions give on its own measured summaries, and its figure draws."""
+    import json
+    from pathlib import Path
+
+    study = load()
+    data = json.loads((Path(study.ROOT) / "benchmarks/results/gait_study.json").read_text())
+    picked = [study.config_name(levels) for levels in study.candidates(data["configurations"])]
+    assert picked == data["candidates"]
+    confirmed = [s for s in data["confirmed"] if s["measured"]]
+    assert {s["name"] for s in confirmed} == {"c-", *data["candidates"]}
+    assert study.adopted(confirmed) == data["choice"]
+    for s in confirmed:
+        assert s["rule"] == study.rule(s) and s["runs"] == 10
+    study.effects_figure(data, tmp_path / "figure.png")
+    assert (tmp_path / "figure.png").stat().st_size > 10_000

@@ -13,7 +13,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 from numpy.typing import ArrayLike
@@ -246,7 +246,10 @@ def minimal_detectable_difference(
 
     def shortfall(ncp: float) -> float:
         nct = _scipy_stats.nct
-        reached = float(nct.sf(critical, df, ncp) + nct.cdf(-critical, df, ncp))
+        # scipy's noncentral t gives NaN for the far lower tail at few degrees of
+        # freedom (df 1, ncp 8); that tail is then below 1e-6: count it as 0
+        lower = float(nct.cdf(-critical, df, ncp))
+        reached = float(nct.sf(critical, df, ncp)) + (0.0 if math.isnan(lower) else lower)
         return reached - power
 
     low, high = 0.0, 1.0
@@ -260,3 +263,47 @@ def pair_differences_sd(a: ArrayLike, b: ArrayLike) -> float:
     """The sample standard deviation (ddof=1) of the differences ``a - b``; NaN below 2."""
     d = np.asarray(a, dtype=np.float64).ravel() - np.asarray(b, dtype=np.float64).ravel()
     return float(d.std(ddof=1)) if d.size >= 2 else NAN
+
+
+def paired_comparison(a: ArrayLike, b: ArrayLike) -> dict[str, Any]:
+    """``a`` against ``b``, paired by position (run k of one arm against run k of the
+    other), as the studies report it: the pairs, both means, the mean difference
+    ``a - b`` with its 95% Student-t interval, the two-sided Wilcoxon signed-rank and
+    Mann-Whitney p-values, Vargha-Delaney A12 (the chance that an ``a`` value beats a
+    ``b`` one), the minimal detectable mean difference of these pairs at alpha 0.05
+    and power 0.8, and how many pairs ``a`` wins."""
+    x = np.asarray(a, dtype=np.float64).ravel()
+    y = np.asarray(b, dtype=np.float64).ravel()
+    if x.size == 0 or x.size != y.size:
+        raise ValueError("paired_comparison needs two non-empty samples of one length")
+    if not (np.isfinite(x).all() and np.isfinite(y).all()):
+        raise ValueError("paired_comparison needs finite values (a missing run breaks a pair)")
+    mean, low, high = mean_ci(x - y)
+    return {
+        "pairs": int(x.size),
+        "mean_a": float(x.mean()),
+        "mean_b": float(y.mean()),
+        "mean_difference": mean,
+        "difference_ci95": [low, high],
+        "wilcoxon_p": wilcoxon_signed_rank(x, y),
+        "mann_whitney_p": mann_whitney(x, y),
+        "a12": vargha_delaney_a12(x, y),
+        "mdd_power_0.8": minimal_detectable_difference(pair_differences_sd(x, y), int(x.size)),
+        "a_larger": int((x > y).sum()),
+    }
+
+
+def holm_adjusted(pvalues: Sequence[float]) -> list[float]:
+    """Holm's step-down adjusted p-values of one family of tests, in the order given:
+    the i-th smallest p (from 0) is multiplied by ``m - i``, made non-decreasing along
+    that order and capped at 1. A test is significant at family-wise level alpha when
+    its adjusted p is below alpha; never less powerful than Bonferroni (``m * p``)."""
+    p = np.asarray(pvalues, dtype=np.float64).ravel()
+    if not (np.isfinite(p).all() and ((p >= 0) & (p <= 1)).all()):
+        raise ValueError("holm_adjusted needs p-values in [0, 1]")
+    m = p.size
+    order = np.argsort(p, kind="stable")
+    scaled = np.minimum(1.0, np.maximum.accumulate(p[order] * (m - np.arange(m))))
+    out = np.empty(m)
+    out[order] = scaled
+    return out.tolist()

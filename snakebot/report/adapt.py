@@ -675,3 +675,18 @@ def _plural(n: int) -> str:
 def _damaged(n: int) -> str:
     # Level 0 is the control: the healthy body evolved on for as long as the damaged ones.
     return "No segment damaged (the control)" if n == 0 else f"{_plural(n)} damaged"
+
+
+def summary_arm_runs(summary: dict[str, Any], damage: int, arm: str) -> dict[str, list[float]]:
+    """From an adapt experiment's summary.json (read as a mapping): the per-run final
+    Fd/Fh (``final``) and area under the Fd/Fh curve (``auc``) of ``arm`` at ``damage``,
+    in run-index order (run k of every arm of a sweep shares its seed, so the lists of
+    two arms pair by position). A ValueError names the level or arm it lacks."""
+    levels = [lv for lv in summary.get("levels", []) if lv.get("damage") == damage]
+    if not levels:
+        raise ValueError(f"the summary has no damage level {damage}")
+    arms = levels[0].get("arms", {})
+    if arm not in arms:
+        have = ", ".join(arms)
+        raise ValueError(f"the summary's damage level {damage} has no arm {arm} (it has {have})")
+    return {"final": list(arms[arm]["final"]), "auc": list(arms[arm]["auc"])}

@@ -9,8 +9,10 @@ import pytest
 from scipy import stats
 
 from snakebot.analysis.stats import (
+    holm_adjusted,
     minimal_detectable_difference,
     pair_differences_sd,
+    paired_comparison,
     wilcoxon_signed_rank,
 )
 
@@ -51,7 +53,7 @@ def test_rejects_bad_input():
 def test_minimal_detectable_difference_has_the_power_it_claims():
     # simulate paired t tests at the MDD: about 80% of them reject at 0.05
     rng = np.random.default_rng(np.random.SeedSequence(21))
-    for n in (4, 10, 20):
+    for n in (2, 4, 10, 20):  # 2 pairs: one degree of freedom, where scipy's tail is NaN
         delta = minimal_detectable_difference(1.0, n)
         d = rng.normal(delta, 1.0, size=(20000, n))
         t = d.mean(axis=1) / (d.std(axis=1, ddof=1) / math.sqrt(n))
@@ -88,3 +90,39 @@ def test_the_report_pairs_runs_by_their_index():
     assert paired.mdd_final[20] == pytest.approx(
         minimal_detectable_difference(paired.sd_diff_final, 20)
     )
+
+
+def test_paired_comparison_reports_a_against_b_pair_by_pair():
+    a = [1.0, 2.0, 3.0, 4.0, 5.0, 6.0]
+    b = [0.5, 1.0, 3.5, 3.0, 4.0, 5.5]
+    out = paired_comparison(a, b)
+    d = np.subtract(a, b)
+    assert out["pairs"] == 6 and out["a_larger"] == 5
+    assert out["mean_difference"] == pytest.approx(d.mean())
+    low, high = out["difference_ci95"]
+    half = stats.t.ppf(0.975, 5) * d.std(ddof=1) / math.sqrt(6)
+    assert (low, high) == pytest.approx((d.mean() - half, d.mean() + half))
+    assert out["wilcoxon_p"] == pytest.approx(stats.wilcoxon(d).pvalue)
+    assert out["mann_whitney_p"] == pytest.approx(
+        stats.mannwhitneyu(a, b, alternative="two-sided").pvalue)  # fmt: skip
+    assert out["a12"] > 0.5 and out["mdd_power_0.8"] > 0
+    swapped = paired_comparison(b, a)  # the other way round: signs and shares flip
+    assert swapped["mean_difference"] == pytest.approx(-out["mean_difference"])
+    assert swapped["a12"] == pytest.approx(1 - out["a12"]) and swapped["a_larger"] == 1
+    with pytest.raises(ValueError, match="one length"):
+        paired_comparison(a, b[:-1])
+    with pytest.raises(ValueError, match="finite"):
+        paired_comparison([*a[:-1], math.nan], b)
+
+
+def test_holm_steps_down_and_keeps_the_order_given():
+    # m = 4: sorted 0.01, 0.02, 0.03, 0.5 times 4, 3, 2, 1 -> 0.04, 0.06, 0.06 (made
+    # non-decreasing), 0.5
+    assert holm_adjusted([0.5, 0.01, 0.03, 0.02]) == pytest.approx([0.5, 0.04, 0.06, 0.06])
+    assert holm_adjusted([0.7, 0.6]) == [1.0, 1.0]  # 2 x 0.6 capped, then carried up
+    assert holm_adjusted([0.04]) == [0.04]  # a family of one is not corrected
+    p = np.random.default_rng(3).uniform(size=12)
+    adjusted = np.array(holm_adjusted(p))
+    assert (adjusted >= p).all() and (adjusted <= np.minimum(1, 12 * p) + 1e-15).all()
+    with pytest.raises(ValueError, match="in \\[0, 1\\]"):
+        holm_adjusted([0.2, 1.5])

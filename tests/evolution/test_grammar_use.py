@@ -275,9 +275,18 @@ def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
     assert config_difference(v3, yaml.safe_dump({**data, "config_version": 4})) is not None
 
 
+def _paper_v4() -> dict:
+    """experiments/paper.yaml under the reading of the decisive run (config_version 4),
+    as a mapping: what the contrasts and the G*+ rate sweeps start from."""
+    from snakebot.config import with_version_defaults
+
+    data = yaml.safe_load((SMOKE.parent / "paper.yaml").read_text())
+    return with_version_defaults({**data, "config_version": 4})
+
+
 def test_the_contrast_configs_depart_from_the_paper_in_one_key_each():
     experiments = SMOKE.parent
-    paper = load_config(ExperimentConfig, experiments / "paper.yaml")
+    paper = load_config(ExperimentConfig, None, _paper_v4())
     for name, departure in (
         ("contrast-no-champions", {"seed_champions": False}),
         ("contrast-mutation-only", {"crossover": False, "mutation_probability": 1.0}),
@@ -289,6 +298,31 @@ def test_the_contrast_configs_depart_from_the_paper_in_one_key_each():
             assert getattr(config.adaptation, key) == value != getattr(paper.adaptation, key)
         assert config.physics == paper.physics and config.fidelity == paper.fidelity
         assert config.evolution == paper.evolution and config.gp == paper.gp
+        assert config.config_version == 4  # the decisive run's reading
+
+
+@pytest.mark.parametrize(("rate", "programs"), [(0.1, 1), (0.3, 1), (0.1, 5)])
+def test_the_online_rate_configs_change_only_g_star_plus_learning(rate, programs):
+    """experiments/online-rate-*.yaml, on top of the decisive run's healthy config (as
+    adapt --config merges them): the G*+ arm alone at damage 4 and 8, 20 runs, the
+    given rate and programs; everything else is the paper's adaptation."""
+    from snakebot.config import merge
+
+    paper = _paper_v4()
+    raw = yaml.safe_load(
+        (SMOKE.parent / f"online-rate-{rate}-programs-{programs}.yaml").read_text()
+    )
+    assert raw["config_version"] == paper["config_version"]
+    config = load_config(ExperimentConfig, None, merge(paper, raw))
+    base = load_config(ExperimentConfig, None, paper)
+    ad = config.adaptation
+    assert (ad.arms, ad.damage_levels, ad.runs) == (("G*+",), (4, 8), 20)
+    assert (ad.online_rate, ad.online_programs) == (rate, programs)
+    assert ad.online_rate != base.adaptation.online_rate
+    assert (ad.population, ad.max_generations, ad.mutation_probability) == (
+        base.adaptation.population, base.adaptation.max_generations,
+        base.adaptation.mutation_probability)  # fmt: skip
+    assert config.physics == base.physics and config.fidelity == base.fidelity
 
 
 def test_where_generation_0_s_best_came_from(smoke_adapt):
