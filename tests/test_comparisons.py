@@ -1,0 +1,46 @@
+"""benchmarks/comparisons.py: which tests are confirmatory, and the exploratory family
+Holm-corrected, on the committed results and with a lead confirmation added."""
+
+from __future__ import annotations
+
+import json
+import shutil
+
+from benchmark_helpers import load_benchmark
+
+
+def test_the_paper_s_four_levels_are_confirmatory_and_the_rest_one_corrected_family():
+    comparisons = load_benchmark("comparisons")
+    tests, missing = comparisons.collect()
+    confirmatory = [t for t in tests if t["confirmatory"]]
+    assert sorted(t["damage"] for t in confirmatory) == [1, 2, 4, 8]
+    assert all(t["source"] == "decisive" and t["test"] == "G* - G, final" for t in confirmatory)
+    exploratory = [t for t in tests if not t["confirmatory"]]
+    assert exploratory and all(t["p_holm"] >= t["p"] for t in exploratory)
+    smallest = min(exploratory, key=lambda t: t["p"])
+    assert smallest["p_holm"] == min(1.0, smallest["p"] * len(exploratory))
+    for t in tests:
+        judged = t["p"] if t["confirmatory"] else t["p_holm"]
+        assert t["significant"] == (judged < comparisons.ALPHA)
+    assert "contrasts (contrasts/contrasts.json)" in missing or any(
+        t["source"].startswith("contrasts") for t in tests)  # fmt: skip
+
+
+def test_the_declared_lead_test_joins_the_confirmatory_ones(tmp_path):
+    comparisons = load_benchmark("comparisons")
+    lead = load_benchmark("lead_confirmation")
+    replication = tmp_path / "replication"
+    shutil.copytree(comparisons.REPLICATION, replication)
+    g = [1.30 + 0.01 * k for k in range(40)]
+    gstar = [x + (0.02 if k % 3 else -0.01) for k, x in enumerate(g)]
+    data = {"new_auc": lead.tests(g, gstar), "new_final": lead.tests(g, g[::-1])}
+    (replication / "confirm-damage1").mkdir(exist_ok=True)
+    (replication / "confirm-damage1" / "confirmation.json").write_text(json.dumps(data))
+    before, _ = comparisons.collect()
+    tests, missing = comparisons.collect(replication)
+    assert not any(m.startswith("lead") for m in missing)
+    (declared,) = [t for t in tests if t["source"] == "lead" and t["confirmatory"]]
+    assert declared["pairs"] == 40 and declared["p"] == data["new_auc"]["wilcoxon_p"]
+    # the secondary test joins the exploratory family, which grows by one
+    family = [t for t in tests if not t["confirmatory"]]
+    assert len(family) == len([t for t in before if not t["confirmatory"]]) + 1
