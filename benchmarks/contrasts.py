@@ -18,7 +18,8 @@ that say whether the grammar did the work: the mean log-likelihood ratio of G* o
 of the choices made at generation 0 and in mutation, who made generation 0's best
 (drawn from the grammar or a champion), and the share of the final bests' ancestry
 drawn from the grammar. Every test of a contrast is exploratory (a departure from the
-paper): the family's Holm-adjusted p-values are given beside the raw ones.
+paper); the raw p-values are given here, and benchmarks/comparisons.py corrects them
+with every other exploratory test, as one family.
 """
 
 from __future__ import annotations
@@ -30,7 +31,7 @@ from typing import Any
 
 import yaml
 
-from snakebot.analysis.stats import holm_adjusted, mean_ci, paired_comparison
+from snakebot.analysis.stats import mean_ci, paired_comparison
 from snakebot.report.adapt import summary_arm_runs
 
 LEVELS = (1, 4)
@@ -84,26 +85,11 @@ def contrast_name(summary_path: Path) -> str:
     return str(yaml.safe_load((summary_path.parent / "config.yaml").read_text())["name"])
 
 
-def with_holm(results: dict[str, dict[str, Any]]) -> None:
-    """Holm-adjusted Wilcoxon p-values over the contrasts' tests (the paper protocol's
-    rows are the decisive run's, corrected in their own family: left as they are)."""
-    tests = [
-        t
-        for name, levels in results.items()
-        if name != PAPER
-        for lv in levels.values()
-        for key, t in lv.items()
-        if key.startswith("G* - G")
-    ]
-    for test, adjusted in zip(tests, holm_adjusted([t["wilcoxon_p"] for t in tests]), strict=True):
-        test["wilcoxon_p_holm"] = adjusted
-
-
 def table(results: dict[str, dict[str, Any]]) -> str:
     """The markdown table of docs/replication.md: one row per contrast and level."""
     lines = [
-        "| protocol | damage | G final [95% CI] | G* final | G* - G final: mean, p (Holm), A12 "
-        "| G AUC | G* AUC | G* - G AUC: mean, p (Holm) | MDD final | G* LLR init, mutation "
+        "| protocol | damage | G final [95% CI] | G* final | G* - G final: mean, p, A12 "
+        "| G AUC | G* AUC | G* - G AUC: mean, p | MDD final | G* LLR init, mutation "
         "| gen-0 best from the grammar, G / G* | ancestry from the grammar, G / G* |",
         "|---|---|---|---|---|---|---|---|---|---|---|---|",
     ]
@@ -112,10 +98,6 @@ def table(results: dict[str, dict[str, Any]]) -> str:
             g, gs = lv["arms"]["G"], lv["arms"]["G*"]
             final, auc = lv["G* - G, final"], lv["G* - G, auc"]
 
-            def p(t: dict[str, Any]) -> str:
-                holm = f" ({t['wilcoxon_p_holm']:.2g})" if "wilcoxon_p_holm" in t else ""
-                return f"{t['wilcoxon_p']:.2g}{holm}"
-
             made = [a["mechanism"]["generation0_best_made_by"].get("init", 0) for a in (g, gs)]
             share = [a["mechanism"]["ancestry_share_from_grammar"] for a in (g, gs)]
             m = gs["mechanism"]
@@ -123,9 +105,10 @@ def table(results: dict[str, dict[str, Any]]) -> str:
                 f"| {name} | {damage} "
                 f"| {g['final_mean']:.3f} [{g['final_ci95'][0]:.3f}, {g['final_ci95'][1]:.3f}] "
                 f"| {gs['final_mean']:.3f} [{gs['final_ci95'][0]:.3f}, {gs['final_ci95'][1]:.3f}] "
-                f"| {final['mean_difference']:+.3f}, {p(final)}, {final['a12']:.2f} "
+                f"| {final['mean_difference']:+.3f}, {final['wilcoxon_p']:.2g}, {final['a12']:.2f} "
                 f"| {g['auc_mean']:.3f} | {gs['auc_mean']:.3f} "
-                f"| {auc['mean_difference']:+.3f}, {p(auc)} | {final['mdd_power_0.8']:.3f} "
+                f"| {auc['mean_difference']:+.3f}, {auc['wilcoxon_p']:.2g} "
+                f"| {final['mdd_power_0.8']:.3f} "
                 f"| {m['log_likelihood_ratio_init']:.2f}, {m['log_likelihood_ratio_mutation']:.2f} "
                 f"| {made[0]} / {made[1]} of {final['pairs']} | {share[0]:.2f} / {share[1]:.2f} |"
             )
@@ -147,7 +130,6 @@ def main() -> None:
     for path in args.summaries:
         summary = json.loads(path.read_text())
         results[contrast_name(path)] = {str(d): level_result(summary, d) for d in LEVELS}
-    with_holm(results)
     print(table(results))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

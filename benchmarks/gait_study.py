@@ -44,7 +44,7 @@ import math
 import sqlite3
 import time
 from pathlib import Path
-from typing import Any
+from typing import Any, Literal
 
 from snakebot.analysis.tracks import contact_track_angle, contact_tracks
 from snakebot.analysis.wave import travelling_wave
@@ -70,9 +70,10 @@ STUDY_SEED = 31337
 #: The seed of the paper-scale confirmations: the project's paper seed, so today's
 #: default there is the decisive run's healthy stage, bit for bit.
 PAPER_SEED = 2007
-#: An artefact keeps less than this share of its recorded fitness in a check.
+#: Runs per configuration of the factorial (the paper-scale confirmations run 10).
+STUDY_RUNS = 4
 DAMAGE_LEVELS = (1, 2, 4, 8)
-DAMAGE_MODES = ("limp", "held", "locked")
+DAMAGE_MODES: tuple[Literal["limp", "held", "locked"], ...] = ("limp", "held", "locked")
 
 #: letter -> (factor, physics at the low level (today's), physics at the high level)
 FACTORS: dict[str, tuple[str, dict[str, Any], dict[str, Any]]] = {
@@ -197,7 +198,7 @@ def champion_measures(
     """Every measure of every champion (run key, recorded fitness, genotype XML)."""
     named = checks(config)
     damaged = damaged_fidelities(config)
-    fitness_tasks = []
+    fitness_tasks: list[tuple[str, Fidelity, tuple[int, ...]]] = []
     for _key, _recorded, xml in champions:
         fitness_tasks += [(xml, f, ()) for f in named.values()]
         fitness_tasks += [(xml, f, segments) for f, segments in damaged.values()]
@@ -232,11 +233,14 @@ def query(out: Path, sql: str) -> list[dict[str, Any]]:
         return [dict(r) for r in db.execute(sql)]
 
 
-def evolve_and_measure(config: ExperimentConfig, out: Path, executor: Any) -> None:
+def evolve_and_measure(
+    config: ExperimentConfig, out: Path, executor: Any, args: argparse.Namespace
+) -> None:
     """Evolve ``config`` into ``out`` (resuming), then measure its champions once;
     nothing if it was measured in an earlier session whose runs/ is gone (its kept
     summary, :func:`keep`)."""
-    if kept_path(out).exists() and not (out / "store.sqlite").exists():
+    kept = kept_path(out, args)
+    if kept is not None and kept.exists() and not (out / "store.sqlite").exists():
         return
     if not _runs_done(out, config.runs):
         started = time.perf_counter()
@@ -269,7 +273,7 @@ def stage_factorial(args: argparse.Namespace, executor: Any) -> None:
         if args.configs and name not in args.configs:
             continue
         config = experiment_config(physics_of(levels), args.runs, STUDY_SEED, args, name)
-        evolve_and_measure(config, factorial_dir(args, levels), executor)
+        evolve_and_measure(config, factorial_dir(args, levels), executor, args)
 
 
 TODAY = {k: -1 for k in FACTORS}
@@ -279,15 +283,15 @@ def stage_default(args: argparse.Namespace, executor: Any) -> None:
     """Today's default at the paper's scale: the decisive run's healthy stage, bit for
     bit (its seed, its config_version), measured as the candidates are."""
     config = experiment_config(physics_of(TODAY), 10, PAPER_SEED, args, config_name(TODAY))
-    evolve_and_measure(config, args.out / "confirm" / config_name(TODAY), executor)
+    evolve_and_measure(config, args.out / "confirm" / config_name(TODAY), executor, args)
 
 
 def stage_confirm(args: argparse.Namespace, executor: Any) -> None:
-    summaries = [summarise(factorial_dir(args, lv), lv) for lv in design()]
+    summaries = [summarise(factorial_dir(args, lv), lv, args) for lv in design()]
     for levels in [TODAY, *candidates(summaries)]:
         name = config_name(levels)
         config = experiment_config(physics_of(levels), 10, PAPER_SEED, args, name)
-        evolve_and_measure(config, args.out / "confirm" / name, executor)
+        evolve_and_measure(config, args.out / "confirm" / name, executor, args)
 
 
 # -- summaries, the rule and the candidates -----------------------------------------------
@@ -308,30 +312,37 @@ def cost(out: Path) -> dict[str, float]:
 KEPT = ROOT / "benchmarks" / "results" / "gait_study"
 
 
-def kept_path(out: Path) -> Path:
-    """``KEPT/factorial/c-AE.json`` for ``OUT/factorial/c-AE``."""
+def kept_path(out: Path, args: argparse.Namespace) -> Path | None:
+    """``KEPT/factorial/c-AE.json`` for ``OUT/factorial/c-AE``; None when ``args`` asks
+    for another scale than the study's (``--runs``, ``--population``,
+    ``--generations``): the kept results are the study's and stand for nothing else."""
+    if args.runs != STUDY_RUNS or args.population is not None or args.generations is not None:
+        return None
     return KEPT / out.parent.name / f"{out.name}.json"
 
 
-def summarise(out: Path, levels: dict[str, int]) -> dict[str, Any]:
+def summarise(out: Path, levels: dict[str, int], args: argparse.Namespace) -> dict[str, Any]:
     """One configuration's responses, from its directory or, without one, from its kept
     summary (``measured`` False for a configuration not measured yet)."""
     if (out / "champions.json").exists():
         return _summarise_store(out, levels)
-    if kept_path(out).exists():
-        kept: dict[str, Any] = json.loads(kept_path(out).read_text())["summary"]
-        return kept
+    kept = kept_path(out, args)
+    if kept is not None and kept.exists():
+        summary: dict[str, Any] = json.loads(kept.read_text())["summary"]
+        return summary
     return {"name": config_name(levels), "levels": levels, "measured": False}
 
 
-def keep(out: Path, levels: dict[str, int]) -> None:
-    """Write a measured configuration's summary and champions under :data:`KEPT`."""
-    if not (out / "champions.json").exists():
+def keep(out: Path, levels: dict[str, int], args: argparse.Namespace) -> None:
+    """Write a measured configuration's summary and champions under :data:`KEPT` (at the
+    study's scale only: a smoke check never overwrites the study's results)."""
+    kept = kept_path(out, args)
+    if kept is None or not (out / "champions.json").exists():
         return
     data = {"summary": _summarise_store(out, levels),
             "champions": json.loads((out / "champions.json").read_text())}  # fmt: skip
-    kept_path(out).parent.mkdir(parents=True, exist_ok=True)
-    kept_path(out).write_text(json.dumps(data, indent=1) + "\n")
+    kept.parent.mkdir(parents=True, exist_ok=True)
+    kept.write_text(json.dumps(data, indent=1) + "\n")
 
 
 def _summarise_store(out: Path, levels: dict[str, int]) -> dict[str, Any]:
@@ -502,7 +513,7 @@ RESPONSES: dict[str, Any] = {
 
 
 def report(args: argparse.Namespace) -> dict[str, Any]:
-    summaries = [summarise(factorial_dir(args, lv), lv) for lv in design()]
+    summaries = [summarise(factorial_dir(args, lv), lv, args) for lv in design()]
     done = [s for s in summaries if s["measured"]]
     data: dict[str, Any] = {
         "factors": {
@@ -531,7 +542,7 @@ def report(args: argparse.Namespace) -> dict[str, Any]:
         data["candidates"] = [config_name(lv) for lv in candidates(done)]
         confirmed = []
         for levels in [TODAY, *candidates(done)]:
-            s = summarise(args.out / "confirm" / config_name(levels), levels)
+            s = summarise(args.out / "confirm" / config_name(levels), levels, args)
             if s["measured"]:
                 s["score"], s["rule"] = score(s), rule(s)
                 s["damage_mode_hurting"] = damage_mode_hurting(s)
@@ -670,7 +681,7 @@ def main() -> None:
     parser.add_argument(
         "--stages", nargs="*", default=["factorial"], choices=["factorial", "default", "confirm"]
     )
-    parser.add_argument("--runs", type=int, default=4, help="runs per configuration")
+    parser.add_argument("--runs", type=int, default=STUDY_RUNS, help="runs per configuration")
     parser.add_argument("--workers", type=int, default=0)
     parser.add_argument("--configs", nargs="*", help="only these configurations (c-, c-AE, ...)")
     parser.add_argument("--population", type=int, help="smoke checks of this script only")
@@ -694,10 +705,10 @@ def main() -> None:
                 stages[stage](args, executor)
     if args.keep:
         for levels in design():
-            keep(factorial_dir(args, levels), levels)
+            keep(factorial_dir(args, levels), levels, args)
         for kind in ("confirm",):
             for out in sorted((args.out / kind).glob("c-*")):
-                keep(out, {k: (1 if k in out.name[2:] else -1) for k in FACTORS})
+                keep(out, {k: (1 if k in out.name[2:] else -1) for k in FACTORS}, args)
     data = report(args)
     print_tables(data)
     if args.json:

@@ -14,8 +14,9 @@ and level: how far G*+'s table drifted from G* (the mean and the largest total
 variation distance of a context's distribution, per generation, from the sweep's
 mechanism diagnostics), and G*+ against G* and against G on the final Fd/Fh and the
 area under the curve (:func:`snakebot.analysis.stats.paired_comparison`). Every test
-here is exploratory (beyond the paper): the family's Holm-adjusted p-values are
-reported beside the raw ones.
+here is exploratory (beyond the paper): the raw p-values are given here, and
+benchmarks/comparisons.py corrects them with every other exploratory test, as one
+family.
 """
 
 from __future__ import annotations
@@ -27,7 +28,7 @@ from typing import Any
 
 import yaml
 
-from snakebot.analysis.stats import holm_adjusted, mean_ci, paired_comparison
+from snakebot.analysis.stats import mean_ci, paired_comparison
 from snakebot.report.adapt import summary_arm_runs
 
 LEVELS = (4, 8)
@@ -81,20 +82,12 @@ def sweep_result(path: Path, decisive: dict[str, Any]) -> dict[str, Any]:
     return out
 
 
-def with_holm(sweeps: list[dict[str, Any]]) -> None:
-    """Add each test's Holm-adjusted p-value, over the whole family of these sweeps."""
-    tests = [t for s in sweeps for lv in s["levels"].values()
-             for key, t in lv.items() if key.startswith("G*+ - ")]  # fmt: skip
-    for test, adjusted in zip(tests, holm_adjusted([t["wilcoxon_p"] for t in tests]), strict=True):
-        test["wilcoxon_p_holm"] = adjusted
-
-
 def table(sweeps: list[dict[str, Any]]) -> str:
     """The markdown table of docs/replication.md."""
     lines = [
         "| rate, programs | damage | drift from G* at the end: mean TV (largest) "
         "| G*+ final [95% CI] "
-        "| G*+ - G*: final (p, Holm) | AUC (p, Holm) | G*+ - G: final (p, Holm) | AUC (p, Holm) "
+        "| G*+ - G*: final | AUC | G*+ - G: final | AUC "
         "| MDD final vs G* |",
         "|---|---|---|---|---|---|---|---|---|",
     ]
@@ -105,8 +98,7 @@ def table(sweeps: list[dict[str, Any]]) -> str:
             for arm in ("G*", "G"):
                 for measure in MEASURES:
                     t = lv[f"G*+ - {arm}, {measure}"]
-                    cells.append(f"{t['mean_difference']:+.3f} ({t['wilcoxon_p']:.2g}, "
-                                 f"{t['wilcoxon_p_holm']:.2g})")  # fmt: skip
+                    cells.append(f"{t['mean_difference']:+.3f} (p {t['wilcoxon_p']:.2g})")
             final = lv["G*+ final"]
             lines.append(
                 f"| {s['online_rate']}, {s['online_programs']} | {damage} "
@@ -127,7 +119,6 @@ def main() -> None:
     args = parser.parse_args()
     decisive = json.loads(args.decisive.read_text())
     sweeps = [sweep_result(path, decisive) for path in args.summaries]
-    with_holm(sweeps)
     print(table(sweeps))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)

@@ -29,13 +29,7 @@ import time
 from pathlib import Path
 from typing import Any
 
-from snakebot.analysis.stats import (
-    mean_ci,
-    minimal_detectable_difference,
-    pair_differences_sd,
-    vargha_delaney_a12,
-    wilcoxon_signed_rank,
-)
+from snakebot.analysis.stats import mean_ci, paired_comparison
 
 HERE = Path(__file__).resolve().parent
 PRESET = HERE.parent / "experiments" / "study.yaml"
@@ -71,16 +65,16 @@ def run_arm(name: str, mutation: str, out: Path) -> dict[str, Any]:
 
 
 def compare(a: list[float], b: list[float]) -> dict[str, Any]:
-    """``b`` against ``a``, paired by run."""
-    diffs = [y - x for x, y in zip(a, b, strict=True)]
-    mean, low, high = mean_ci(diffs)
+    """``b`` against ``a``, paired by run (:func:`snakebot.analysis.stats.
+    paired_comparison`, under the names the committed results use)."""
+    got = paired_comparison(b, a)
     return {
-        "pairs": len(diffs),
-        "wilcoxon_p": wilcoxon_signed_rank(b, a),
-        "mean_difference": mean,
-        "mean_difference_ci95": [low, high],
-        "a12": vargha_delaney_a12(b, a),
-        "mdd_power_0.8": minimal_detectable_difference(pair_differences_sd(b, a), len(diffs)),
+        "pairs": got["pairs"],
+        "wilcoxon_p": got["wilcoxon_p"],
+        "mean_difference": got["mean_difference"],
+        "mean_difference_ci95": got["difference_ci95"],
+        "a12": got["a12"],
+        "mdd_power_0.8": got["mdd_power_0.8"],
     }
 
 

@@ -51,7 +51,9 @@ def library_modules() -> list[Path]:
     return [
         p
         for p in sorted(PACKAGE.rglob("*.py"))
-        if not any(part.startswith("_") and part != "__init__.py" for part in p.parts)
+        if not any(
+            part.startswith("_") and part != "__init__.py" for part in p.relative_to(ROOT).parts
+        )
         and p.relative_to(ROOT).as_posix() not in UNCHECKED
     ]
 
@@ -93,8 +95,10 @@ def reference(tmp_path_factory: pytest.TempPathFactory) -> tuple[Path, str]:
 
 
 def test_the_reference_builds_without_warnings(reference: tuple[Path, str]) -> None:
-    _, printed = reference
-    assert "warn" not in printed.lower(), printed[-3000:]
+    out, printed = reference
+    # the output directory is printed too, and a TMPDIR or user name may hold "warn"
+    text = printed.replace(str(out), "OUT").lower()
+    assert "warn" not in text, printed[-3000:]
 
 
 @pytest.mark.parametrize(

@@ -8,22 +8,24 @@ import shutil
 
 from benchmark_helpers import load_benchmark
 
+from snakebot.analysis.stats import holm_adjusted
+
 
 def test_the_paper_s_four_levels_are_confirmatory_and_the_rest_one_corrected_family():
     comparisons = load_benchmark("comparisons")
     tests, missing = comparisons.collect()
-    confirmatory = [t for t in tests if t["confirmatory"]]
-    assert sorted(t["damage"] for t in confirmatory) == [1, 2, 4, 8]
-    assert all(t["source"] == "decisive" and t["test"] == "G* - G, final" for t in confirmatory)
+    decisive = [t for t in tests if t["source"] == "decisive" and t["confirmatory"]]
+    assert sorted(t["damage"] for t in decisive) == [1, 2, 4, 8]
+    assert all(t["test"] == "G* - G, final" for t in decisive)
+    lead = [t for t in tests if t["source"] == "lead" and t["confirmatory"]]
+    assert len(lead) == (0 if any(m.startswith("lead") for m in missing) else 1)
+    assert all(t["source"] in ("decisive", "lead") for t in tests if t["confirmatory"])
     exploratory = [t for t in tests if not t["confirmatory"]]
-    assert exploratory and all(t["p_holm"] >= t["p"] for t in exploratory)
-    smallest = min(exploratory, key=lambda t: t["p"])
-    assert smallest["p_holm"] == min(1.0, smallest["p"] * len(exploratory))
+    expected = holm_adjusted([t["p"] for t in exploratory])  # one family, all of them
+    assert [t["p_holm"] for t in exploratory] == expected
     for t in tests:
         judged = t["p"] if t["confirmatory"] else t["p_holm"]
         assert t["significant"] == (judged < comparisons.ALPHA)
-    assert "contrasts (contrasts/contrasts.json)" in missing or any(
-        t["source"].startswith("contrasts") for t in tests)  # fmt: skip
 
 
 def test_the_declared_lead_test_joins_the_confirmatory_ones(tmp_path):

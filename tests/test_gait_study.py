@@ -80,3 +80,21 @@ def test_the_committed_results_follow_the_declared_rule(tmp_path):
         assert s["rule"] == study.rule(s) and s["runs"] == 10
     study.effects_figure(data, tmp_path / "figure.png")
     assert (tmp_path / "figure.png").stat().st_size > 10_000
+
+
+def test_kept_results_stand_only_for_the_study_s_own_scale(tmp_path):
+    """A smoke check (--runs, --population, --generations) neither reads the committed
+    results as its own measurements nor overwrites them."""
+    import argparse
+
+    study = load()
+    out = tmp_path / "factorial" / "c-AE"
+    at_scale = argparse.Namespace(runs=study.STUDY_RUNS, population=None, generations=None)
+    assert study.kept_path(out, at_scale) == study.KEPT / "factorial" / "c-AE.json"
+    for smoke in ({"runs": 2}, {"population": 10}, {"generations": 2}):
+        args = argparse.Namespace(**{**vars(at_scale), **smoke})
+        assert study.kept_path(out, args) is None
+        levels = {k: (1 if k in "AE" else -1) for k in study.FACTORS}
+        assert study.summarise(out, levels, args)["measured"] is False  # not the kept one
+    assert study.summarise(out, {k: (1 if k in "AE" else -1) for k in study.FACTORS},
+                           at_scale)["measured"]  # fmt: skip

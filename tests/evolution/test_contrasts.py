@@ -53,10 +53,10 @@ def test_a_contrast_is_reported_beside_the_paper_protocol(
     results = json.loads(report.read_text())["results"]
     assert set(results) == {contrasts.PAPER, "no-champions"}
     paper = results[contrasts.PAPER]["2"]
-    assert "wilcoxon_p_holm" not in paper["G* - G, final"]  # the paper's family is its own
-    corrected = results["no-champions"]["2"]["G* - G, auc"]
-    assert corrected["wilcoxon_p_holm"] >= corrected["wilcoxon_p"]
     decisive = json.loads((smoke_adapt / "summary.json").read_text())
+    # what the script writes is what the level's statistics are, for both protocols
+    assert paper == json.loads(json.dumps(contrasts.level_result(decisive, 2)))
+    assert results["no-champions"]["2"] == json.loads(json.dumps(lv))
     seen = decisive["mechanism"]["2"]["G"]
     assert paper["arms"]["G"]["mechanism"]["generation0_best_made_by"] == (
         seen["generation0"]["best_made_by"])  # fmt: skip

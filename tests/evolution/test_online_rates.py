@@ -48,4 +48,5 @@ def test_a_g_star_plus_sweep_pairs_with_the_decisive_runs(
     rates.main()
     (sweep,) = json.loads(path.read_text())["sweeps"]
     tests = [t for key, t in sweep["levels"]["2"].items() if key.startswith("G*+ - ")]
-    assert len(tests) == 4 and all(t["wilcoxon_p_holm"] >= t["wilcoxon_p"] for t in tests)
+    assert sorted((t["b"], t["pairs"]) for t in tests) == [("G", 2), ("G", 2), ("G*", 2), ("G*", 2)]
+    assert sweep == json.loads(json.dumps(got))  # the file holds what the sweep's tests are
