@@ -36,7 +36,12 @@ from typing import Any
 from snakebot import mujoco_engine
 from snakebot.execution import make_executor
 from snakebot.experiments.best_of_run import best_genotype
-from snakebot.fidelity import ARTEFACT_KEEP, Fidelity, reference_fidelity, transfer_fidelity
+from snakebot.fidelity import (
+    Fidelity,
+    is_artefact_of,
+    reference_fidelity,
+    transfer_fidelity,
+)
 from snakebot.gp import Genotype, measure_genotype
 from snakebot.store.directory import ExperimentDir
 
@@ -106,11 +111,11 @@ def main() -> None:
     print("|---|---|" + "---|" * (len(named) + len(share)))
     for r in rows:
         cells = [
-            f"{r[n]:.1f}" + (" *" if r[n] < ARTEFACT_KEEP * r["recorded"] else "") for n in named
+            f"{r[n]:.1f}" + (" *" if is_artefact_of(r[n], r["recorded"]) else "") for n in named
         ]
         cells += ["" if r[n] is None else f"{r[n]:.0%}" for n in share]
         print(f"| {r['run']} | {r['recorded']:.1f} | " + " | ".join(cells) + " |")
-    artefacts = {name: sum(r[name] < ARTEFACT_KEEP * r["recorded"] for r in rows) for name in named}
+    artefacts = {name: sum(is_artefact_of(r[name], r["recorded"]) for r in rows) for name in named}
     counts = ", ".join(f"{k} {v}/{len(rows)}" for k, v in artefacts.items())
     print(f"artefacts (keep < 80%): {counts}")
     print(f"({time.perf_counter() - started:.0f} s)")

@@ -58,7 +58,7 @@ from snakebot.config import (  # noqa: E402
 from snakebot.execution import make_executor  # noqa: E402
 from snakebot.experiments.best_of_run import best_genotype  # noqa: E402
 from snakebot.experiments.evolve import run_evolve  # noqa: E402
-from snakebot.fidelity import ARTEFACT_KEEP, Fidelity, full_fidelity  # noqa: E402
+from snakebot.fidelity import Fidelity, full_fidelity, is_artefact_of  # noqa: E402
 from snakebot.gp import Genotype, measure_genotype  # noqa: E402
 from snakebot.store.directory import ExperimentDir  # noqa: E402
 
@@ -362,7 +362,7 @@ def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
             entry["champions"] = rows
             checks = [k for k in rows[0] if k not in ("run", "recorded")]
             entry["artefacts"] = {
-                c: sum(r[c] < ARTEFACT_KEEP * r["recorded"] for r in rows) for c in checks
+                c: sum(is_artefact_of(r[c], r["recorded"]) for r in rows) for c in checks
             }
         audit = run_dir(args, name) / "racing_audit.json"
         if audit.exists():

@@ -42,9 +42,9 @@ from snakebot.config import ExperimentConfig, from_mapping, load_yaml, merge
 from snakebot.execution import make_executor
 from snakebot.experiments.evolve import run_evolve
 from snakebot.fidelity import (
-    ARTEFACT_KEEP,
     Fidelity,
     full_fidelity,
+    is_artefact,
     measure,
     reference_fidelity,
     screen_fidelity,
@@ -462,8 +462,8 @@ def candidate_summary(
         "runs": len(champions),
         "champion_fitness": [r["recorded"] for r in champions],
         "champion_reference": [r["reference"] for r in champions],
-        "champion_artefacts": sum(r["keep"] < ARTEFACT_KEEP for r in champions),
-        "top10_artefacts": sum(r["keep"] < ARTEFACT_KEEP for r in top),
+        "champion_artefacts": sum(is_artefact(r["keep"]) for r in champions),
+        "top10_artefacts": sum(is_artefact(r["keep"]) for r in top),
         "top10": len(top),
         "evolve_requested": requested,
         "evolve_simulated": simulated,

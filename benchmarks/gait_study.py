@@ -59,7 +59,12 @@ from snakebot.execution import make_executor
 from snakebot.experiments.adapt import evenly_damaged
 from snakebot.experiments.best_of_run import best_genotype
 from snakebot.experiments.evolve import run_evolve
-from snakebot.fidelity import ARTEFACT_KEEP, Fidelity, full_fidelity, reference_fidelity
+from snakebot.fidelity import (
+    Fidelity,
+    full_fidelity,
+    is_artefact_of,
+    reference_fidelity,
+)
 from snakebot.gp import Genotype, angle_tables, measure_genotype, recorded_trial
 from snakebot.store.directory import ExperimentDir
 
@@ -363,10 +368,10 @@ def _summarise_store(out: Path, levels: dict[str, int]) -> dict[str, Any]:
         for mode in DAMAGE_MODES
     }
     artefacts = {
-        k: sum(r[k] < ARTEFACT_KEEP * r["recorded"] for r in rows)
+        k: sum(is_artefact_of(r[k], r["recorded"]) for r in rows)
         for k in ("reference", "finer", "other headings")
     }
-    any_artefact = sum(any(r[k] < ARTEFACT_KEEP * r["recorded"] for k in artefacts) for r in rows)
+    any_artefact = sum(any(is_artefact_of(r[k], r["recorded"]) for k in artefacts) for r in rows)
     angles = [r["track_angle_deg"] for r in rows if r["track_angle_deg"] is not None]
     return {
         "name": config_name(levels),

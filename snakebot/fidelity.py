@@ -296,6 +296,12 @@ def is_artefact(keeps: float | None) -> bool:
     return keeps is not None and keeps < ARTEFACT_KEEP
 
 
+def is_artefact_of(fitness: float, recorded: float) -> bool:
+    """Whether ``fitness``, measured in a check, makes a gait whose ``recorded`` fitness
+    it was an artefact: :func:`is_artefact` of :func:`kept_share`."""
+    return is_artefact(kept_share(fitness, recorded))
+
+
 @dataclass(frozen=True)
 class ReferenceCheck:
     """A gait measured at the reference: each heading's trial and their combination."""

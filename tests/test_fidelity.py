@@ -221,3 +221,14 @@ def test_version_2_experiments_keep_their_cache_keys(tmp_path, name, level):
     assert fidelity is not None
     salt = hashlib.sha256(fidelity.cache_salt((3, 7))).hexdigest()[:16]
     assert salt == VERSION_2_SALTS[name, level]
+
+
+def test_an_artefact_keeps_less_than_the_one_threshold_of_its_recorded_fitness():
+    from snakebot.fidelity import ARTEFACT_KEEP, is_artefact, is_artefact_of, kept_share
+
+    assert ARTEFACT_KEEP == 0.8
+    assert kept_share(60.0, 100.0) == 0.6 and kept_share(5.0, 0.0) is None
+    assert is_artefact_of(79.9, 100.0) and not is_artefact_of(80.0, 100.0)
+    assert not is_artefact_of(120.0, 100.0)  # a gait that does better elsewhere is real
+    assert not is_artefact_of(-5.0, 0.0)  # nothing recorded: nothing to lose
+    assert is_artefact(0.5) and not is_artefact(None)

@@ -35,6 +35,8 @@ from snakebot.config.operators import (
     OperatorChoice,
     check_function_bindings,
     check_operator,
+    choice_parts,
+    is_qualified_name,
     operator_choices,
     operator_name,
 )
@@ -64,7 +66,8 @@ __all__ = [
     "MAX_TREE_DEPTH", "PATH_KEYS", "RESERVED_SYMBOLS", "AdaptationConfig", "Arm",
     "EvolutionConfig", "ExperimentConfig", "FidelityConfig", "FunctionBindings", "Limits",
     "Mutations", "Operator", "OperatorChoice", "PhysicsConfig", "TreeLimits",
-    "check_function_bindings", "check_limits", "check_operator", "dump_yaml", "field_limits",
+    "check_function_bindings", "check_limits", "check_operator", "choice_parts", "dump_yaml",
+    "field_limits", "is_qualified_name",
     "from_mapping", "limited", "load_config", "load_config_file", "load_experiment_config",
     "load_yaml", "merge", "operator_choices", "operator_name", "parse_setting",
     "resolve_paths", "settings", "to_mapping", "with_settings", "with_version_defaults",

@@ -77,6 +77,24 @@ BUILT_IN_OPERATORS: dict[str, tuple[str, ...]] = {
 }
 
 
+def choice_parts(choice: str | OperatorChoice) -> tuple[str, tuple[tuple[str, Any], ...]]:
+    """An operator value's name and parameters, whether it is a plain name or an
+    :class:`OperatorChoice`."""
+    if isinstance(choice, OperatorChoice):
+        return choice.name, choice.params
+    return choice, ()
+
+
+def is_qualified_name(value: Any) -> bool:
+    """Whether ``value`` has the form ``package.module:function`` (identifiers only;
+    whether it imports is for the commands that run it)."""
+    if not isinstance(value, str):
+        return False
+    module_name, _, attribute = value.partition(":")
+    names = [*module_name.split("."), *attribute.split(".")]
+    return bool(attribute) and all(n.isidentifier() for n in names)
+
+
 def check_operator(kind: str, value: str, key: str) -> None:
     """Refuse an operator ``value`` of ``kind`` that is neither built in nor of the form
     ``package.module:function`` (ConfigError naming ``key``).
@@ -88,9 +106,7 @@ def check_operator(kind: str, value: str, key: str) -> None:
     parameters given)."""
     if value in BUILT_IN_OPERATORS[kind]:
         return
-    module_name, _, attribute = value.partition(":") if isinstance(value, str) else ("", "", "")
-    names = [*module_name.split("."), *attribute.split(".")]
-    if not attribute or not all(n.isidentifier() for n in names):
+    if not is_qualified_name(value):
         choices = ", ".join(BUILT_IN_OPERATORS.get(kind, ()))
         raise ConfigError(
             f"config key '{key}' must be a built-in {kind} ({choices}) or "
@@ -132,13 +148,10 @@ def check_function_bindings(bindings: FunctionBindings, key: str = "grammar_func
             symbol not in RESERVED_SYMBOLS, where,
             "names one of the phenotype's own functions or variables; choose another symbol",
         )  # fmt: skip
-        name = choice.name if isinstance(choice, OperatorChoice) else choice
-        module_name, _, attribute = name.partition(":")
-        parts_ = [*module_name.split("."), *attribute.split(".")]
+        name, _params = choice_parts(choice)
         require(
-            bool(attribute) and all(p.isidentifier() for p in parts_), where,
-            f"must be package.module:function, got {show(name)}",
-        )  # fmt: skip
+            is_qualified_name(name), where, f"must be package.module:function, got {show(name)}"
+        )
 
 
 def read_operator(value: Any, key: str, several: bool) -> Any:

@@ -15,7 +15,12 @@ from collections.abc import Callable, Sequence
 from typing import Any
 
 from snakebot.code import OperatorSource, operator_source
-from snakebot.config import EvolutionConfig, ExperimentConfig, FunctionBindings, OperatorChoice
+from snakebot.config import (
+    EvolutionConfig,
+    ExperimentConfig,
+    FunctionBindings,
+    choice_parts,
+)
 from snakebot.evolution.fitness import Evaluator
 from snakebot.evolution.loop import (
     Callback,
@@ -88,9 +93,7 @@ def function_sources(functions: FunctionBindings) -> list[OperatorSource]:
     out = []
     for symbol, choice in functions:
         key = f"grammar_functions.{symbol}"
-        name, params = (
-            (choice.name, choice.params) if isinstance(choice, OperatorChoice) else (choice, ())
-        )
+        name, params = choice_parts(choice)
         out.append(dataclasses.replace(operator_source(name, key), params=params))
     return out
 

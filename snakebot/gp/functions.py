@@ -5,8 +5,9 @@ does not have (``OP1 ::= sin | cos | tanh``). The symbol is then bound to a func
 of one or two operands:
 
 * from a config, ``grammar_functions: {tanh: mylab.functions:tanh}`` (or a name with
-  ``params``): a :class:`NamedFunction`, imported only when a program is evaluated, so
-  reading an experiment (report, export, top, show-grammar) runs none of its code;
+  ``params``): a :class:`NamedFunction`, imported only when a program is evaluated:
+  export, top and show-grammar run none of its code, and report runs it only to show
+  the best programs' values, and without it (not importable) shows them by symbol;
 * from Python, :func:`bind_functions` with a callable: a :class:`PythonFunction`.
 
 The rule set carries the binding on the alternatives that yield the symbol
@@ -15,9 +16,10 @@ evaluates the same way wherever it goes (fitness, best-of-run, replay, readable)
 
 What a function gets and must give: numpy float64 arrays that broadcast to the
 (steps, joints) grid (read-only: return a new array), one value per grid point, of
-the operands' broadcast shape. Like the protected operators, its result is kept
-finite: NaN becomes 0, +-inf and everything beyond +-1e6 becomes +-1e6. What it
-raises, or a result of another shape, is an :class:`OperatorError` naming it.
+the operands' broadcast shape (a single value is taken as that value everywhere, as
+a constant is). Like the protected operators, its result is kept finite: NaN becomes
+0, +-inf and everything beyond +-1e6 becomes +-1e6. What it raises, or a result of
+another shape, is an :class:`OperatorError` naming it.
 A function must be deterministic for a recorded fitness to be recomputable.
 """
 
@@ -32,7 +34,7 @@ from typing import Any
 import numpy as np
 
 from snakebot.code import call_checked, check_signature, import_operator
-from snakebot.config import FunctionBindings, OperatorChoice
+from snakebot.config import FunctionBindings, choice_parts
 from snakebot.errors import ConfigError, OperatorError
 from snakebot.gp.phenotype import BOUND
 from snakebot.grammar.cfg import RuleSet
@@ -130,9 +132,7 @@ def bound_functions(bindings: FunctionBindings) -> dict[str, NamedFunction]:
     imported)."""
     out = {}
     for symbol, choice in bindings:
-        name, params = (
-            (choice.name, choice.params) if isinstance(choice, OperatorChoice) else (choice, ())
-        )
+        name, params = choice_parts(choice)
         out[symbol] = NamedFunction(symbol, name, params, f"grammar_functions.{symbol}")
     return out
 

@@ -57,7 +57,13 @@ def simulate(
     physics, and the mean of its fidelity.trials headings), so the config.yaml
     of an experiment recomputes a recorded fitness exactly."""
     from snakebot.experiments.configs import resolve_config
-    from snakebot.fidelity import ARTEFACT_KEEP, full_fidelity, reference_check, with_engine
+    from snakebot.fidelity import (
+        ARTEFACT_KEEP,
+        full_fidelity,
+        is_artefact,
+        reference_check,
+        with_engine,
+    )
     from snakebot.physics import physics_settings, serpenoid_tables
 
     config = resolve_config(config_path, None, False, {}, sets)
@@ -148,7 +154,7 @@ def simulate(
         keeps = ref_out["keeps"]
         verdict = "" if keeps is None else (
             f", keeps {keeps:.0%}"
-            + (f" (an artefact: < {ARTEFACT_KEEP:.0%})" if keeps < ARTEFACT_KEEP else "")
+            + (f" (an artefact: < {ARTEFACT_KEEP:.0%})" if is_artefact(keeps) else "")
         )  # fmt: skip
         click.echo(f"reference      {ref_out['fitness']:.3f} (dWorldStep 1.25 ms, mean of "
                    f"{', '.join(f'{f:.1f}' for f in ref_out['trials'])}){verdict}")  # fmt: skip
