@@ -1,4 +1,4 @@
-"""Bad input and faults that gave tracebacks (D7-D25): one line, exit code 2, nothing lost."""
+"""Bad input and faults that gave tracebacks: one line, exit code 2, nothing lost."""
 
 from __future__ import annotations
 
@@ -23,10 +23,15 @@ def config_file(path, text: str):
     return path
 
 
-# -- damaged stores and disks (D7, D8, D16) ----------------------------------------------
+def _adapt(healthy, out, *extra):
+    return run("adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "1",
+               "--quiet", *extra)  # fmt: skip
 
 
-def test_d7_d16_damaged_stores_are_one_line_errors(healthy):
+# -- damaged stores and disks ------------------------------------------------------------
+
+
+def test_damaged_stores_are_one_line_errors(healthy):
     store = healthy / "store.sqlite"
     good = store.read_bytes()
     cases = {
@@ -48,7 +53,7 @@ def test_d7_d16_damaged_stores_are_one_line_errors(healthy):
     assert store.read_bytes() == b""  # no fresh schema written into it
 
 
-def test_d8_a_full_disk_is_one_line_and_leaves_no_partial_files(healthy, monkeypatch):
+def test_a_full_disk_is_one_line_and_leaves_no_partial_files(healthy, monkeypatch):
     before = (healthy / "summary.json").read_bytes()
     real_open = open
 
@@ -67,7 +72,7 @@ def test_d8_a_full_disk_is_one_line_and_leaves_no_partial_files(healthy, monkeyp
     assert not list(healthy.rglob(".*.tmp"))
 
 
-# -- values the core would reject (D9, D10, D11, D12, D15, D20, D21) ----------------------
+# -- values the core would reject --------------------------------------------------------
 
 
 @pytest.mark.parametrize(
@@ -81,14 +86,14 @@ def test_d8_a_full_disk_is_one_line_and_leaves_no_partial_files(healthy, monkeyp
         ("gp:\n  max_size: 1\n  init_min_depth: 2\n  init_max_depth: 2\n", "gp.max_size"),
     ],
 )
-def test_d9_d15_d21_out_of_range_configs_write_nothing(tmp_path, text, key):
+def test_out_of_range_configs_write_nothing(tmp_path, text, key):
     bad = config_file(tmp_path / "bad.yaml", text)
     out = tmp_path / "never"
     one_line_error(run("evolve", "--config", bad, "--out", out, "--quiet"), f"'{key}'")
     assert not out.exists()
 
 
-def test_d15_huge_option_values_write_nothing(tmp_path):
+def test_huge_option_values_write_nothing(tmp_path):
     out = tmp_path / "never"
     for option in (["--runs", "99999999999999999999999"], ["--population", "10" * 10]):
         one_line_error(run("evolve", "--config", SMOKE, "--out", out, "--quiet", *option))
@@ -99,11 +104,11 @@ def test_d15_huge_option_values_write_nothing(tmp_path):
     "values",
     ["nan,0.25,0.3,0.7,1.5", "0.5,inf,0.3,0.7,1.5", "1e400,0,0,0,0", "0.5,0.25,1e308,0.7,1"],
 )
-def test_d10_non_finite_serpenoids_are_refused(values):
+def test_non_finite_serpenoids_are_refused(values):
     one_line_error(run("simulate", "--serpenoid", values), "--serpenoid")
 
 
-def test_d11_deeply_nested_xml_is_refused(tmp_path):
+def test_deeply_nested_xml_is_refused(tmp_path):
     level = '<STM rule="2.1"><STM1 rule="3"><OP1 rule="4.1">sin</OP1>'
     close = "</STM1></STM>"
     leaf = '<STM rule="2.3"><VAR rule="7.1">time</VAR></STM>'
@@ -115,7 +120,7 @@ def test_d11_deeply_nested_xml_is_refused(tmp_path):
     one_line_error(run("simulate", "--program", xml), "nested more than")
 
 
-def test_d12_unbounded_grammar_numbers_are_refused(healthy, tmp_path):
+def test_unbounded_grammar_numbers_are_refused(healthy, tmp_path):
     one_line_error(run("learn-grammar", "--from", healthy, "--smoothing", "1e308", "-q"),
                    "--smoothing")  # fmt: skip
     grammar = json.loads((healthy / "grammar.json").read_text())
@@ -128,7 +133,21 @@ def test_d12_unbounded_grammar_numbers_are_refused(healthy, tmp_path):
     assert not out.exists()
 
 
-def test_d20_a_number_in_exponent_form_is_a_number(tmp_path):
+def test_duplicate_grammar_entries_and_empty_segment_lists_are_refused(healthy, tmp_path):
+    data = json.loads((healthy / "grammar.json").read_text())
+    data["entries"].append(dict(data["entries"][0], arv=123))
+    bad = tmp_path / "dup.json"
+    bad.write_text(json.dumps(data))
+    one_line_error(run("show-grammar", bad), "appears twice")
+    one_line_error(_adapt(healthy, tmp_path / "a", "--grammar", bad), "appears twice")
+    one_line_error(run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", ""),
+                   "--segments is empty")  # fmt: skip
+    one_line_error(run("adapt", "--from", healthy, "--config", SMOKE, "--out", tmp_path / "a",
+                       "--damaged", " "), "--damaged is empty")  # fmt: skip
+    assert not (tmp_path / "a").exists()
+
+
+def test_a_number_in_exponent_form_is_a_number(tmp_path):
     good = config_file(tmp_path / "c.yaml", "physics:\n  max_torque: 1e9\n  control_steps: 5\n")
     result = run("simulate", "--serpenoid", "0.5,0.25,0.31416,0.7,1.5708", "--config", good,
                  "--json")  # fmt: skip
@@ -136,10 +155,28 @@ def test_d20_a_number_in_exponent_form_is_a_number(tmp_path):
     assert json.loads(result.stdout)["physics"]["max_torque"] == 1e9
 
 
-# -- files that are not what they say (D13, D14, D19, D23) -------------------------------
+def test_workers_and_sizes_beyond_the_machine_are_refused(tmp_path):
+    limit = 4 * len(os.sched_getaffinity(0))  # the documented 4 per core snakegp may use
+    out = tmp_path / "e"
+    for command in (
+        ("evolve", "--config", SMOKE, "--out", out, "--quiet"),
+        ("reproduce", "--config", SMOKE, "--out", out, "--quiet"),
+        ("evolve", "--config", SMOKE, "--out", out, "--quiet", "--dask", "local"),
+    ):
+        one_line_error(run(*command, "--workers", limit + 1), f"at most {limit} local worker")
+        assert not out.exists()
+    one_line_error(run("bench", "--workers", f"1,{limit + 1}", "--dask", "none"),
+                   f"at most {limit} local worker")  # fmt: skip
+    one_line_error(run("bench", "--workers", "100000", "--dask", "none"), "local worker")
+    one_line_error(run("bench", "--programs", "99999999999"), "--programs must be in 1..")
+    one_line_error(run("bench", "--evolve-population", "1"), "--evolve-population")
+    one_line_error(run("bench", "--evolve-generations", "99999999999"), "--evolve-generations")
 
 
-def test_d13_configs_in_other_encodings(tmp_path):
+# -- files that are not what they say ----------------------------------------------------
+
+
+def test_files_not_in_utf8_name_their_encoding(tmp_path):
     latin = tmp_path / "latin.yaml"
     latin.write_bytes("name: évolution\n".encode("latin-1"))
     one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--config", latin), "UTF-8")
@@ -151,7 +188,7 @@ def test_d13_configs_in_other_encodings(tmp_path):
     one_line_error(run("simulate", "--program", genotype), "UTF-16", "UTF-8")
 
 
-def test_d14_an_alias_bomb_is_refused_without_expanding_it(tmp_path):
+def test_an_alias_bomb_is_refused_without_expanding_it(tmp_path):
     # Under a known key, 12 levels of 9 references each: 9^13 items once expanded.
     levels = ['&a ["x","x","x","x","x","x","x","x","x"]']
     for i in range(1, 13):
@@ -163,13 +200,41 @@ def test_d14_an_alias_bomb_is_refused_without_expanding_it(tmp_path):
     assert len(line) < 300
 
 
-def test_d19_duplicate_keys_are_refused(tmp_path):
+def test_duplicate_yaml_keys_are_refused(tmp_path):
     twice = config_file(tmp_path / "twice.yaml", "seed: 1\nruns: 2\nseed: 3\n")
     one_line_error(run("evolve", "--config", twice, "--out", tmp_path / "x", "--quiet"),
                    "'seed' twice", "line 3")  # fmt: skip
 
 
-def test_d23_messages_say_what_is_wrong(healthy, tmp_path):
+@pytest.mark.parametrize("text", ["? [a, b]\n: 1\n", "notes:\n  ? {x: 1}\n  : 2\n"])
+def test_a_complex_yaml_key_is_one_line(tmp_path, text):
+    config = tmp_path / "c.yaml"
+    config.write_text(SMOKE.read_text() + text)
+    one_line_error(run("evolve", "--config", config, "--out", tmp_path / "e", "--quiet"),
+                   "not a name")  # fmt: skip
+    one_line_error(run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--config", config),
+                   "not a name")  # fmt: skip
+    assert not (tmp_path / "e").exists()
+
+
+def test_config_keys_need_not_be_strings_to_fail_cleanly(tmp_path):
+    config = tmp_path / "c.yaml"
+    data = yaml.safe_load(SMOKE.read_text())
+    data[7] = "seven"
+    config.write_text(yaml.safe_dump(data))
+    one_line_error(run("evolve", "--config", config, "--out", tmp_path / "e", "--quiet"))
+
+
+def test_reproduce_refuses_a_pipeline_config_that_is_not_yaml(tmp_path):
+    out = tmp_path / "p"
+    out.mkdir()
+    (out / "config.yaml").write_text("{{{")
+    one_line_error(run("reproduce", "--config", SMOKE, "--out", out, "--quiet"),
+                   "not valid YAML")  # fmt: skip
+    assert sorted(p.name for p in out.iterdir()) == ["config.yaml"]
+
+
+def test_a_resume_needs_no_source_and_a_summary_names_unfinished_runs(healthy, tmp_path):
     # A sweep keeps what it took from the healthy experiment: resuming needs none of it.
     out = tmp_path / "a"
     args = ["--damaged", "2", "--from", healthy, "--config", SMOKE, "--out", out, "--quiet"]
@@ -189,10 +254,10 @@ def test_d23_messages_say_what_is_wrong(healthy, tmp_path):
     one_line_error(run("learn-grammar", "--from", healthy, "-q"), "is that run finished?")
 
 
-# -- commands and the command line (D18, D22, D24, D25) ------------------------------------
+# -- commands and the command line -------------------------------------------------------
 
 
-def test_d18_repeated_damaged_segments(tmp_path):
+def test_repeated_damaged_segments_are_refused(tmp_path):
     one_line_error(run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", "3,3"),
                    "--segments", "twice")  # fmt: skip
 
@@ -220,11 +285,22 @@ def test_damaged_names_a_count_only_in_adapt(tmp_path, command, extra):
     [["evolve", "--bogus"], ["nosuch"], ["simulate", "--fps"], ["adapt", "--out", "x"],
      ["evolve", "--runs", "three"]],
 )  # fmt: skip
-def test_d22_usage_errors_are_one_line(args):
+def test_usage_errors_are_one_line(args):
     one_line_error(run(*args))
 
 
-def test_d24_force_refuses_to_delete_a_users_files(healthy):
+def test_no_arguments_prints_the_help():
+    result = run()
+    assert result.exit_code == 0
+    assert "Usage:" in result.stdout and "Error" not in result.output
+
+
+def test_bench_checks_its_out_before_timing(tmp_path):
+    one_line_error(run("bench", "--out", tmp_path / "none" / "b.json", "--programs", "1",
+                       "--dask", "none", "--workers", "1"), "no directory")  # fmt: skip
+
+
+def test_force_refuses_to_delete_a_users_files(healthy):
     (healthy / "my-notes.txt").write_text("mine")
     before = tree_snapshot(healthy)
     one_line_error(run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet"),
@@ -232,7 +308,7 @@ def test_d24_force_refuses_to_delete_a_users_files(healthy):
     assert tree_snapshot(healthy) == before
 
 
-def test_d25_report_restores_a_deleted_best_of_run_file(healthy):
+def test_report_restores_a_deleted_best_of_run_file(healthy):
     xml = healthy / "best" / "run-00.xml"
     text = xml.read_text()
     xml.unlink()
@@ -278,7 +354,7 @@ def _default_sigint() -> None:
     signal.signal(signal.SIGINT, signal.SIG_DFL)
 
 
-def test_d25_ctrl_c_says_how_to_resume(tmp_path):
+def test_ctrl_c_says_how_to_resume(tmp_path):
     out = tmp_path / "x"
     cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
            "--out", str(out), "--workers", "1", "--quiet"]  # fmt: skip
@@ -294,7 +370,7 @@ def test_d25_ctrl_c_says_how_to_resume(tmp_path):
     assert "Traceback" not in stderr
 
 
-def test_d17_workers_end_with_a_killed_driver(tmp_path):
+def test_workers_end_with_a_killed_driver(tmp_path):
     out = tmp_path / "x"
     cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
            "--out", str(out), "--workers", "2", "--quiet"]  # fmt: skip

@@ -1,4 +1,4 @@
-"""Defects that lost or corrupted results (D1-D7), each as a user would meet it."""
+"""Defects that lost or corrupted results, each as a user would meet it."""
 
 from __future__ import annotations
 
@@ -25,7 +25,7 @@ def write_config(path, **changes):
     return path
 
 
-def test_d1_force_with_a_bad_config_keeps_the_old_experiment(healthy, tmp_path):
+def test_force_with_a_bad_config_keeps_the_old_experiment(healthy, tmp_path):
     before = tree_snapshot(healthy)
     bad = write_config(tmp_path / "bad.yaml", **{"physics.control_dt": 1.0e6})
     one_line_error(run("evolve", "--config", bad, "--out", healthy, "--force", "--quiet"),
@@ -41,7 +41,7 @@ def test_d1_force_with_a_bad_config_keeps_the_old_experiment(healthy, tmp_path):
     assert sorted(p.name for p in healthy.parent.iterdir() if p.name.startswith(".")) == []
 
 
-def test_d2_repeated_segments_are_an_error(healthy, tmp_path):
+def test_adapt_refuses_a_segment_or_damage_level_given_twice(healthy, tmp_path):
     for segments in ("3,3", "5,5"):
         one_line_error(run("adapt", "--damaged", "2", "--segments", segments, "--from", healthy,
                            "--config", SMOKE, "--out", tmp_path / "a", "--quiet"),
@@ -56,7 +56,7 @@ def _adapt_cmd(healthy, out, *extra):
             str(healthy), "--config", str(SMOKE), "--out", str(out), "--quiet", *extra]  # fmt: skip
 
 
-def test_d3_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
+def test_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
     reference = tmp_path / "reference"
     assert run(*_adapt_cmd(healthy, reference, "--workers", "1")[3:]).exit_code == 0
     killed = tmp_path / "killed"
@@ -81,7 +81,7 @@ def test_d3_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
     assert {k: store_rows(killed)[k] for k in same} == {k: store_rows(reference)[k] for k in same}
 
 
-def test_d3_an_old_sweep_without_a_snapshot_refuses_changed_sources(healthy, tmp_path):
+def test_an_old_sweep_without_a_snapshot_refuses_changed_sources(healthy, tmp_path):
     out = tmp_path / "a"
     assert run(*_adapt_cmd(healthy, out, "--workers", "1")[3:]).exit_code == 0
     with ExperimentDir.open(out, readonly=False) as exp:  # make it a sweep of the first kind
@@ -91,7 +91,7 @@ def test_d3_an_old_sweep_without_a_snapshot_refuses_changed_sources(healthy, tmp
                    "changed since")  # fmt: skip
 
 
-def test_d4_outputs_do_not_overwrite_experiment_files(healthy, tmp_path):
+def test_outputs_do_not_overwrite_experiment_files(healthy, tmp_path):
     before = tree_snapshot(healthy)
     for name in ("manifest", "summary"):
         one_line_error(run("learn-grammar", "--from", healthy, "--out", healthy / name, "-q"),
@@ -115,7 +115,7 @@ def test_d4_outputs_do_not_overwrite_experiment_files(healthy, tmp_path):
     assert result.exit_code == 0, result.output
 
 
-def test_d5_an_edited_config_is_refused_on_resume(healthy):
+def test_an_edited_config_is_refused_on_resume(healthy):
     config = healthy / "config.yaml"
     text = config.read_text()
     config.write_text(text.replace("substeps: 5", "substeps: 7", 1))
@@ -125,7 +125,7 @@ def test_d5_an_edited_config_is_refused_on_resume(healthy):
     assert run("evolve", "--out", healthy, "--resume", "--quiet").exit_code == 0
 
 
-def test_d6_one_experiment_one_writer(healthy):
+def test_one_experiment_one_writer(healthy):
     with ExperimentDir.open(healthy, readonly=False):  # another snakegp is writing it
         one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"),
                        "is in use by snakegp (pid ")  # fmt: skip
@@ -134,7 +134,15 @@ def test_d6_one_experiment_one_writer(healthy):
     assert run("evolve", "--out", healthy, "--resume", "--quiet").exit_code == 0
 
 
-def test_d7_a_worker_outliving_its_killed_driver_does_not_keep_the_lock(tmp_path):
+def test_learn_grammar_into_an_experiment_takes_its_lock(healthy):
+    grammar = (healthy / "grammar.json").read_bytes()
+    with ExperimentDir.open(healthy, readonly=False):  # an evolve or reproduce writing it
+        one_line_error(run("learn-grammar", "--from", healthy, "-q", "--smoothing", "1"),
+                       "in use by snakegp")  # fmt: skip
+    assert (healthy / "grammar.json").read_bytes() == grammar
+
+
+def test_a_worker_outliving_its_killed_driver_does_not_keep_the_lock(tmp_path):
     # The driver takes the lock, forks a worker that lingers, and dies (as under
     # SIGKILL, no clean-up): the directory must be free while the worker lives.
     script = (

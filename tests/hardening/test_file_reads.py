@@ -92,6 +92,13 @@ def test_a_config_that_is_a_link_to_a_device_is_refused(tmp_path):
     assert not (tmp_path / "o").exists()
 
 
+def test_a_config_that_never_ends_is_refused(tmp_path):
+    # /dev/zero is a path like any other: reading it whole would never end
+    one_line_error(run("evolve", "--config", "/dev/zero", "--out", tmp_path / "e"),
+                   "is a device")  # fmt: skip
+    assert not (tmp_path / "e").exists()
+
+
 def test_a_genotype_file_larger_than_the_limit_is_refused_before_it_is_read(tmp_path):
     from snakebot.reading import LIMITS
 

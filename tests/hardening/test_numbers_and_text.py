@@ -15,6 +15,11 @@ NINES = "9" * 5000
 TINY = ["--set", "runs=1", "--set", "evolution.max_generations=0", "--workers", "1", "--quiet"]
 
 
+def _ok(result):
+    assert result.exit_code == 0, (result.output, result.exception)
+    return result
+
+
 def test_an_integer_of_5000_digits_in_set_or_yaml_is_one_line(tmp_path):
     out = tmp_path / "out"
     one_line_error(run("evolve", "--config", SMOKE, "--out", out, "--set", f"seed={NINES}"),
@@ -91,6 +96,24 @@ def test_grammar_dev_null_says_what_it_is(healthy, tmp_path):
                  "--runs", "1", "--generations", "1", "--workers", "1", "--quiet")  # fmt: skip
     line = one_line_error(result, "/dev/null", "a device")
     assert "no learned grammar" not in line
+
+
+def test_resume_names_real_options_and_reads_the_stored_config(healthy):
+    config = healthy / "config.yaml"
+    config.write_text(config.read_text().replace("seed: 3", "seed: 5"))
+    line = one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"), "'seed'")
+    assert "--batch-size" not in line
+    config.unlink()  # the store holds the config: a resume needs no config.yaml
+    _ok(run("evolve", "--out", healthy, "--resume", "--quiet"))
+    _ok(run("report", healthy))
+
+
+def test_report_on_a_file_says_it_is_a_file(tmp_path):
+    path = tmp_path / "notes.txt"
+    path.write_text("mine")
+    for command in (("report", path), ("export", path), ("top", path)):
+        one_line_error(run(*command), "not a directory")
+    assert path.read_text() == "mine"
 
 
 def test_a_short_body_names_its_segments_when_damage_levels_do_not_fit():

@@ -1,20 +1,52 @@
-"""Commands that write refuse what is not theirs, and --force keeps the old experiment
-until the new one has committed a generation."""
+"""Commands that write refuse what is not theirs (an --out that is, holds or lies inside
+what they read, a file they did not write, a resume with other inputs), and --force
+keeps the old experiment until the new one has committed a generation."""
 
 from __future__ import annotations
 
+import json
 import os
 import subprocess
 import sys
 import uuid
 
 from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
+from store_helpers import store_rows
+
+from snakebot.store.directory import ExperimentDir
 
 QUIET = ["--workers", "1", "--quiet"]
 
 
 def files(directory):
     return {k: v for k, v in tree_snapshot(directory).items() if not k.endswith(("-wal", "-shm"))}
+
+
+def _ok(result):
+    assert result.exit_code == 0, (result.output, result.exception)
+    return result
+
+
+def _adapt(healthy, out, *extra):
+    return run("adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "1",
+               "--quiet", *extra)  # fmt: skip
+
+
+def test_adapt_never_writes_over_the_experiment_it_reads(healthy):
+    before = tree_snapshot(healthy)
+    for out in (healthy, healthy / "adapt", healthy.parent, healthy / "." / "best" / ".."):
+        for extra in ((), ("--force",)):
+            one_line_error(_adapt(healthy, out, *extra), "overlap")
+    assert tree_snapshot(healthy) == before
+    assert not (healthy / "adapt").exists()
+
+
+def test_adapt_refuses_an_out_that_is_a_symlink_to_its_from(healthy, tmp_path):
+    link = tmp_path / "link"
+    link.symlink_to(healthy)
+    before = tree_snapshot(healthy)
+    one_line_error(_adapt(healthy, link, "--force"), "overlap")
+    assert tree_snapshot(healthy) == before
 
 
 def test_learn_grammar_refuses_an_adaptation_directory(healthy, tmp_path):
@@ -39,6 +71,24 @@ def test_learn_grammar_never_writes_into_another_experiment(healthy, healthy_mas
                    "lies in the experiment")  # fmt: skip
     assert files(other) == before
     one_line_error(run("learn-grammar", "--from", healthy, "--out", ""), "--out is empty")
+
+
+def test_a_refused_out_is_left_as_it_was(tmp_path):
+    foreign = tmp_path / "mine"
+    foreign.mkdir()
+    (foreign / "notes.txt").write_text("mine")
+    one_line_error(run("evolve", "--config", SMOKE, "--out", foreign, "--quiet"), "not empty")
+    assert sorted(p.name for p in foreign.iterdir()) == ["notes.txt"]  # no lock file left
+
+
+def test_replay_does_not_overwrite_without_force(healthy, tmp_path):
+    out = tmp_path / "a.gif"
+    out.write_bytes(b"mine")
+    args = ("replay", "--from", healthy, "--run", "run-00", "--frames", "2", "--out", out)
+    one_line_error(run(*args), "exists", "--force")
+    assert out.read_bytes() == b"mine"
+    _ok(run(*args, "--force"))
+    assert out.read_bytes()[:3] == b"GIF"
 
 
 INTERRUPTING = """\
@@ -90,6 +140,17 @@ def test_force_replaces_once_the_new_experiment_committed(healthy, tmp_path):
     assert not [p for p in healthy.parent.iterdir() if p.name.startswith(f".{healthy.name}.")]
 
 
+def test_force_on_a_symlinked_out_replaces_where_it_points(healthy, tmp_path):
+    link = tmp_path / "link"
+    link.symlink_to(healthy)
+    _ok(run("evolve", "--config", SMOKE, "--out", link, "--force", "--quiet", "--runs", "1",
+            "--workers", "1"))  # fmt: skip
+    assert link.is_symlink() and link.resolve() == healthy.resolve()
+    assert json.loads((healthy / "summary.json").read_text())["finished_runs"] == 1
+    leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
+    assert leftovers == []
+
+
 def test_adapt_resume_with_another_grammar_is_refused(healthy, tmp_path):
     sweep = tmp_path / "ad"
     done = run("adapt", "--from", healthy, "--out", sweep, "--runs", "1", "--generations", "1",
@@ -103,6 +164,29 @@ def test_adapt_resume_with_another_grammar_is_refused(healthy, tmp_path):
                  other.with_suffix(".json"), *QUIET)  # fmt: skip
     one_line_error(result, "--gstar", "not the G* the sweep started with")
     assert files(sweep) == before
+
+
+def test_adapt_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path):
+    reference = tmp_path / "reference"
+    _ok(_adapt(healthy, reference, "--segments", "1,2"))
+    out = tmp_path / "a"
+    _ok(_adapt(healthy, out, "--segments", "1,2"))
+    with ExperimentDir.open(out, readonly=False) as exp:  # as if killed after generation 0
+        exp.store._db.execute("DELETE FROM generations WHERE generation > 0")
+        exp.store._db.execute("DELETE FROM individuals WHERE generation > 0")
+        exp.store._db.execute("UPDATE runs SET status = 'running'")
+    before = store_rows(out)
+    for segments in ("3,10", "1,3"):  # the evenly spread ones, another choice
+        resumed = run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
+                      "--segments", segments)  # fmt: skip
+        one_line_error(resumed, "started on damage 2: segments 1,2")
+    assert store_rows(out) == before
+    # Without --segments (as Ctrl-C's hint says) it resumes on the segments it began with.
+    result = _ok(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
+                     "--workers", "1"))  # fmt: skip
+    assert "segments 1, 2" in result.stdout
+    assert {r.damaged for r in ExperimentDir.open(out).store.runs()} == {(1, 2)}
+    assert store_rows(out)["individuals"] == store_rows(reference)["individuals"]
 
 
 def test_an_emptied_config_yaml_on_resume_is_named_not_a_config_never_given(tmp_path):
