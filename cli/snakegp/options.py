@@ -21,6 +21,7 @@ if TYPE_CHECKING:  # imported where used: `snakegp CMD --help` must start fast
     from snakebot.evolution.loop import OnGeneration
     from snakebot.execution import Executor
     from snakebot.gp import Genotype
+    from snakebot.store.interruption import Interruption
 
 F = TypeVar("F", bound=Callable[..., Any])
 
@@ -427,16 +428,22 @@ def check_resume_flags(resume: bool, force: bool, out: object) -> None:
         raise click.UsageError("--resume needs --out DIR")
 
 
-def set_resume_hint(command: str, out: Path | None = None, replacing: bool = False) -> None:
+def set_resume_hint(
+    command: str, out: Path | None = None, replacing: bool = False
+) -> Interruption | None:
     """The command that continues what is running, for the message Ctrl-C prints; with
     ``out``, the experiment directory it writes (called before anything is written),
     and whether it replaces the one there (``--force``). Kept by the running command's
-    :class:`~snakebot.store.interruption.Interruption` (the entry point's, snakegp.main)."""
+    :class:`~snakebot.store.interruption.Interruption` (the entry point's, snakegp.main).
+
+    :return: that interruption, for the experiment that replaces the one in ``out`` to
+        tell it when it did (None: the command was invoked without snakegp.main)."""
     from snakebot.store.interruption import Interruption
 
     interruption = click.get_current_context().find_object(Interruption)
-    if interruption is not None:  # None: the command was invoked without snakegp.main
+    if interruption is not None:
         interruption.expect(command, out, replacing)
+    return interruption
 
 
 def resume_command(command: str, out: Path, *extra: str) -> str:

@@ -47,6 +47,7 @@ from snakebot.grammar.online import OnlineGrammar
 from snakebot.physics import check_damaged
 from snakebot.reading import read_bytes, read_text
 from snakebot.store.directory import ExperimentDir, check_apart, experiment_config_yaml
+from snakebot.store.interruption import Interruption
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
 ADAPT_BRANCH = 1
@@ -286,12 +287,14 @@ def run_adapt(
     on_generation: OnGeneration | None = None,
     other_physics: bool = False,
     allow_partial: bool = False,
+    interruption: Interruption | None = None,
 ) -> ExperimentDir:
     """Run (or resume) the adaptation sweep into ``out``; its report is
     :func:`snakebot.report.build_report` of the returned directory. A physics or
     fidelity other than the healthy experiment's is refused unless ``other_physics``
     (:func:`check_same_physics`); ``allow_partial`` accepts a healthy experiment with
-    unfinished runs (seeding from the finished)."""
+    unfinished runs (seeding from the finished). ``interruption``, the command's
+    clean-up context, learns when ``force`` has replaced the sweep in ``out``."""
     for segments in damage.values():
         check_damaged(segments, config.physics)
     check_apart(healthy, out, "--from")
@@ -315,7 +318,7 @@ def run_adapt(
         check_resumed_grammar(out, given_grammar, rules)
     exp = ExperimentDir.create(
         out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules),
-        records,
+        records, interruption,
     )  # fmt: skip
     try:
         return _run_sweep(exp, config, healthy, executor, damage, grammar_path, snapshot,

@@ -13,6 +13,7 @@ from snakebot.experiments.grammars import configured_rules, grammar_copy
 from snakebot.experiments.runner import operator_records, run_experiment
 from snakebot.grammar import ContextFreeGrammar
 from snakebot.store.directory import ExperimentDir, experiment_config_yaml
+from snakebot.store.interruption import Interruption
 
 #: spawn_key branch of the experiment seed used by healthy runs: run k uses (0, k).
 EVOLVE_BRANCH = 0
@@ -40,10 +41,13 @@ def run_evolve(
     force: bool = False,
     on_generation: OnGeneration | None = None,
     on_run: Callable[[RunSpec, RunOutcome], None] | None = None,
+    interruption: Interruption | None = None,
 ) -> ExperimentDir:
     """Run (or resume) the experiment into ``out``; its report is
     :func:`snakebot.report.build_report` of the returned directory. A grammar file
-    (``grammar_file``) is checked before anything is written, and kept in the store."""
+    (``grammar_file``) is checked before anything is written, and kept in the store.
+    ``interruption``, the command's clean-up context, learns when ``force`` has
+    replaced the experiment in ``out``."""
     rules = configured_rules(config)
     # A researcher's operators: found and digested without running them; imported
     # (running their module) only once the config is accepted: a new experiment's
@@ -53,7 +57,7 @@ def run_evolve(
     ops = None if resume else Operators.chosen(grammar, config.evolution, config.gp)
     exp = ExperimentDir.create(
         out, "evolve", experiment_config_yaml(config), resume, force, grammar_copy(rules),
-        records,
+        records, interruption,
     )  # fmt: skip
     try:
         ops = ops or Operators.chosen(grammar, config.evolution, config.gp)

@@ -57,6 +57,7 @@ from snakebot.store.files import (
     write_atomic,
     write_with,
 )
+from snakebot.store.interruption import Interruption
 
 CONFIG_NAME = "config.yaml"
 MANIFEST_NAME = "manifest.json"
@@ -173,12 +174,16 @@ class ExperimentDir:
     #: removes it: :meth:`abandon`) and whether it made the directory too.
     created: bool = False
     made_directory: bool = False
+    #: The clean-up context of the command replacing an experiment (--force), told
+    #: when the new one is swapped in: from then on Ctrl-C keeps it.
+    interruption: Interruption | None = None
 
     @classmethod
     def create(
         cls, path: Path, kind: str, config_yaml: str, resume: bool, force: bool,
         grammar: GrammarCopy | None = None,
         operators: dict[str, dict[str, Any]] | None = None,
+        interruption: Interruption | None = None,
     ) -> ExperimentDir:  # fmt: skip
         """A new experiment in ``path`` (with ``force``, in place of the one there), or
         with ``resume`` the one there, after checking it is the same experiment (its
@@ -188,7 +193,8 @@ class ExperimentDir:
 
         Replacing builds the new experiment aside and swaps it in once it has
         committed its first generation (:meth:`settle`), so a failure or Ctrl-C
-        before that leaves the old experiment whole."""
+        before that leaves the old experiment whole; ``interruption``, the command's
+        clean-up context, is told when the swap is done."""
         path = path.resolve() if path.is_symlink() else path  # replace where it points
         recover_siblings(path)
         if (path / DB_NAME).exists():
@@ -199,7 +205,7 @@ class ExperimentDir:
                     f"{path} already holds an experiment: use --resume to continue it or "
                     "--force to replace it"
                 )
-            return cls._replace(path, kind, config_yaml, grammar, operators)
+            return cls._replace(path, kind, config_yaml, grammar, operators, interruption)
         if resume:
             raise StoreError(f"{path} holds no experiment to resume")
         if path.exists() and not path.is_dir():
@@ -307,6 +313,7 @@ class ExperimentDir:
     def _replace(
         cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
         operators: dict[str, dict[str, Any]] | None = None,
+        interruption: Interruption | None = None,
     ) -> ExperimentDir:  # fmt: skip
         lock = DirectoryLock.take(path)
         foreign = sorted(p.name for p in path.iterdir() if not own_name(p.name))
@@ -331,6 +338,7 @@ class ExperimentDir:
             lock.release()
             raise
         exp.lock, exp.replaces, exp.created = new_lock, (path, lock), True
+        exp.interruption = interruption
         return exp
 
     def settle(self) -> None:
@@ -356,7 +364,8 @@ class ExperimentDir:
             if self.lock is not None:
                 self.lock.path = target / LOCK_NAME
             old_lock.release()
-            REPLACED.add(target)
+            if self.interruption is not None:
+                self.interruption.note_replaced(target)
             shutil.rmtree(trash, ignore_errors=True)
 
     def abandon(self) -> None:
@@ -668,9 +677,6 @@ def _read_json(path: Path) -> dict[str, Any]:
     return data
 
 
-#: Experiments this process replaced (--force) by one that committed a generation: what
-#: Ctrl-C says depends on it.
-REPLACED: set[Path] = set()
 _SWAP = threading.RLock()
 
 #: The temporary names snakegp gives beside a file or directory it writes whole:

@@ -1,7 +1,8 @@
 """What Ctrl-C keeps of an experiment, says, and cleans: :class:`Interruption`.
 
 A command that writes an experiment directory tells its interruption which
-directory and what continues the work, before anything is written; whoever
+directory and what continues the work, before anything is written; an experiment
+that replaces another (``--force``) tells it when it was swapped in. Whoever
 catches the interrupt (the command line's entry point) asks it for the message,
 which also removes what the command had begun to write when nothing was committed.
 """
@@ -9,7 +10,7 @@ which also removes what the command had begun to write when nothing was committe
 from __future__ import annotations
 
 import shutil
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 
 from snakebot.errors import SnakegpError
@@ -31,6 +32,9 @@ class Interruption:
     replacing: bool = False
     #: Whether the command is still starting (its code not loaded yet): nothing was done.
     starting: bool = True
+    #: The directories whose experiment this command replaced (``--force``, swapped in
+    #: after the new one's first commit): the old one is gone, the new one is kept.
+    replaced: set[Path] = field(default_factory=set)
 
     def expect(self, resume_hint: str, out: Path | None = None, replacing: bool = False) -> None:
         """Record the command that continues what is running and, with ``out``, the
@@ -42,6 +46,11 @@ class Interruption:
             self.held = frozenset(p.name for p in out.iterdir()) if out.is_dir() else None
             self.replacing = replacing and self.held is not None and DB_NAME in self.held
 
+    def note_replaced(self, target: Path) -> None:
+        """Record that the experiment in ``target`` was replaced by this command's new
+        one (:meth:`~snakebot.store.directory.ExperimentDir.settle`)."""
+        self.replaced.add(target)
+
     def message(self) -> str:
         """What Ctrl-C says: what is kept and how to continue; when nothing was committed
         yet, that nothing was saved, after removing what the command had begun to write."""
@@ -49,9 +58,7 @@ class Interruption:
             return "Interrupted while starting: nothing was done"
         out, held = self.out, self.held
         if out is not None and self.replacing:
-            from snakebot.store.directory import REPLACED
-
-            if out not in REPLACED and out.resolve() not in REPLACED:
+            if out not in self.replaced and out.resolve() not in self.replaced:
                 # the new experiment was built aside and removed; the old one was not touched
                 return (
                     "Interrupted before the new experiment committed a generation: nothing of "

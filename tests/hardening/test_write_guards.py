@@ -10,8 +10,9 @@ import subprocess
 import sys
 import uuid
 
+from cli_helpers import fresh_module
 from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
-from store_helpers import store_rows
+from store_helpers import committed_generations, store_rows
 
 from snakebot.store.directory import ExperimentDir
 
@@ -118,6 +119,66 @@ def test_ctrl_c_of_force_before_its_first_commit_keeps_the_old_experiment(health
     assert "kept as it was" in line and "--resume" not in line, line
     assert files(healthy) == before
     assert not [p for p in healthy.parent.iterdir() if p.name.startswith(f".{healthy.name}.")]
+
+
+INTERRUPTING_LATER = """\
+import os
+import signal
+
+from snakebot.evolution.operators import tournament_selection
+
+
+def select(fitness, rng, evo, /):
+    os.kill(os.getpid(), signal.SIGINT)  # Ctrl-C while breeding generation 1: 0 is committed
+    return tournament_selection(fitness, rng, evo)
+"""
+
+
+def test_ctrl_c_of_force_after_its_first_commit_keeps_the_new_experiment(healthy, tmp_path):
+    # The first commit swapped the new experiment in and removed the old one: the
+    # clean-up of Ctrl-C must keep the directory it replaced, and say it can be resumed
+    # (before that commit, the half-made new one is what goes: the test above).
+    name = f"ctrl_c_{uuid.uuid4().hex[:8]}"
+    (tmp_path / f"{name}.py").write_text(INTERRUPTING_LATER)
+    old = files(healthy)
+    env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
+    done = subprocess.run(
+        [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(SMOKE), "--out",
+         str(healthy), "--force", *QUIET, "--set", "runs=1", "--set",
+         "evolution.max_generations=1", "--set", f"evolution.selection={name}:select"],
+        capture_output=True, text=True, timeout=300, env=env, stdin=subprocess.DEVNULL,
+        preexec_fn=lambda: __import__("signal").signal(2, __import__("signal").SIG_DFL),
+    )  # fmt: skip
+    assert done.returncode == 130, done.stderr[-2000:]
+    line = done.stderr.strip().splitlines()[-1]
+    assert "every committed generation is kept" in line and "--resume" in line, line
+    assert committed_generations(healthy) == 1
+    with ExperimentDir.open(healthy) as exp:  # the new experiment (one run), not the old
+        assert [r.key for r in exp.store.runs()] == ["run-00"]
+    assert files(healthy) != old
+    assert not [p for p in healthy.parent.iterdir() if p.name.startswith(f".{healthy.name}.")]
+
+
+def test_a_replacement_by_an_earlier_command_is_not_this_ones(healthy, tmp_path, monkeypatch):
+    # Two commands in one process (a notebook, a test): what the first replaced is none of
+    # the second's business, whose Ctrl-C before its first commit keeps the old experiment.
+    _ok(run("evolve", "--config", SMOKE, "--out", healthy, "--force", *QUIET, "--set",
+            "runs=1", "--set", "evolution.max_generations=0"))  # fmt: skip
+    name = fresh_module(tmp_path, monkeypatch, "ctrl_c", INTERRUPTED_IN_PROCESS)
+    before = files(healthy)
+    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", *QUIET,
+                 "--set", f"evolution.initialization={name}:init")  # fmt: skip
+    assert result.exit_code == 130, (result.output, result.exception)
+    assert "kept as it was" in result.stderr.strip().splitlines()[-1], result.stderr
+    assert files(healthy) == before
+    assert not [p for p in healthy.parent.iterdir() if p.name.startswith(f".{healthy.name}.")]
+
+
+#: Ctrl-C as the entry point meets it, without a signal (the test's own process).
+INTERRUPTED_IN_PROCESS = """\
+def init(grammar, rng, n, limits, /):
+    raise KeyboardInterrupt
+"""
 
 
 def test_a_failed_exports_leftover_does_not_block_force(healthy, tmp_path):

@@ -123,14 +123,16 @@ def adapt(
             else f"damage {level}: none, the control (the healthy body)"
         )
     out = out or default_out("adapt")
-    set_resume_hint(resume_command("adapt", out, "--from", str(healthy)), out, replacing=force)
+    interruption = set_resume_hint(
+        resume_command("adapt", out, "--from", str(healthy)), out, replacing=force
+    )
     total_runs = sweep_size(config, len(damage))
     exp = run_with_progress(
         config.workers, dask, total_runs, config.adaptation.max_generations, quiet,
         lambda executor, on_generation: run_adapt(
             config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
             on_generation=on_generation, other_physics=other_physics,
-            allow_partial=allow_partial,
+            allow_partial=allow_partial, interruption=interruption,
         ),
     )  # fmt: skip
     with exp:

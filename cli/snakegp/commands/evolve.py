@@ -57,11 +57,12 @@ def evolve(
 
     config = resolve_config(config_path, out, resume, extra, sets)
     out = out or default_out("evolve")
-    set_resume_hint(resume_command("evolve", out), out, replacing=force)
+    interruption = set_resume_hint(resume_command("evolve", out), out, replacing=force)
     exp = run_with_progress(
         config.workers, dask, config.runs, config.evolution.max_generations, quiet,
         lambda executor, on_generation: run_evolve(
-            config, out, executor, resume=resume, force=force, on_generation=on_generation
+            config, out, executor, resume=resume, force=force, on_generation=on_generation,
+            interruption=interruption,
         ),
     )  # fmt: skip
     with exp:
