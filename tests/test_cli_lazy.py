@@ -30,15 +30,18 @@ def test_help_imports_no_heavy_module():
     assert _imported_after(code) == []
 
 
-#: What a command imports only when it runs: the GP, evolution, reports and physics
-#: layers (a command's --help needs none of them).
+#: What a command imports only when it runs: the experiment directory, the grammar,
+#: GP, evolution, experiments, reports and physics (a command's --help needs none). The
+#: store package itself loads with the Ctrl-C handler every command installs
+#: (snakebot.store.interruption), and with it the database module: its SQLite only.
 LIBRARY = (
     "snakebot.report", "snakebot.pipeline", "snakebot.experiments", "snakebot.analysis",
     "snakebot.evolution", "snakebot.gp", "snakebot.results", "snakebot.fidelity",
+    "snakebot.store.directory", "snakebot.grammar",
 )  # fmt: skip
 
 
-def test_every_commands_help_imports_no_heavy_module_and_no_layer_above_the_config():
+def test_every_commands_help_imports_no_heavy_module_and_no_layer_that_runs_anything():
     names = list(COMMANDS)
     code = (
         "from snakegp.main import main\n"

@@ -15,6 +15,10 @@ from __future__ import annotations
 
 import sys
 
+#: What Ctrl-C says before the command has an Interruption (or while Python starts,
+#: when nothing can be imported: so it is a plain string here, not the library's).
+INTERRUPTED_STARTING = "Interrupted while starting: nothing was done"
+
 try:  # every import: Ctrl-C can come during any of them
     import errno
     from pathlib import Path
@@ -28,7 +32,7 @@ try:  # every import: Ctrl-C can come during any of them
     if TYPE_CHECKING:
         from snakebot.store.interruption import Interruption
 except KeyboardInterrupt:  # Ctrl-C while Python starts: one line, not a traceback
-    sys.stderr.write("Interrupted while starting: nothing was done\n")
+    sys.stderr.write(INTERRUPTED_STARTING + "\n")
     raise SystemExit(130) from None
 
 #: The exit code of an interrupted command (the shell's 128 + SIGINT).
@@ -96,13 +100,12 @@ def _interrupted_message(interruption: Interruption | None) -> str:
     may have come before there was one, or while a module its message imports was half
     imported (importing it again then fails): the command was still starting, so
     nothing was done."""
-    from_start = "Interrupted while starting: nothing was done"
     if interruption is None:
-        return from_start
+        return INTERRUPTED_STARTING
     try:
         return interruption.message()
     except Exception:  # a module left half-initialised by the interrupt
-        return from_start
+        return INTERRUPTED_STARTING
 
 
 def _tolerant_streams() -> None:

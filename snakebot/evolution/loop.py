@@ -280,9 +280,9 @@ def vary(
     evo = ops.evo
     fitness = [ind.fitness for ind in pop]
     grammar = counting(ops.grammar)
-    seen: Sequence[float] | Sequence[selection.Individual] = fitness
+    seen: Sequence[float] | Sequence[selection.Contestant] = fitness
     if ops.sees_individuals:  # a selection of individuals (parsimony, one's own)
-        seen = tuple(selection.Individual.of(i, ind.genotype, ind.fitness)
+        seen = tuple(selection.Contestant.of(i, ind.genotype, ind.fitness)
                      for i, ind in enumerate(pop))  # fmt: skip
 
     def pick() -> int:

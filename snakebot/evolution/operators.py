@@ -49,7 +49,7 @@ from snakebot.config import (
 )
 from snakebot.errors import ConfigError, OperatorError, SnakegpError
 from snakebot.evolution.selection import (
-    Individual,
+    Contestant,
     parsimony_problem,
     parsimony_tournament,
     tournament,
@@ -77,7 +77,7 @@ class Selection(Protocol):
     """The index of one parent, given the generation's fitnesses in population order
     (``evo`` holds the loop's settings, e.g. ``tournament_size``). A selection whose
     first parameter is named ``individuals`` is given the generation's
-    :class:`~snakebot.evolution.selection.Individual` records instead (genotype,
+    :class:`~snakebot.evolution.selection.Contestant` records instead (genotype,
     fitness, size, depth): :class:`IndividualSelection`."""
 
     def __call__(
@@ -89,7 +89,7 @@ class IndividualSelection(Protocol):
     """The index of one parent, given the generation's individuals in population order."""
 
     def __call__(
-        self, individuals: Sequence[Individual], rng: np.random.Generator,
+        self, individuals: Sequence[Contestant], rng: np.random.Generator,
         evo: EvolutionConfig, /,
     ) -> int: ...  # fmt: skip
 

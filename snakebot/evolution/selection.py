@@ -26,7 +26,7 @@ def tournament(fitness: Sequence[float], rng: np.random.Generator, size: int = 2
 
 
 @dataclass(frozen=True)
-class Individual:
+class Contestant:
     """What a selection that sees individuals is given of each, in population order:
     its genotype, its fitness, its size (the symbols of both expressions) and its depth
     (the deeper expression's)."""
@@ -38,7 +38,7 @@ class Individual:
     depth: int
 
     @classmethod
-    def of(cls, index: int, genotype: Genotype, fitness: float) -> Individual:
+    def of(cls, index: int, genotype: Genotype, fitness: float) -> Contestant:
         """The individual at ``index``, its size and depth computed from ``genotype``."""
         return cls(index, genotype, fitness, sum(genotype.sizes()), max(genotype.depths()))
 
@@ -55,7 +55,7 @@ def parsimony_problem(parsimony: float = 1.4, size_first: bool = False) -> str |
 
 
 def parsimony_tournament(
-    individuals: Sequence[Individual],
+    individuals: Sequence[Contestant],
     rng: np.random.Generator,
     evo: EvolutionConfig,
     /,

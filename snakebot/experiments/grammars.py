@@ -59,11 +59,13 @@ def experiment_rules(exp: ExperimentDir | str | Path) -> RuleSet:
     kept = exp.grammar_copy()
     rules = default_rules() if kept is None else _rules_of(kept, exp.path)
     # Its own functions bound by name (nothing imported until a program is evaluated),
-    # read from the config its store keeps only when it binds any.
+    # from the config its store keeps; one written before the key existed is not parsed
+    # (an old experiment reads as it always did).
     started = exp.store.meta("config")
     if started is None or "grammar_functions" not in started:
         return rules
-    return bind_functions(rules, bound_functions(config_from_text(started).grammar_functions))
+    bindings = config_from_text(started).grammar_functions
+    return bind_functions(rules, bound_functions(bindings)) if bindings else rules
 
 
 def _rules_of(kept: GrammarCopy, directory: Path) -> RuleSet:

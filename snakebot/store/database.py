@@ -514,7 +514,9 @@ def _connect_readonly(path: Path) -> sqlite3.Connection:
     SQLite then removes the ``-wal`` and ``-shm`` files when its last connection closes,
     which a ``mode=ro`` connection cannot do (a report would leave them behind). No
     statement can write through it, and a writer's open WAL is never touched (only the
-    last connection removes it)."""
+    last connection removes it). Being that last connection, it checkpoints a WAL a
+    crashed writer left into ``store.sqlite`` first: the file's bytes may change, its
+    contents do not (only committed transactions are in a WAL)."""
     uri = path.resolve().as_uri()
     if os.access(path, os.W_OK) and os.access(path.parent, os.W_OK):
         try:

@@ -127,9 +127,12 @@ def test_the_old_spellings_work_alike_and_say_the_new_one(tmp_path):
     both = run("evolve", "--config", SMOKE, "--out", tmp_path / "b", "--bnf", bnf,
                "--grammar-file", bnf)  # fmt: skip
     assert both.exit_code == 2 and "give --grammar-file once (not also --bnf)" in both.output
-    for old, new in (("--grammars", "--arms"), ("--grammar", "--gstar")):
-        value = "G,X" if old == "--grammars" else str(tmp_path / "none.json")
-        errors = [run("adapt", "--damaged", "2", "--from", tmp_path / "none", flag, value)
+    healthy = tmp_path / "grammar-file"  # a real experiment, so the values are what fails
+    for old, new, value, named in (("--grammars", "--arms", "G,X", "X"),
+                                   ("--grammar", "--gstar", str(tmp_path / "none.json"),
+                                    "none.json")):  # fmt: skip
+        errors = [run("adapt", "--damaged", "2", "--from", healthy, flag, value)
                   for flag in (old, new)]  # fmt: skip
         assert errors[0].exit_code == errors[1].exit_code == 2
+        assert named in errors[1].output  # the option's value was read, and refused
         assert errors[0].output == errors[1].output  # the same check, the same one line

@@ -160,7 +160,11 @@ def test_evolve_with_functions_of_ones_own_end_to_end(lab, bnf, tmp_path):
                           capture_output=True, text=True, env=env)  # fmt: skip
     assert done.returncode == 0, done.stderr
     programs = (out / "programs.md").read_text()
-    assert "clamping unknown here" in programs or "softsign" not in programs
+    best_program = (out / "best" / "run-00.sexp").read_text()
+    own = [symbol for symbol in ("softsign", "hypot") if symbol in best_program]
+    # an expression that calls one's own code has an unknown clamp, and only such a one
+    assert ("clamping unknown here" in programs) == bool(own)
+    assert all(symbol in programs for symbol in own)  # shown by its symbol
 
 
 def test_a_function_of_the_wrong_arity_is_refused_before_anything_is_made(lab, bnf, tmp_path):

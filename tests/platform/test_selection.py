@@ -10,7 +10,7 @@ from platform_helpers import SMOKE, one_line_error, run
 
 from snakebot.config import EvolutionConfig
 from snakebot.evolution.operators import BUILT_IN, sees_individuals, tournament_selection
-from snakebot.evolution.selection import Individual, parsimony_tournament, tournament
+from snakebot.evolution.selection import Contestant, parsimony_tournament, tournament
 from snakebot.gp import genotype_from_sexprs
 
 TINY = ["--set", "runs=1", "--set", "evolution.max_generations=2", "--workers", "1", "--quiet"]
@@ -22,7 +22,7 @@ def individuals(sizes, fitness):
     for i, (size, f) in enumerate(zip(sizes, fitness, strict=True)):
         horizontal = "time" if size == 1 else "(" + " ".join(["+"] + ["time"] * 2) + ")"
         g = genotype_from_sexprs(horizontal, "segment_id")
-        out.append(Individual(i, g, f, size, 1))
+        out.append(Contestant(i, g, f, size, 1))
     return out
 
 
