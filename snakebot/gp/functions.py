@@ -92,15 +92,24 @@ class PythonFunction:
 OwnFunction = NamedFunction | PythonFunction
 
 
-@lru_cache(maxsize=64)
 def _imported(
     name: str, key: str, arity: int, params: tuple[tuple[str, Any], ...]
 ) -> Callable[..., Any]:
-    found = import_operator(name, key)
+    # Looked up anew on every call (a dictionary hit once imported), so a module
+    # reloaded in a notebook runs its new code, which is what a new experiment records;
+    # only the signature check is remembered, per function object.
+    return _checked(import_operator(name, key), name, key, arity, params)
+
+
+@lru_cache(maxsize=64)
+def _checked(
+    found: Callable[..., Any], name: str, key: str, arity: int,
+    params: tuple[tuple[str, Any], ...],
+) -> Callable[..., Any]:  # fmt: skip
     kind = f"grammar function of {arity} operand{'s' if arity != 1 else ''}"
     check_signature(kind, found, name, key, OPERANDS[arity], dict(params))
     if not params:
-        return found  # type: ignore[no-any-return]
+        return found
     kwargs = dict(params)
     return lambda *operands: found(*operands, **kwargs)
 

@@ -222,3 +222,21 @@ def test_the_docs_example_runs_as_written(tmp_path, monkeypatch):
     result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"grammar_file={bnf}",
                  "--set", f"grammar_functions={value}", *ONE_TRIAL)  # fmt: skip
     assert result.exit_code == 0, result.output
+
+
+def test_a_reloaded_module_runs_its_new_code(tmp_path, monkeypatch):
+    """A notebook that edits and reloads its module gets the new function, the one a new
+    experiment would record (the signature check alone is remembered)."""
+    import importlib
+
+    from snakebot.gp.functions import NamedFunction
+
+    module = tmp_path / "reloaded_lab.py"
+    module.write_text("def twice(x):\n    return 2 * x\n")
+    monkeypatch.syspath_prepend(str(tmp_path))
+    function = NamedFunction("twice", "reloaded_lab:twice")
+    assert function.evaluate([(1.5, 1.5)]) == (3.0, 3.0)
+    # another size: a cached bytecode of the same second is then not taken for it
+    module.write_text("def twice(x):\n    return 3.0 * x\n")
+    importlib.reload(importlib.import_module("reloaded_lab"))
+    assert function.evaluate([(1.5, 1.5)]) == (4.5, 4.5)
