@@ -1,9 +1,9 @@
 # Contrast (b), isolating the grammar: the adaptation by mutation only, a departure from the
 # paper. No crossover, and every offspring is a tournament winner mutated with the
 # grammar under test (mutation probability 1), so every new individual carries a
-# subtree the grammar derived; the seed population is the paper's (the 10 healthy
+# subtree the grammar derived; generation 0 is the paper's (the 10 healthy
 # best-of-runs + 190 from the grammar). G against G* at damage 1 and 4, 20 paired
-# runs per arm (run k of both arms shares its seed).
+# runs per arm (run k of both arms shares its random streams).
 #
 #   snakegp adapt --from runs/paper/healthy --config experiments/contrast-mutation-only.yaml \
 #                 --out runs/contrast-mutation-only
@@ -44,5 +44,5 @@ adaptation:
   max_generations: 30
   stop_early: false
   initialization: grammar     # the paper's reading (docs/gp.md, "Initial population")
-  seed_champions: true
+  place_champions: true
   crossover: false            # DEPARTURE: no crossover; offspring are tournament copies

@@ -1,4 +1,4 @@
-# Contrast (a), isolating the grammar: the adaptation with NO seed champions, a departure from
+# Contrast (a), isolating the grammar: the adaptation with NO champions, a departure from
 # the paper. Generation 0 is the whole population (200) drawn from the grammar under
 # test, so whatever the final best is, the grammar made its ancestors; G against G*
 # at damage 1 and 4, 20 paired runs per arm (run k of both arms shares its seed).
@@ -42,5 +42,5 @@ adaptation:
   max_generations: 30
   stop_early: false
   initialization: grammar     # the paper's reading (docs/gp.md, "Initial population")
-  seed_champions: false       # DEPARTURE: no healthy best-of-run genotypes in generation 0
+  place_champions: false      # DEPARTURE: no healthy best-of-run genotypes in generation 0
   crossover: true

@@ -19,8 +19,9 @@ end. The readings that need an experiment's files stay with them: a schema-1
 store's config in config.yaml (:mod:`snakebot.store.directory`), an adaptation
 sweep begun before sweeps kept their inputs (:mod:`snakebot.experiments.adapt`),
 a gait labelled by its direction alone
-(:func:`snakebot.experiments.best_of_run.run_gait`). This module imports nothing
-of snakebot.
+(:func:`snakebot.experiments.best_of_run.run_gait`). A name that changed with its
+meaning kept, in a config or in what an experiment writes, is listed last with
+its older spelling, which still reads. This module imports nothing of snakebot.
 """
 
 from __future__ import annotations
@@ -71,8 +72,8 @@ CONFIG_VERSIONS: tuple[ConfigVersion, ...] = (
     ConfigVersion(
         4,
         "added adaptation.initialization (default: generation 0 drawn from the grammar "
-        "under test; before, ramped half-and-half), adaptation.seed_champions and "
-        "adaptation.crossover",
+        "under test; before, ramped half-and-half), adaptation.place_champions (spelt "
+        "seed_champions then: RENAMED_CONFIG_KEYS) and adaptation.crossover",
         before={"adaptation": {"initialization": "ramped"}},
     ),
     ConfigVersion(
@@ -130,6 +131,15 @@ STORE_SCHEMAS: tuple[StoreSchema, ...] = (
             # the raw measures of a fitness (NULL in a store written before they were kept)
             "trials": (("dx", "REAL"), ("dy", "REAL")),
         },
+    ),
+    StoreSchema(
+        3,
+        "one word, one meaning (docs/glossary.md): a run's spec keeps its arm as 'arm' and "
+        "its champions' count as 'champions', a generation's usage counts are "
+        "extra['usage'], an adaptation keeps G* as meta 'gstar' and its champions as "
+        "'healthy_champions' (schema 2's 'grammar', 'seeds', extra['grammar'], 'grammar' and "
+        "'healthy_seeds': STORED_NAMES). A store migrated from 2 keeps the old names in "
+        "what it wrote before; both are read",
     ),
 )  # fmt: skip
 #: The schema this snakegp writes (it reads every schema of STORE_SCHEMAS).
@@ -239,3 +249,45 @@ def learned_grammar_digest(record: Mapping[str, Any] | None, packaged_digest: st
     ``grammar`` record's; a table written before it recorded its grammar was learned
     over the packaged one (``packaged_digest``)."""
     return str(record["sha256"]) if record else packaged_digest
+
+
+# -- names that changed, their meaning kept ---------------------------------------------
+
+#: Config keys spelt otherwise before (dotted, old -> new): a config that gives the old
+#: spelling, of any version, means what the new one means (snakebot.config loads it so).
+RENAMED_CONFIG_KEYS: dict[str, str] = {
+    "adaptation.seed_champions": "adaptation.place_champions",
+}
+
+#: Names in what an experiment writes that were spelt otherwise before (store schema 3),
+#: with their meaning unchanged: for each place, new name -> old name. What older code
+#: wrote holds the old name, and readers take either (:func:`current_names`); the last
+#: sections of docs/glossary.md list them.
+STORED_NAMES: dict[str, dict[str, str]] = {
+    # RunSpec.as_dict(): the arm, and how many champions generation 0 starts from
+    "spec": {"arm": "grammar", "champions": "seeds"},
+    # a generation's record: the usage counts (snakebot.grammar.cfg.usage)
+    "extra": {"usage": "grammar"},
+    # an adaptation's meta table: the sweep's copy of G*, the healthy champions
+    "meta": {"gstar": "grammar", "healthy_champions": "healthy_seeds"},
+    # manifest.json: each run's entropy and spawn key; an adaptation's G* file
+    "manifest": {"random_streams": "seeds", "gstar": "grammar"},
+    # summary.json of an evolve experiment: a run's entropy and spawn key (runs[i])
+    "summary run": {"random_stream": "seed"},
+    # summary.json of an adaptation: the arm of its statistics (levels[i].arms[A]) and of
+    # a comparison beyond the paper (levels[i].extension[j])
+    "summary arm": {"arm": "grammar"},
+    # the tables of snakebot.results, the store's views and `snakegp export`
+    "columns": {"arm": "grammar"},
+}
+
+
+def current_names(record: Mapping[str, Any], place: str) -> dict[str, Any]:
+    """``record`` (one of ``place``'s: a key of :data:`STORED_NAMES`) with what it keeps
+    under an older name moved to the current one, so that its readers need know only
+    today's names; a record that has both keeps both as they are."""
+    out = dict(record)
+    for new, old in STORED_NAMES[place].items():
+        if old in out and new not in out:
+            out[new] = out.pop(old)
+    return out

@@ -29,10 +29,10 @@ from snakebot.errors import OutputError, StoreError
 from snakebot.evolution.loop import OnGeneration
 from snakebot.execution import Executor
 from snakebot.experiments.adapt import (
-    SNAPSHOT_KEYS,
     HealthySnapshot,
     level_damage,
     run_adapt,
+    snapshot_meta,
     sweep_size,
 )
 from snakebot.experiments.best_of_run import best_genotype
@@ -231,13 +231,13 @@ def _check_adapt_sources(pipeline: Pipeline) -> None:
     """Refuse an adaptation sweep made from another healthy experiment or G* than the
     ones OUT/healthy holds now: its report would mix two experiments."""
     with ExperimentDir.open(pipeline.adapt, check=True) as exp:
-        meta = {key: exp.store.meta(key) for key in SNAPSHOT_KEYS}
+        meta = snapshot_meta(exp.store)  # a sweep of store schema 2: its older names
     snapshot = HealthySnapshot.stored(meta)
     if snapshot is None:
         return
-    seeds = tuple(p.genotype.to_xml() for p in best_programs(pipeline.healthy, kind="evolve"))
+    champions = tuple(p.genotype.to_xml() for p in best_programs(pipeline.healthy, kind="evolve"))
     grammar = _tables(to_json(load_learned_grammar(pipeline.healthy / "grammar.json")))
-    if snapshot.champions_xml != seeds or _tables(snapshot.grammar_json) != grammar:
+    if snapshot.champions_xml != champions or _tables(snapshot.grammar_json) != grammar:
         raise StoreError(
             f"{pipeline.adapt} was adapted from another healthy experiment or G* than "
             f"{pipeline.healthy} holds now: move one of them away and run the command again"

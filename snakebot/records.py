@@ -16,7 +16,7 @@ class RunRecord:
 
     key: str
     ordinal: int
-    spec: dict[str, Any]  # RunSpec.as_dict(): seed, spawn_key, damaged, grammar, ...
+    spec: dict[str, Any]  # RunSpec.as_dict(): seed, spawn_key, damaged, arm, ...
     status: str  # "running" until the best-of-run files are written, then "finished"
     termination: str | None = None
     best_fitness: float | None = None
@@ -37,9 +37,11 @@ class RunRecord:
         return tuple(int(s) for s in self.spec.get("damaged", []))
 
     @property
-    def grammar(self) -> str:
-        """The grammar the run evolved with (``G``, ``G*``, ...)."""
-        return str(self.spec.get("grammar", "G"))
+    def arm(self) -> str:
+        """The run's arm, the grammar it varied programs with (``G``, ``G*``, ``G*+``;
+        an evolve run's is ``G``). The store reads an older spec's ``grammar`` as it
+        (:func:`snakebot.migrations.current_names`)."""
+        return str(self.spec.get("arm", "G"))
 
 
 @dataclass(frozen=True)
@@ -97,7 +99,7 @@ class TrialRecord:
 class GenerationRecord:
     """A generation's logbook line: its fitness statistics, what it cost (trials
     requested and simulated, seconds), the random state it ended with and ``extra``
-    (the grammar's choices and fallbacks, the confirmations, what G*+ learned)."""
+    (the usage counts, the confirmations, what G*+ learned)."""
 
     generation: int
     best: float

@@ -1,13 +1,13 @@
 """An experiment's results as tidy tables: one row per run, per generation, per individual.
 
-Every value the store keeps inside JSON text (a run's grammar, damaged segments,
+Every value the store keeps inside JSON text (a run's arm, damaged segments,
 seed and Fh; a generation's Fd/Fh) is a column of its own here, with a type:
 
     from snakebot.results import load
     results = load("runs/damage")          # pandas DataFrames (pip install 'snakegp[results]')
     results = load("runs/damage/export")   # the same, from what `snakegp export` wrote
     g = results.generations
-    g.groupby(["damage", "grammar", "generation"]).fd_fh.mean()
+    g.groupby(["damage", "arm", "generation"]).fd_fh.mean()
     programs = genotypes(results.individuals.genotype_xml, "runs/damage")  # its own grammar
 
 :func:`tables` gives the same rows as plain lists of dicts (no pandas needed);
@@ -25,6 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from snakebot.errors import ConfigError
+from snakebot.migrations import STORED_NAMES, current_names
 from snakebot.reading import read_text
 from snakebot.records import RunRecord
 from snakebot.store.database import FIDELITY_STAT_COLUMNS, SIZE_COLUMNS
@@ -34,7 +35,7 @@ from snakebot.store.directory import ExperimentDir
 #: says what each means). The store's views (:data:`snakebot.store.database.VIEWS`) have
 #: the same columns in the same order.
 RUN_COLUMNS: dict[str, str] = {
-    "run_key": "string", "ordinal": "int64", "kind": "string", "grammar": "string",
+    "run_key": "string", "ordinal": "int64", "kind": "string", "arm": "string",
     "damage": "int64", "segments": "string", "seed": "string", "spawn_key": "string",
     "fh": "float64", "status": "string", "termination": "string",
     "best_fitness": "float64", "best_generation": "Int64", "best_index": "Int64",
@@ -42,7 +43,7 @@ RUN_COLUMNS: dict[str, str] = {
     "displacement_m": "float64", "final_fd_fh": "float64",
 }  # fmt: skip
 GENERATION_COLUMNS: dict[str, str] = {
-    "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
+    "run_key": "string", "arm": "string", "damage": "int64", "generation": "int64",
     "best": "float64", "mean": "float64", "median": "float64", "worst": "float64",
     "std": "float64",
     **{c: "Int64" if c.startswith("n_") else "float64" for c in FIDELITY_STAT_COLUMNS},
@@ -56,7 +57,7 @@ GENERATION_COLUMNS: dict[str, str] = {
     "depth_v_mean": "float64", "depth_v_max": "Int64", "cpu_s": "float64", "wall_s": "float64",
 }  # fmt: skip
 INDIVIDUAL_COLUMNS: dict[str, str] = {
-    "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
+    "run_key": "string", "arm": "string", "damage": "int64", "generation": "int64",
     "idx": "int64", "origin": "string", "parent_a": "Int64", "parent_b": "Int64",
     "mutated_expression": "string", "mutated_node": "Int64",
     "fitness": "float64", "fidelity": "string", "valid": "bool", "reason": "string",
@@ -65,7 +66,7 @@ INDIVIDUAL_COLUMNS: dict[str, str] = {
     "genotype_xml": "string",
 }  # fmt: skip
 TRIAL_COLUMNS: dict[str, str] = {
-    "run_key": "string", "grammar": "string", "damage": "int64", "generation": "int64",
+    "run_key": "string", "arm": "string", "damage": "int64", "generation": "int64",
     "fidelity": "string", "tables_hash": "string", "fitness": "float64", "valid": "bool",
     "reason": "string", "direction_deg": "float64", "displacement_m": "float64",
     "dx": "float64", "dy": "float64", "cpu_s": "float64",
@@ -92,7 +93,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
     out: dict[str, list[dict[str, Any]]] = {"runs": [], "generations": []}
     for run in runs:
         generations = exp.store.generations(run.key)
-        label = {"run_key": run.key, "grammar": run.grammar, "damage": len(run.damaged)}
+        label = {"run_key": run.key, "arm": run.arm, "damage": len(run.damaged)}
         fd_fh = [g.extra.get("fd_fh") for g in generations]
         out["runs"].append(_run_row(exp.kind, run, fd_fh[-1] if fd_fh else None))
         for g in generations:
@@ -107,13 +108,13 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
                 "confirmation_trials": g.extra.get("confirmation_trials"),
                 "stopped": g.extra.get("stopped"), "invalid": g.invalid,
                 "invalid_share": g.invalid / max(1, sizes_of.get((run.key, g.generation), 0)),
-                **_grammar_usage(g.extra.get("grammar")),
+                **_grammar_usage(g.extra.get("usage")),
                 **{k: sizes.get(k) for k in SIZE_COLUMNS},
                 "cpu_s": g.cpu_s, "wall_s": g.wall_s,
             })  # fmt: skip
     if individuals:
         out["individuals"] = [
-            {"run_key": run.key, "grammar": run.grammar, "damage": len(run.damaged),
+            {"run_key": run.key, "arm": run.arm, "damage": len(run.damaged),
              "generation": gen, "idx": i.idx, "origin": i.origin,
              "parent_a": (i.parents + (None, None))[0],
              "parent_b": (i.parents + (None, None))[1],
@@ -129,7 +130,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
             for run in runs for gen, i in exp.store.individuals(run.key)
         ]  # fmt: skip
         out["trials"] = [
-            {"run_key": run.key, "grammar": run.grammar, "damage": len(run.damaged),
+            {"run_key": run.key, "arm": run.arm, "damage": len(run.damaged),
              "generation": t.generation, "fidelity": t.fidelity, "tables_hash": t.tables_hash,
              "fitness": t.fitness, "valid": t.valid, "reason": t.reason,
              "direction_deg": t.direction_deg, "displacement_m": t.displacement_m,
@@ -142,7 +143,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
 def _run_row(kind: str, run: RunRecord, final: float | None) -> dict[str, Any]:
     spec = run.spec
     return {
-        "run_key": run.key, "ordinal": run.ordinal, "kind": kind, "grammar": run.grammar,
+        "run_key": run.key, "ordinal": run.ordinal, "kind": kind, "arm": run.arm,
         "damage": len(run.damaged), "segments": ";".join(map(str, run.damaged)),
         "seed": str(spec.get("seed")), "spawn_key": ";".join(map(str, spec.get("spawn_key", []))),
         "fh": spec.get("fh"), "status": run.status,
@@ -197,7 +198,8 @@ def _frame(pd: Any, rows: list[dict[str, Any]], name: str) -> Any:
 
 
 def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
-    """The tables of an export directory; a table it lacks is empty."""
+    """The tables of an export directory; a table it lacks is empty. An export made
+    before a column was renamed (``grammar``, now ``arm``) is read under today's names."""
     frames = {}
     for name, columns in COLUMNS.items():
         found = [path / f"{name}.{ext}" for ext in ("csv", "jsonl", "parquet")]
@@ -207,16 +209,17 @@ def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
             continue
         file = found[0]
         if file.suffix == ".parquet":
-            frame = pd.read_parquet(file)
+            frame = _current_columns(pd.read_parquet(file))
         elif file.suffix == ".jsonl":
+            lines = read_text(file, "JSON", kind="json").splitlines()
             frame = pd.DataFrame(
-                [json.loads(line) for line in read_text(file, "JSON", kind="json").splitlines()],
+                [current_names(json.loads(line), "columns") for line in lines],
                 columns=list(columns),
             )
         else:
             # Every cell as text first: an empty cell is missing (NA) in a number column
             # and the empty string in a text column (a valid trial's reason).
-            frame = pd.read_csv(file, dtype=str, keep_default_na=False)
+            frame = _current_columns(pd.read_csv(file, dtype=str, keep_default_na=False))
             for column, dtype in columns.items():
                 if dtype == "bool":
                     frame[column] = frame[column].map({"True": True, "False": False})
@@ -224,6 +227,13 @@ def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
                     frame[column] = pd.to_numeric(frame[column].replace("", None))
         frames[name] = frame.reindex(columns=list(columns)).astype(columns)
     return frames
+
+
+def _current_columns(frame: Any) -> Any:
+    """A DataFrame of an export with its columns under today's names."""
+    renamed = {old: new for new, old in STORED_NAMES["columns"].items()
+               if old in frame.columns and new not in frame.columns}  # fmt: skip
+    return frame.rename(columns=renamed)
 
 
 def hall_of_fame(
@@ -268,7 +278,8 @@ def hall_of_fame(
 
 
 def _grammar_usage(counts: dict[str, int] | None) -> dict[str, int | None]:
-    """A generation's grammar counters (None for a store written before they were kept)."""
+    """A generation's usage counts, the grammar's choices and fallbacks (None for a
+    store written before they were kept)."""
     counts = counts or {}
     names = ("choices", "unseen_context", "zero_mass", "uniform")
     return {f"grammar_{n}": counts.get(n) for n in names}

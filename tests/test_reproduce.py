@@ -218,10 +218,10 @@ def test_a_sweep_begun_before_grammar_json_recorded_its_grammar_continues(refere
 
     out = _copy(reference, tmp_path / "older")
     with sqlite3.connect(out / "adapt" / "store.sqlite") as db:
-        (text,) = db.execute("SELECT value FROM meta WHERE key = 'grammar'").fetchone()
+        (text,) = db.execute("SELECT value FROM meta WHERE key = 'gstar'").fetchone()
         older = json.loads(text)
         assert older.pop("grammar")["sha256"]
-        db.execute("UPDATE meta SET value = ? WHERE key = 'grammar'", (json.dumps(older),))
+        db.execute("UPDATE meta SET value = ? WHERE key = 'gstar'", (json.dumps(older),))
     again = run("reproduce", "--config", SMOKE, "--out", out, "--quiet", "--workers", "1")
     assert again.exit_code == 0, again.output
     assert store_rows(out / "adapt") == store_rows(reference / "adapt")

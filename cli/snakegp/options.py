@@ -271,6 +271,25 @@ def _note_old_spelling(old: str, new: str) -> None:
     click.echo(f"note: {old} is spelt {new} now; the old spelling still works", err=True)
 
 
+def note_old_config_keys(config_path: str | Path | None, sets: Sequence[str]) -> None:
+    """Say, after a command that succeeded, that its ``--config`` file or a ``--set``
+    gave a config key in an old spelling (which loads as the new one). An experiment's
+    own config.yaml is left alone: it keeps the spelling it was written with."""
+    from snakebot.config import current_spelling, load_yaml, old_spellings
+    from snakebot.errors import SnakegpError
+    from snakebot.experiments.configs import is_experiment_config
+
+    keys = (item.partition("=")[0].strip() for item in sets)
+    found = [(key, new) for key in keys if (new := current_spelling(key)) is not None]
+    if config_path is not None and not is_experiment_config(Path(config_path)):
+        try:
+            found += old_spellings(load_yaml(config_path))
+        except SnakegpError:  # read once already: the command would have said
+            pass
+    for old, new in dict(found).items():
+        _note_old_spelling(f"config key {old}", new)
+
+
 def old_spelling(old: str, new: str, parameter: str, **option: Any) -> Callable[[F], F]:
     """Keep ``old``, the former spelling of the option ``new`` (whose parameter is
     ``parameter``), working: hidden from --help, it gives the command the same value,
@@ -354,7 +373,9 @@ def experiment_options(command: F) -> F:
                 )
             kwargs["out"] = Path(given)
         kwargs["resume"] = given is not None
-        return command(**kwargs)
+        done = command(**kwargs)
+        note_old_config_keys(kwargs.get("config_path"), kwargs.get("sets") or ())
+        return done
 
     return _apply(
         [

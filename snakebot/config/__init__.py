@@ -12,6 +12,7 @@ The modules, by job (every name is re-exported here):
 - :mod:`~snakebot.config.strict_yaml`: the strict YAML reader;
 - :mod:`~snakebot.config.overrides`: ``--set`` and the options' overrides, :func:`merge`;
 - :mod:`~snakebot.config.versions`: what an older ``config_version`` means;
+- :mod:`~snakebot.config.spellings`: keys spelt otherwise before, still read;
 - :mod:`~snakebot.config.checks`: one-line errors and declared :class:`Limits`.
 """
 
@@ -55,6 +56,7 @@ from snakebot.config.schema import (
     PhysicsConfig,
     TreeLimits,
 )
+from snakebot.config.spellings import current_spelling, current_spellings, old_spellings
 from snakebot.config.strict_yaml import MAX_CONFIG_BYTES, MAX_DIGITS, load_yaml
 from snakebot.config.versions import LEGACY_VALUES, with_version_defaults
 
@@ -64,8 +66,9 @@ __all__ = [
     "MAX_TREE_DEPTH", "PATH_KEYS", "RESERVED_SYMBOLS", "AdaptationConfig", "Arm",
     "EvolutionConfig", "ExperimentConfig", "FidelityConfig", "FunctionBindings", "Limits",
     "Mutations", "Operator", "OperatorChoice", "PhysicsConfig", "TreeLimits",
-    "check_function_bindings", "check_limits", "check_operator", "dump_yaml", "field_limits",
-    "from_mapping", "limited", "load_config", "load_config_file", "load_experiment_config",
-    "load_yaml", "merge", "operator_choices", "operator_name", "parse_setting",
-    "resolve_paths", "settings", "to_mapping", "with_settings", "with_version_defaults",
+    "check_function_bindings", "check_limits", "check_operator", "current_spelling",
+    "current_spellings", "dump_yaml", "field_limits", "from_mapping", "limited",
+    "load_config", "load_config_file", "load_experiment_config", "load_yaml", "merge",
+    "old_spellings", "operator_choices", "operator_name", "parse_setting", "resolve_paths",
+    "settings", "to_mapping", "with_settings", "with_version_defaults",
 ]  # fmt: skip

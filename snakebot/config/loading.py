@@ -24,6 +24,7 @@ from snakebot.config.operators import (
 )
 from snakebot.config.overrides import merge
 from snakebot.config.schema import ExperimentConfig
+from snakebot.config.spellings import current_spellings
 from snakebot.config.strict_yaml import load_yaml
 from snakebot.config.versions import with_version_defaults
 from snakebot.errors import ConfigError
@@ -128,8 +129,11 @@ def resolve_paths(data: Mapping[str, Any], base: str | Path) -> dict[str, Any]:
 
 
 def load_config_file(path: str | Path) -> dict[str, Any]:
-    """A config file's mapping, its file names relative to it (:func:`resolve_paths`)."""
-    return resolve_paths(load_yaml(path), Path(path).parent)
+    """A config file's mapping, its file names relative to it (:func:`resolve_paths`)
+    and its keys under their current spellings
+    (:func:`~snakebot.config.spellings.current_spellings`: merged with another
+    mapping, an old spelling would sit beside the new one)."""
+    return current_spellings(resolve_paths(load_yaml(path), Path(path).parent))
 
 
 def load_config(
@@ -141,7 +145,7 @@ def load_config(
     # absolute, a config written elsewhere (reproduce's OUT/config.yaml) still finds them.
     data = resolve_paths(merge(data, overrides or {}), Path.cwd())
     if cls is ExperimentConfig:
-        data = with_version_defaults(data)
+        data = with_version_defaults(current_spellings(data))
     config = from_mapping(cls, data)
     config.validate()  # type: ignore[attr-defined]
     return config

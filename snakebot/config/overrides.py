@@ -9,6 +9,7 @@ from typing import Any
 import yaml
 
 from snakebot.config.checks import show
+from snakebot.config.spellings import current_spellings
 from snakebot.config.strict_yaml import StrictLoader
 from snakebot.errors import ConfigError
 
@@ -52,8 +53,9 @@ def parse_setting(item: str) -> tuple[list[str], Any]:
 
 
 def settings(items: Sequence[str]) -> dict[str, Any]:
-    """The nested mapping of ``--set`` items (what a YAML file with those keys gives);
-    a key given twice, or as a section and a value, is an error."""
+    """The nested mapping of ``--set`` items (what a YAML file with those keys gives,
+    an old spelling of a key under its current one); a key given twice, or as a
+    section and a value, is an error."""
     out: dict[str, Any] = {}
     for item in items:
         names, value = parse_setting(item)
@@ -66,7 +68,7 @@ def settings(items: Sequence[str]) -> dict[str, Any]:
         if names[-1] in node:
             raise ConfigError(f"--set {'.'.join(names)} is given twice")
         node[names[-1]] = value
-    return out
+    return current_spellings(out)
 
 
 def with_settings(extra: Mapping[str, Any], sets: Sequence[str]) -> dict[str, Any]:

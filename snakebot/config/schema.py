@@ -280,22 +280,23 @@ ARMS: tuple[Arm, ...] = get_args(Arm)
 class AdaptationConfig:
     """Adaptation to damage (paper §3.3); everything else as in ``evolution``.
 
-    ``initialization`` fills generation 0 after the seed champions: ``grammar``
+    ``initialization`` fills generation 0 after the champions: ``grammar``
     draws every individual from the grammar under test (the paper's "190 applying
     the probabilistic context sensitive grammar"), ``ramped`` is ramped
     half-and-half with it (docs/gp.md); it is the adaptation's
     ``evolution.initialization``, so any initialization operator may be named.
     Two departures from the paper, for the contrasts that isolate the grammar
-    (docs/replication.md): ``seed_champions`` False starts from the grammar alone
-    (no healthy best-of-run genotypes); ``crossover`` False makes every offspring
-    a mutated tournament copy (the adaptation's ``evolution.crossover: none``; with
-    ``mutation_probability: 1``: mutation only). ``arms`` are the grammars compared
-    (:data:`ARMS`); the G*+ arm's table learns online with ``online_programs`` and
-    ``online_rate`` (:mod:`snakebot.grammar.online`).
+    (docs/replication.md): ``place_champions`` False starts from the grammar alone
+    (no healthy best-of-run genotypes; ``seed_champions``, its old spelling, still
+    loads); ``crossover`` False makes every offspring a mutated tournament copy (the
+    adaptation's ``evolution.crossover: none``; with ``mutation_probability: 1``:
+    mutation only). ``arms`` are the grammars compared (:data:`ARMS`); the G*+ arm's
+    table learns online with ``online_programs`` and ``online_rate``
+    (:mod:`snakebot.grammar.online`).
     """
 
     damage_levels: tuple[int, ...] = (1, 2, 4, 8)
-    runs: int = limited(20, span(1, MAX_RUNS))  # per (damage level, grammar)
+    runs: int = limited(20, span(1, MAX_RUNS))  # per (damage level, arm)
     # Run indices first_run .. first_run + runs - 1 (each with the seed of run k of a
     # sweep of that level): fresh runs that share nothing with runs 0..first_run-1.
     first_run: int = limited(0, span(0, MAX_RUN_NUMBER))
@@ -304,10 +305,10 @@ class AdaptationConfig:
     max_generations: int = limited(30, span(0, MAX_GENERATIONS))
     stop_early: bool = False  # run the full max_generations, so the curves are comparable
     initialization: Operator = "grammar"  # an initialization operator (evolution.initialization)
-    seed_champions: bool = True  # False: a departure from the paper (contrast a)
+    place_champions: bool = True  # False: a departure from the paper (contrast a)
     crossover: bool = True  # False: a departure from the paper (contrast b)
-    # The grammars compared, each an arm of runs with the same seeds: the paper's G and
-    # G*, and G*+ (G* learned online, beyond the paper; docs/replication.md).
+    # The grammars compared, each an arm of runs with the same random streams: the
+    # paper's G and G*, and G*+ (G* learned online, beyond the paper; docs/replication.md).
     arms: tuple[Arm, ...] = ("G", "G*")
     # G*+: after every generation its table moves toward the distribution of the
     # generation's online_programs fittest distinct programs by online_rate (PGE's

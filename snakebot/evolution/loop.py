@@ -63,15 +63,15 @@ class RunSpec:
     fh: float | None = None  # healthy reference fitness (adaptation): records Fd/Fh
 
     def as_dict(self) -> dict[str, object]:
-        """What the store keeps of the spec, under its stored names (the arm as
-        ``grammar``, the champions' count as ``seeds``: docs/glossary.md)."""
+        """What the store keeps of the spec (the champions as their count; a store of
+        schema 2 names the arm ``grammar`` and the count ``seeds``: docs/glossary.md)."""
         return {
             "key": self.key,
             "seed": self.seed,
             "spawn_key": list(self.spawn_key),
             "damaged": list(self.damaged),
-            "grammar": self.arm,
-            "seeds": len(self.champions_xml),
+            "arm": self.arm,
+            "champions": len(self.champions_xml),
             "stop_early": self.stop_early,
             "fh": self.fh,
         }
@@ -105,8 +105,8 @@ class RunOutcome:
 class Newcomer:
     """A genotype new to a generation, not yet measured, and how it was made.
 
-    Origins: ``seed`` (a given genotype), ``init`` (drawn from the grammar), ``copy``
-    (a selected parent, by default a tournament winner), ``crossover``, ``mutation``
+    Origins: ``seed`` (a champion placed unchanged), ``init`` (drawn from the grammar),
+    ``copy`` (a selected parent, by default a tournament winner), ``crossover``, ``mutation``
     (of a copy: one parent; of a crossover child: two). Parents are indices in the
     previous generation, the parent whose tree the child keeps first; ``mutated`` is
     the mutation point (expression, preorder index of the new subtree's root).
@@ -251,11 +251,12 @@ class Callback:
 
 
 def initial_population(
-    seeds: Sequence[Genotype], ops: Operators, rng: np.random.Generator
+    champions: Sequence[Genotype], ops: Operators, rng: np.random.Generator
 ) -> Offspring:
-    """Generation 0: the seed genotypes (at most a population), then the rest made by
+    """Generation 0: the ``champions`` placed unchanged (at most a population; their
+    origin is ``seed``, as the store has always called it), then the rest made by
     ``ops.initialize`` with the grammar."""
-    seeded = list(seeds)[: ops.evo.population]
+    seeded = list(champions)[: ops.evo.population]
     newcomers = [Newcomer(genotype, "seed") for genotype in seeded]
     grammar = counting(ops.grammar)
     newcomers += [
@@ -379,12 +380,12 @@ def first_generation(
     rng: np.random.Generator,
     ops: Operators,
     evaluator: Evaluator,
-    seeds: Sequence[Genotype] = (),
+    champions: Sequence[Genotype] = (),
 ) -> Generation:
-    """Generation 0: ``seeds`` unchanged, the rest from ``ops.initialize``, measured,
+    """Generation 0: ``champions`` unchanged, the rest from ``ops.initialize``, measured,
     the top confirmed."""
     started, state = time.perf_counter(), rng.bit_generator.state
-    offspring = initial_population(seeds, ops, rng)
+    offspring = initial_population(champions, ops, rng)
     return _measured(0, (), offspring, ops, evaluator, started, state)
 
 
@@ -430,7 +431,7 @@ def _measured(
         prefix = f"{evaluator.full.name}#"
         extra["confirmation_trials"] = sum(t.fidelity.startswith(prefix) for t in trials)
         extra["stopped"] = sum(ind.stopped for ind in pop)
-    extra["grammar"] = offspring.usage  # the grammar's choices and fallbacks
+    extra["usage"] = offspring.usage  # the grammar's choices and fallbacks
     if isinstance(ops.grammar, LearningGrammar):  # G*+: learns from this generation
         extra[ops.grammar.record_key] = learn_online(ops.grammar, pop)
     record = _record(number, pop, len(newcomers), simulated, trials,
@@ -458,8 +459,8 @@ def run_evolution(
     if history is not None and records:
         generation = restore(history, spec, records[-1], evaluator, ops.grammar.rules)
     else:
-        seeds = [Genotype.from_xml(x, ops.grammar.rules) for x in spec.champions_xml]
-        generation = _relative(first_generation(spec.rng(0), ops, evaluator, seeds), spec.fh)
+        champions = [Genotype.from_xml(x, ops.grammar.rules) for x in spec.champions_xml]
+        generation = _relative(first_generation(spec.rng(0), ops, evaluator, champions), spec.fh)
         records = [generation.record]
         _tell(observers, spec, generation)
     best, best_generation = best_so_far(records)

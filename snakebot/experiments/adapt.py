@@ -1,12 +1,12 @@
-"""Adaptation of the damaged Snakebot (paper §3.3): G against G*, the same seeds.
+"""Adaptation of the damaged Snakebot (paper §3.3): G against G*, the same random streams.
 
 Each run starts from the healthy experiment's best-of-run genotypes, unchanged,
 plus individuals drawn from the grammar under test (``adaptation.initialization``);
 mutation (probability ``adaptation.mutation_probability``) derives new subtrees
-with that grammar. ``adaptation.seed_champions`` and ``adaptation.crossover``
+with that grammar. ``adaptation.place_champions`` and ``adaptation.crossover``
 (False: departures from the paper) leave out the champions or crossover.
 Every arm of a damage level (``adaptation.arms``: the paper's G and G*, and G*+,
-G* learned online, :mod:`snakebot.grammar.online`) uses the same run seeds, so
+G* learned online, :mod:`snakebot.grammar.online`) uses the same random streams, so
 the arms differ only by the grammar, and an arm's runs are the same whichever
 other arms the sweep has. Each G*+ run learns with a table of its own.
 
@@ -44,8 +44,10 @@ from snakebot.grammar import ContextFreeGrammar, LearnedGrammar, RuleSet, load_l
 from snakebot.grammar.cfg import Grammar
 from snakebot.grammar.files import from_dict, to_json
 from snakebot.grammar.online import OnlineGrammar
+from snakebot.migrations import STORED_NAMES, current_names
 from snakebot.physics import check_damaged
 from snakebot.reading import read_bytes, read_text
+from snakebot.store.database import Store
 from snakebot.store.directory import ExperimentDir, check_apart, experiment_config_yaml
 
 #: spawn_key branch of the experiment seed used by adaptation: (1, damage level, run).
@@ -118,7 +120,7 @@ def physics_difference(config: ExperimentConfig, healthy: ExperimentConfig) -> s
 
 def check_same_physics(config: ExperimentConfig, healthy: Path, other_physics: bool) -> None:
     """Refuse to adapt under a physics (or fidelity) other than the healthy experiment's,
-    unless ``other_physics``: Fh and the seeds' fitnesses would be re-measured under it
+    unless ``other_physics``: Fh and the champions' fitnesses would be re-measured under it
     and the recovery Fd/Fh would compare two simulators."""
     if other_physics:
         return
@@ -154,7 +156,7 @@ class HealthySnapshot:
     """What an adaptation sweep takes from the healthy experiment and the learned grammar."""
 
     healthy: str  # the healthy directory it was taken from (informative)
-    runs: tuple[str, ...]  # the healthy run keys of the seeds
+    runs: tuple[str, ...]  # the healthy run keys of the champions
     champions_xml: tuple[str, ...]  # the healthy best-of-run genotypes, in run order
     fh: float  # the best of their healthy full-fidelity fitnesses
     grammar_json: str  # G*, as grammar.json holds it
@@ -167,8 +169,8 @@ class HealthySnapshot:
         """The snapshot as the sweep's store keeps it in its meta table (:meth:`stored`)."""
         return {
             "healthy": self.healthy, "healthy_runs": json.dumps(list(self.runs)),
-            "healthy_seeds": json.dumps(list(self.champions_xml)), "fh": repr(self.fh),
-            "grammar": self.grammar_json,
+            "healthy_champions": json.dumps(list(self.champions_xml)), "fh": repr(self.fh),
+            "gstar": self.grammar_json,
         }  # fmt: skip
 
     @classmethod
@@ -209,27 +211,40 @@ class HealthySnapshot:
 
     @classmethod
     def stored(cls, meta: Mapping[str, str | None]) -> HealthySnapshot | None:
-        """The snapshot a sweep's store holds (None for a sweep begun before snapshots)."""
-        if not meta.get("healthy_seeds") or not meta.get("grammar"):
+        """The snapshot a sweep's store holds (None for a sweep begun before snapshots),
+        from its meta under today's names (:func:`snapshot_meta`)."""
+        if not meta.get("healthy_champions") or not meta.get("gstar"):
             return None
         return cls(
             str(meta.get("healthy") or ""), tuple(json.loads(meta.get("healthy_runs") or "[]")),
-            tuple(json.loads(meta["healthy_seeds"] or "[]")), float(meta.get("fh") or "nan"),
-            str(meta["grammar"]),
+            tuple(json.loads(meta["healthy_champions"] or "[]")), float(meta.get("fh") or "nan"),
+            str(meta["gstar"]),
         )  # fmt: skip
 
 
-SNAPSHOT_KEYS = ("healthy", "healthy_runs", "healthy_seeds", "fh", "grammar")
+#: The meta keys of a sweep's snapshot (HealthySnapshot.meta).
+SNAPSHOT_KEYS = ("healthy", "healthy_runs", "healthy_champions", "fh", "gstar")
+
+
+def snapshot_meta(store: Store) -> dict[str, str]:
+    """The snapshot's meta keys a sweep's store holds, under today's names: a sweep of
+    store schema 2 kept G* as ``grammar`` and the champions as ``healthy_seeds``
+    (:data:`snakebot.migrations.STORED_NAMES`)."""
+    older = STORED_NAMES["meta"]
+    keys = [*SNAPSHOT_KEYS, *(older[k] for k in SNAPSHOT_KEYS if k in older)]
+    found = {key: value for key in keys if (value := store.meta(key)) is not None}
+    return current_names(found, "meta")
 
 
 def adapt_specs(
     config: ExperimentConfig, damage: Mapping[int, tuple[int, ...]], snapshot: HealthySnapshot
 ) -> list[RunSpec]:
     """The specs of the sweep: for every damage level, every configured arm and every run,
-    one run on the damaged ``segments``, seeded with the healthy champions (unless
-    ``adaptation.seed_champions`` is off). The arms of one level share their seeds."""
+    one run on the damaged ``segments``, its generation 0 starting from the healthy
+    champions (unless ``adaptation.place_champions`` is off). Run k of every arm of a
+    level has the same random streams and champions."""
     specs: list[RunSpec] = []
-    seeds = snapshot.champions_xml if config.adaptation.seed_champions else ()
+    champions = snapshot.champions_xml if config.adaptation.place_champions else ()
     arms = [arm for arm in ARMS if arm in config.adaptation.arms]
     for level, segments in damage.items():
         for arm in arms:
@@ -238,7 +253,7 @@ def adapt_specs(
                 specs.append(RunSpec(
                     key=f"d{level}-{arm_key(arm)}-run-{k:02d}", ordinal=len(specs),
                     seed=config.seed, spawn_key=(ADAPT_BRANCH, level, k), damaged=segments,
-                    arm=arm, champions_xml=seeds,
+                    arm=arm, champions_xml=champions,
                     stop_early=config.adaptation.stop_early, fh=snapshot.fh,
                 ))  # fmt: skip
     return specs
@@ -291,7 +306,7 @@ def run_adapt(
     :func:`snakebot.report.build_report` of the returned directory. A physics or
     fidelity other than the healthy experiment's is refused unless ``other_physics``
     (:func:`check_same_physics`); ``allow_partial`` accepts a healthy experiment with
-    unfinished runs (seeding from the finished)."""
+    unfinished runs (its champions: those of the finished)."""
     for segments in damage.values():
         check_damaged(segments, config.physics)
     check_apart(healthy, out, "--from")
@@ -330,7 +345,7 @@ def check_resumed_grammar(out: Path, given: Path, rules: RuleSet) -> None:
     """A --gstar on resume must be the G* the sweep started with (its store's copy);
     checked before the sweep is opened for writing, so a refusal changes nothing."""
     with ExperimentDir.open(out) as exp:
-        stored = HealthySnapshot.stored({key: exp.store.meta(key) for key in SNAPSHOT_KEYS})
+        stored = HealthySnapshot.stored(snapshot_meta(exp.store))
     if stored is not None and to_json(load_learned_grammar(given, rules)) != stored.grammar_json:
         raise StoreError(
             f"{out}: --gstar {given} is not the G* the sweep started with (kept in its "
@@ -376,7 +391,7 @@ def _run_sweep(
         exp, config, specs, executor, operators_for, on_generation,
         manifest_extra={"healthy": snapshot.healthy, "fh": snapshot.fh,
                         "damage": {str(k): list(v) for k, v in damage.items()},
-                        "grammar": str(grammar_path)},
+                        "gstar": str(grammar_path)},
     )  # fmt: skip
     return exp
 
@@ -404,7 +419,7 @@ def _describe(damage: Mapping[int, tuple[int, ...]]) -> str:
 def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> HealthySnapshot:
     """The snapshot the sweep started with; for a sweep begun before snapshots were kept,
     one taken now from the sources, if they are provably what the sweep started with."""
-    meta = {key: exp.store.meta(key) for key in SNAPSHOT_KEYS}
+    meta = snapshot_meta(exp.store)
     stored = HealthySnapshot.stored(meta)
     if stored is not None:
         return stored
@@ -421,9 +436,9 @@ def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> 
             f"{grammar_path} changed since {exp.path} started (it no longer matches the copy "
             "there): resuming would mix two grammars"
         )
-    seeds = tuple(p.genotype.to_xml() for p in best_programs(healthy, kind="evolve"))
-    started = _first_seeds(exp)
-    if started and started != seeds:
+    champions = tuple(p.genotype.to_xml() for p in best_programs(healthy, kind="evolve"))
+    started = _first_champions(exp)
+    if started and started != champions:
         raise StoreError(
             f"the best-of-run genotypes of {healthy} changed since {exp.path} started: "
             "resuming would mix two healthy experiments"
@@ -431,11 +446,15 @@ def _resumed_snapshot(exp: ExperimentDir, healthy: Path, grammar_path: Path) -> 
     fh = float(meta.get("fh") or "nan")
     runs = tuple(json.loads(meta.get("healthy_runs") or "[]"))
     return HealthySnapshot(
-        str(healthy.resolve()), runs, seeds, fh, read_text(copy, "learned grammar", StoreError)
+        str(healthy.resolve()),
+        runs,
+        champions,
+        fh,
+        read_text(copy, "learned grammar", StoreError),
     )
 
 
-def _first_seeds(exp: ExperimentDir) -> tuple[str, ...]:
+def _first_champions(exp: ExperimentDir) -> tuple[str, ...]:
     """The healthy genotypes generation 0 of the sweep's first run started from."""
     runs = exp.store.runs()
     if not runs:

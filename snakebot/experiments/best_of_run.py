@@ -192,13 +192,13 @@ def recorded_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) ->
 
 def showcase_runs(exp: ExperimentDir) -> list[RunRecord]:
     """The runs worth an animation: every run of an evolve experiment; for an
-    adaptation sweep (up to 160 runs) the best run of each damage level and grammar."""
+    adaptation sweep (up to 160 runs) the best run of each damage level and arm."""
     runs = exp.store.finished_runs()
     if exp.kind != "adapt":
         return runs
     best: dict[tuple[int, str], RunRecord] = {}
     for run in runs:
-        group = (len(run.damaged), run.grammar)
+        group = (len(run.damaged), run.arm)
         if group not in best or (run.best_fitness or 0) > (best[group].best_fitness or 0):
             best[group] = run
     return [r for r in runs if r in best.values()]

@@ -106,8 +106,8 @@ def run_experiment(
     manifest_extra: dict[str, Any] | None = None,
 ) -> None:
     """Run (or resume) every spec of ``exp`` to its end; the manifest says what ran."""
-    seeds = {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)} for s in specs}
-    exp.write_manifest(config, seeds, manifest_extra)
+    streams = {s.key: {"entropy": s.seed, "spawn_key": list(s.spawn_key)} for s in specs}
+    exp.write_manifest(config, streams, manifest_extra)
     finished = {r.key for r in exp.store.finished_runs()}
     todo = [s for s in specs if s.key not in finished]
     parallel = parallel_runs(config.parallel_runs, executor.workers, len(todo))

@@ -1,6 +1,6 @@
 """The report of an adaptation sweep, rebuilt from its store alone.
 
-Per damage level and grammar, from every finished run's Fd/Fh curve (the best
+Per damage level and arm, from every finished run's Fd/Fh curve (the best
 fitness of each generation on the damaged body over Fh, the best healthy
 fitness):
 
@@ -12,8 +12,8 @@ fitness):
 - the final Fd/Fh and the area under the recovery curve (its mean over the
   generations), each compared G* against G with the two-sided Mann-Whitney U
   test and Vargha and Delaney's A12 (the probability that a G* run beats a G
-  run; 0.5 is no effect), and, since run k of both arms shares its seed and
-  its seed champions, paired: the Wilcoxon signed-rank test on the run pairs
+  run; 0.5 is no effect), and, since run k of both arms shares its random
+  streams and its champions, paired: the Wilcoxon signed-rank test on the run pairs
   and the minimal detectable difference of a paired test (80% power, alpha
   0.05) for 4, 10, 20 and 40 pairs from the SD of the measured pair
   differences (:func:`snakebot.analysis.stats.minimal_detectable_difference`);
@@ -26,7 +26,7 @@ The paper's comparison is G* against G. A sweep with an arm beyond the paper's
 :data:`~snakebot.experiments.adapt.ARM_KINDS`) shows it in every curve and
 per-arm row, and compares it to G* and to G apart, as an extension
 (:class:`ArmComparison`, :func:`extension_table`): the same unpaired and paired
-tests, run k of it sharing its seed with run k of the others. How far a grammar
+tests, run k of it sharing its random streams with run k of the others. How far a grammar
 learned online drifted is in the mechanism diagnostics (:func:`drift_table`).
 
 Writes summary.json, recovery.md, recovery.csv and Fig. 8.
@@ -75,7 +75,7 @@ MDD_ALPHA, MDD_POWER = 0.05, 0.8
 
 
 class PaperRecovery(NamedTuple):
-    """What the paper reports for one grammar at one damage level."""
+    """What the paper reports for one arm at one damage level."""
 
     final: float  # Fd/Fh at the end of adaptation (0.94 = "94% of its previous velocity")
     generations: int | None  # generations to full recovery (Fd/Fh = 1); None: not reached
@@ -92,9 +92,10 @@ PAPER_RECOVERY: dict[int, dict[str, PaperRecovery]] = {
 
 @dataclass(frozen=True)
 class ArmStats:
-    """One grammar at one damage level."""
+    """One arm at one damage level (summary.json's ``levels[i].arms[arm]``; a summary
+    written before store schema 3 names the arm ``grammar`` there)."""
 
-    grammar: str
+    arm: str
     runs: int
     curve_mean: list[float]
     curve_low: list[float]
@@ -122,7 +123,8 @@ class ArmStats:
 
 @dataclass(frozen=True)
 class PairedStats:
-    """G* against G run by run: run k of both arms shares its seed and its champions."""
+    """G* against G run by run: run k of both arms shares its random streams and its
+    champions."""
 
     pairs: int  # runs finished in both arms
     mean_diff_final: float  # mean of G* - G over the pairs
@@ -168,11 +170,12 @@ def paired_stats(
 
 @dataclass(frozen=True)
 class ArmComparison:
-    """Beyond the paper: one arm against another at one damage level (``grammar`` over
-    ``against``: A12 is the probability that a ``grammar`` run beats an ``against``
-    run; the paired differences are ``grammar`` - ``against``)."""
+    """Beyond the paper: one arm against another at one damage level (``arm`` over
+    ``against``: A12 is the probability that an ``arm`` run beats an ``against`` run;
+    the paired differences are ``arm`` - ``against``; a summary written before store
+    schema 3 names ``arm`` ``grammar``)."""
 
-    grammar: str
+    arm: str
     against: str
     p_final: float  # two-sided Mann-Whitney U
     a12_final: float
@@ -183,9 +186,9 @@ class ArmComparison:
     def sentence(self, arms: dict[str, ArmStats]) -> str:
         """The comparison in one sentence: both arms' final Fd/Fh, Mann-Whitney's p, A12 and
         the paired test."""
-        a, b = arms[self.grammar], arms[self.against]
+        a, b = arms[self.arm], arms[self.against]
         return (
-            f"{self.grammar} against {self.against}: {a.final_mean:.2f} against "
+            f"{self.arm} against {self.against}: {a.final_mean:.2f} against "
             f"{b.final_mean:.2f} of Fh (Mann-Whitney p = {self.p_final:.2g}, A12 = "
             f"{self.a12_final:.2f}; {self.paired.phrase()})"
         )
@@ -249,7 +252,7 @@ class LevelStats:
         return f"{_damaged(self.damage)}, beyond the paper: {parts}."
 
 
-def arm_stats(grammar: str, curves: np.ndarray, rng: np.random.Generator) -> ArmStats:
+def arm_stats(arm: str, curves: np.ndarray, rng: np.random.Generator) -> ArmStats:
     """The statistics of one arm from its runs' Fd/Fh curves (one row a run): the mean
     curve with its bootstrap band, the final Fd/Fh with a 95% interval, the area under
     the curve and when each run reached 90% and 100% of Fh."""
@@ -260,7 +263,7 @@ def arm_stats(grammar: str, curves: np.ndarray, rng: np.random.Generator) -> Arm
     reach_100 = [first_reaching(c, 1.0) for c in curves]
     reach_90 = [first_reaching(c, 0.9) for c in curves]
     return ArmStats(
-        grammar, int(curves.shape[0]), mean.tolist(), low.tolist(), high.tolist(),
+        arm, int(curves.shape[0]), mean.tolist(), low.tolist(), high.tolist(),
         final.tolist(), final_mean, (final_low, final_high), auc.tolist(), float(auc.mean()),
         reach_100, reach_90, censored_median(reach_100), censored_median(reach_90),
     )  # fmt: skip
@@ -342,9 +345,9 @@ def compare_arms(
     b_runs: dict[int, tuple[float, float]],
 ) -> ArmComparison:
     """Arm ``a`` against arm ``b`` (beyond the paper): unpaired and, over the runs k
-    both finished (they share their seed), paired."""
+    both finished (they share their random streams), paired."""
     return ArmComparison(
-        a.grammar, b.grammar,
+        a.arm, b.arm,
         mann_whitney(a.final, b.final), vargha_delaney_a12(a.final, b.final),
         mann_whitney(a.auc, b.auc), vargha_delaney_a12(a.auc, b.auc),
         paired_stats(b_runs, a_runs),
@@ -353,7 +356,7 @@ def compare_arms(
 
 def run_index(run: RunRecord) -> int:
     """The index k that pairs run k of the G arm with run k of the G* arm (the last
-    entry of its spawn key: both arms' runs k share their seed)."""
+    entry of its spawn key: both arms' runs k share their random streams)."""
     spawn_key = run.spec.get("spawn_key") or [run.ordinal]
     return int(spawn_key[-1])
 
@@ -375,7 +378,7 @@ def sweep_stats(exp: ExperimentDir) -> SweepStats:
     curves: dict[int, dict[str, dict[int, list[float]]]] = {}
     for run in exp.store.finished_runs():
         series = [fd_fh(g.extra, g.best, fh) for g in exp.store.generations(run.key)]
-        arm = curves.setdefault(len(run.damaged), {}).setdefault(run.grammar, {})
+        arm = curves.setdefault(len(run.damaged), {}).setdefault(run.arm, {})
         arm[run_index(run)] = series
     arms = tuple(exp.config().adaptation.arms)
     levels = []
@@ -446,7 +449,7 @@ def paired_table(levels: list[LevelStats]) -> Table:
             *(pr.mdd_final[n] for n in MDD_PAIRS),
         )  # fmt: skip
     table.notes = [
-        "Run k of G and run k of G* share their seed and seed champions: a pair. MDD: the "
+        "Run k of G and run k of G* share their random streams and champions: a pair. MDD: the "
         f"smallest true mean difference of final Fd/Fh a two-sided paired t test at alpha "
         f"{MDD_ALPHA:g} detects with {MDD_POWER:.0%} power from that many pairs, taking the "
         "SD of the measured pair differences as the true one (noncentral t); the Wilcoxon "
@@ -479,14 +482,14 @@ def extension_table(levels: list[LevelStats]) -> Table | None:
         for arm in (a for a in beyond if a in lv.arms):
             ours = lv.arms[arm]
             final, reach = _interval(ours), _reach(ours.median_reach_100, ours.share_reach_100)
-            comparisons = [c for c in lv.extension if c.grammar == arm]
+            comparisons = [c for c in lv.extension if c.arm == arm]
             if not comparisons:
                 table.add(lv.damage, f"{arm} alone", f"{ours.runs}", final, None, ours.auc_mean,
                           None, reach, *([None] * 9))  # fmt: skip
             for c in comparisons:
                 other, pr = lv.arms[c.against], c.paired
                 table.add(
-                    lv.damage, f"{c.grammar} vs {c.against}", f"{ours.runs} / {other.runs}",
+                    lv.damage, f"{c.arm} vs {c.against}", f"{ours.runs} / {other.runs}",
                     final, _interval(other), ours.auc_mean, other.auc_mean, reach, c.p_final,
                     c.a12_final, c.p_auc, c.a12_auc, pr.pairs, pr.mean_diff_final, pr.p_final,
                     pr.mean_diff_auc, pr.p_auc,
@@ -496,7 +499,8 @@ def extension_table(levels: list[LevelStats]) -> Table | None:
     table.notes = [
         "An extension, not the paper's comparison (docs/replication.md). A12: the "
         "probability that a run of the arm beats a run of the other arm; differences are "
-        "the arm minus the other, over the pairs (run k of every arm shares its seed)."
+        "the arm minus the other, over the pairs (run k of every arm shares its random "
+        "streams)."
     ]
     notes = [lv.extension_sentence() for lv in levels]
     table.notes += [n for n in notes if n]
@@ -512,10 +516,10 @@ def extension_tables(
 
 
 def recovery_rows(levels: list[LevelStats]) -> Table:
-    """Tidy: one row per damage level and grammar, every number in a column of its own
+    """Tidy: one row per damage level and arm, every number in a column of its own
     (empty where there is none), for recovery.csv."""
     table = Table("recovery", [
-        Column("damage", "damage"), Column("segments", "segments"), Column("grammar", "grammar"),
+        Column("damage", "damage"), Column("segments", "segments"), Column("arm", "arm"),
         Column("runs", "runs"), Column("final mean", "final_mean"),
         Column("final low", "final_low"), Column("final high", "final_high"),
         Column("AUC mean", "auc_mean"),
@@ -612,7 +616,7 @@ def _curves(exp: ExperimentDir, damage: int, arm: str, length: int) -> np.ndarra
     runs = [
         [fd_fh(g.extra, g.best, fh) for g in exp.store.generations(run.key)]
         for run in exp.store.finished_runs()
-        if len(run.damaged) == damage and run.grammar == arm
+        if len(run.damaged) == damage and run.arm == arm
     ]
     return carry_forward(runs, length)
 
@@ -680,8 +684,9 @@ def _damaged(n: int) -> str:
 def summary_arm_runs(summary: dict[str, Any], damage: int, arm: str) -> dict[str, list[float]]:
     """From an adapt experiment's summary.json (read as a mapping): the per-run final
     Fd/Fh (``final``) and area under the Fd/Fh curve (``auc``) of ``arm`` at ``damage``,
-    in run-index order (run k of every arm of a sweep shares its seed, so the lists of
-    two arms pair by position). A ValueError names the level or arm it lacks."""
+    in run-index order (run k of every arm of a sweep shares its random streams, so the
+    lists of two arms pair by position). A ValueError names the level or arm it lacks.
+    A summary of any version: the arms are keyed by name, as they always were."""
     levels = [lv for lv in summary.get("levels", []) if lv.get("damage") == damage]
     if not levels:
         raise ValueError(f"the summary has no damage level {damage}")

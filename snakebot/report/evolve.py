@@ -47,15 +47,17 @@ def runs_table(exp: ExperimentDir) -> Table:
 
 
 def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> dict[str, Any]:
-    """One run as summary.json lists it: seed, best fitness, generations, termination,
-    gait, direction and best-of-run files (only its key and progress if unfinished)."""
+    """One run as summary.json lists it: its random stream (the experiment's seed as
+    ``entropy`` and the run's spawn key; ``seed`` in a summary written before store
+    schema 3), best fitness, generations, termination, gait, direction and best-of-run
+    files (only its key and progress if unfinished)."""
     if not run.finished:
         return {"run": run.ordinal, "key": run.key, "status": "unfinished",
                 "generations": len(exp.store.generations(run.key)) - 1}  # fmt: skip
     result = run.result
     return {
         "run": run.ordinal, "key": run.key,
-        "seed": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
+        "random_stream": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
         "best_fitness": run.best_fitness, "generations": run.last_generation,
         "termination": run.termination, "gait": gait or result["gait"],
         "direction_deg": result["direction_deg"], "best_xml": result["best_xml"],

@@ -158,7 +158,7 @@ def _manifest_section(exp: ExperimentDir, seed: int) -> list[str]:
     rows = [("seed", manifest.get("seed", seed))]
     for key in ("snakegp_version", "git_commit", "ode_version", "python", "numpy", "host",
                 "platform", "started_at", "finished_at", "healthy", "fh", "damage",
-                "grammar"):  # fmt: skip
+                "gstar"):  # fmt: skip
         if key in manifest:
             value = manifest[key]
             rows.append((key, json.dumps(value) if isinstance(value, dict | list) else value))

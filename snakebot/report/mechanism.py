@@ -51,7 +51,7 @@ from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
-from snakebot.experiments.adapt import arm_grammar
+from snakebot.experiments.adapt import arm_grammar, snapshot_meta
 from snakebot.experiments.grammars import experiment_rules
 from snakebot.gp import Genotype
 from snakebot.gp.likelihood import choice_log_ratios
@@ -181,7 +181,7 @@ def individual_log_ratios(
 def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
     """damage level -> arm -> the diagnostics (a)-(d) and the grammar's usage."""
     fh = float(exp.store.meta("fh") or "nan")
-    grammar_json = exp.store.meta("grammar")
+    grammar_json = snapshot_meta(exp.store).get("gstar")
     if not grammar_json:
         return {}
     g = ContextFreeGrammar(experiment_rules(exp))
@@ -189,9 +189,9 @@ def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
     adaptation = exp.config().adaptation
     acc: dict[int, dict[str, dict[str, Any]]] = {}
     for run in exp.store.finished_runs():
-        arm = acc.setdefault(len(run.damaged), {}).setdefault(run.grammar, _empty())
+        arm = acc.setdefault(len(run.damaged), {}).setdefault(run.arm, _empty())
         records = exp.store.generations(run.key)
-        made_for_run = arm_grammar(run.grammar, g.rules, gstar, adaptation)
+        made_for_run = arm_grammar(run.arm, g.rules, gstar, adaptation)
         learning = made_for_run if isinstance(made_for_run, LearningGrammar) else None
         drift: list[dict[str, float | int]] = []
         generations: list[list[IndividualRecord]] = []
@@ -221,7 +221,7 @@ def mechanism(exp: ExperimentDir) -> dict[int, dict[str, dict[str, Any]]]:
         arm["new_best"].update(new_best_operators(generations, [r.best for r in records]))
         arm["diversity"].append([r.diversity for r in records])
         for r in records:
-            counts = r.extra.get("grammar") or {}
+            counts = r.extra.get("usage") or {}
             phase = arm["usage"]["generation 0" if r.generation == 0 else "mutations"]
             for key, value in counts.items():
                 phase[key] = phase.get(key, 0) + int(value)
@@ -337,7 +337,7 @@ def drift_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> T
     every generation."""
     table = Table(
         "Beyond the paper: how far the grammars learned online moved (G*+: from G*)",
-        [Column("damage", "damage"), Column("grammar", "grammar"), Column("runs", "runs"),
+        [Column("damage", "damage"), Column("arm", "arm"), Column("runs", "runs"),
          Column("contexts", "contexts"), Column("moved at the end", "moved"),
          Column("mean TV after generation 0", "mean_tv_first"),
          Column("mean TV halfway", "mean_tv_half"), Column("mean TV at the end", "mean_tv_last"),
@@ -377,7 +377,7 @@ def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) 
     """One row per damage level and arm: (a)-(d) in a line each (summary.json has all)."""
     table = Table(
         "How the grammar was used (diagnostics (a)-(d); summary.json: mechanism)",
-        [Column("damage", "damage"), Column("grammar", "grammar"), Column("runs", "runs"),
+        [Column("damage", "damage"), Column("arm", "arm"), Column("runs", "runs"),
          Column("LLR gen 0 mean", "llr_init_mean"),
          Column("LLR gen 0 > log 2", "llr_init_above_log2"),
          Column("gen 0 forbidden by G*", "llr_init_forbidden"),

@@ -16,7 +16,7 @@ def ensure_media(exp: ExperimentDir, echo: Callable[[str], None] = lambda _line:
     """Render what the HTML page embeds and is missing; returns what could not be done.
 
     DIR/animations/<run>.gif for every run of an evolve experiment, and for the
-    best run of each damage level and grammar of an adaptation sweep (from the
+    best run of each damage level and arm of an adaptation sweep (from the
     recorded trial, with the experiment's physics and the run's damage); and the
     gait analysis (DIR/gait-analysis.json, DIR/figures/gait/); each only if absent.
     """

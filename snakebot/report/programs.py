@@ -32,7 +32,7 @@ class BestProgram:
     fitness: float
     gait: str
     damaged: tuple[int, ...]
-    grammar: str | None  # the adaptation arm ("G", "G*" or "G*+"), None for evolve runs
+    arm: str | None  # the adaptation arm ("G", "G*" or "G*+"), None for evolve runs
     genotype: Genotype
     forms: ReadableGenotype
 
@@ -49,7 +49,7 @@ def best_programs(exp: ExperimentDir) -> list[BestProgram]:
                 fitness=float(run.best_fitness or 0.0),
                 gait=run.result.get("gait", "?"),
                 damaged=run.damaged,
-                grammar=run.grammar if exp.kind == "adapt" else None,
+                arm=run.arm if exp.kind == "adapt" else None,
                 genotype=genotype,
                 forms=readable(
                     genotype, physics.control_steps, physics.joints, physics.angle_limit
@@ -60,12 +60,12 @@ def best_programs(exp: ExperimentDir) -> list[BestProgram]:
 
 
 def run_caption(program: BestProgram) -> str:
-    """``fitness 26.22, sidewinding`` (with the damage and grammar of an adaptation run)."""
+    """``fitness 26.22, sidewinding`` (with the damage and arm of an adaptation run)."""
     parts = [f"fitness {program.fitness:.2f}", program.gait]
     if program.damaged:
         parts.append(f"damaged segments {','.join(map(str, program.damaged))}")
-    if program.grammar:
-        parts.append(f"grammar {program.grammar}")
+    if program.arm:
+        parts.append(f"arm {program.arm}")
     return ", ".join(parts)
 
 

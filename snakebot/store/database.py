@@ -26,6 +26,7 @@ from snakebot.migrations import (
     SCHEMA_VERSION,
     STORE_SCHEMAS,
     added_columns,
+    current_names,
 )
 from snakebot.records import (
     GenerationRecord,
@@ -121,7 +122,7 @@ FIDELITY_STAT_COLUMNS = tuple(
 VIEWS = (
     """CREATE VIEW v_runs AS
 SELECT run_key, ordinal, (SELECT value FROM meta WHERE key = 'kind') AS kind,
-       coalesce(json_extract(spec, '$.grammar'), 'G') AS grammar,
+       coalesce(json_extract(spec, '$.arm'), json_extract(spec, '$.grammar'), 'G') AS arm,
        coalesce(json_array_length(json_extract(spec, '$.damaged')), 0) AS damage,
        coalesce((SELECT group_concat(value, ';') FROM json_each(json_extract(spec, '$.damaged'))),
                 '') AS segments,
@@ -137,7 +138,7 @@ SELECT run_key, ordinal, (SELECT value FROM meta WHERE key = 'kind') AS kind,
         WHERE g.run_key = runs.run_key ORDER BY g.generation DESC LIMIT 1) AS final_fd_fh
 FROM runs""",
     """CREATE VIEW v_generations AS
-SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g.worst,
+SELECT g.run_key, r.arm, r.damage, g.generation, g.best, g.mean, g.median, g.worst,
        g.std, """
     + ", ".join(f"json_extract(g.extra, '$.{c}') AS {c}" for c in FIDELITY_STAT_COLUMNS)
     + """, json_extract(g.extra, '$.fd_fh') AS fd_fh, g.diversity, g.requested,
@@ -146,15 +147,19 @@ SELECT g.run_key, r.grammar, r.damage, g.generation, g.best, g.mean, g.median, g
        json_extract(g.extra, '$.stopped') AS stopped, g.invalid,
        CAST(g.invalid AS REAL) / max(1, (SELECT count(*) FROM individuals i
            WHERE i.run_key = g.run_key AND i.generation = g.generation)) AS invalid_share,
-       json_extract(g.extra, '$.grammar.choices') AS grammar_choices,
-       json_extract(g.extra, '$.grammar.unseen_context') AS grammar_unseen_context,
-       json_extract(g.extra, '$.grammar.zero_mass') AS grammar_zero_mass,
-       json_extract(g.extra, '$.grammar.uniform') AS grammar_uniform,
+       coalesce(json_extract(g.extra, '$.usage.choices'),
+                json_extract(g.extra, '$.grammar.choices')) AS grammar_choices,
+       coalesce(json_extract(g.extra, '$.usage.unseen_context'),
+                json_extract(g.extra, '$.grammar.unseen_context')) AS grammar_unseen_context,
+       coalesce(json_extract(g.extra, '$.usage.zero_mass'),
+                json_extract(g.extra, '$.grammar.zero_mass')) AS grammar_zero_mass,
+       coalesce(json_extract(g.extra, '$.usage.uniform'),
+                json_extract(g.extra, '$.grammar.uniform')) AS grammar_uniform,
        g.size_h_mean, g.size_h_max, g.depth_h_mean, g.depth_h_max, g.size_v_mean,
        g.size_v_max, g.depth_v_mean, g.depth_v_max, g.cpu_s, g.wall_s
 FROM generations g JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_individuals AS
-SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a,
+SELECT i.run_key, r.arm, r.damage, i.generation, i.idx, i.origin, i.parent_a,
        i.parent_b, coalesce(i.mutated_expression, '') AS mutated_expression, i.mutated_node,
        i.fitness, i.fidelity, i.valid,
        i.reason, i.direction_deg, i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v,
@@ -162,7 +167,7 @@ SELECT i.run_key, r.grammar, r.damage, i.generation, i.idx, i.origin, i.parent_a
        i.genotype_xml
 FROM individuals i JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_trials AS
-SELECT t.run_key, r.grammar, r.damage, t.generation, t.fidelity, t.tables_hash, t.fitness,
+SELECT t.run_key, r.arm, r.damage, t.generation, t.fidelity, t.tables_hash, t.fitness,
        t.valid, t.reason, t.direction_deg, t.displacement_m, t.dx, t.dy, t.cpu_s
 FROM trials t JOIN v_runs r USING (run_key)""",
 )
@@ -326,13 +331,14 @@ class Store:
             )
 
     def runs(self) -> list[RunRecord]:
-        """Every run, in run order."""
+        """Every run, in run order; a spec written before schema 3 with today's names
+        (the arm, the champions' count: :data:`snakebot.migrations.STORED_NAMES`)."""
         rows = self._rows("SELECT * FROM runs ORDER BY ordinal")
         return [
             RunRecord(
                 key=r["run_key"],
                 ordinal=r["ordinal"],
-                spec=json.loads(r["spec"]),
+                spec=current_names(json.loads(r["spec"]), "spec"),
                 status=r["status"],
                 termination=r["termination"],
                 best_fitness=r["best_fitness"],
@@ -375,7 +381,8 @@ class Store:
             _insert(self._db, "trials", [{"run_key": run_key, **asdict(t)} for t in trials])
 
     def generations(self, run_key: str) -> list[GenerationRecord]:
-        """A run's logbook lines, in generation order."""
+        """A run's logbook lines, in generation order; an ``extra`` written before
+        schema 3 with today's names (the usage counts)."""
         rows = self._rows(
             "SELECT * FROM generations WHERE run_key = ? ORDER BY generation", (run_key,)
         )
@@ -392,7 +399,7 @@ class Store:
                 invalid=r["invalid"],
                 wall_s=r["wall_s"],
                 rng_state=json.loads(r["rng_state"]),
-                extra=json.loads(r["extra"]),
+                extra=current_names(json.loads(r["extra"]), "extra"),
                 std=r.get("std"),
                 cpu_s=r.get("cpu_s") or 0.0,
                 sizes={k: r[k] for k in SIZE_COLUMNS if r.get(k) is not None} or None,

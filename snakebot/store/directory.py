@@ -1,7 +1,7 @@
 """An experiment directory: config, manifest, store, genotype files, summary, figures.
 
 DIR/config.yaml        the effective config
-DIR/manifest.json      versions, git commit, host, seeds, physics, times
+DIR/manifest.json      versions, git commit, host, seed, random streams, physics, times
 DIR/store.sqlite       runs, generations, individuals (snakebot.store)
 DIR/best/RUN.xml|.sexp best-of-run genotypes, RUN.npz their recorded trials
 DIR/figures/           PNG and SVG
@@ -44,7 +44,7 @@ from snakebot.config import (
     to_mapping,
 )
 from snakebot.errors import ConfigError, OutputError, SnakegpError, StoreError
-from snakebot.migrations import UNVERSIONED_CONFIG
+from snakebot.migrations import UNVERSIONED_CONFIG, current_names
 from snakebot.physics import physics_settings
 from snakebot.reading import read_bytes, read_text
 from snakebot.store.database import DB_NAME, SCHEMA_VERSION, Store
@@ -449,10 +449,14 @@ class ExperimentDir:
         return path
 
     def write_manifest(
-        self, config: ExperimentConfig, seeds: dict[str, Any], extra: dict[str, Any] | None = None
+        self,
+        config: ExperimentConfig,
+        random_streams: dict[str, Any],
+        extra: dict[str, Any] | None = None,
     ) -> None:
         """Write manifest.json when the experiment starts (a resume keeps the first one):
-        the versions, host, command, seeds and physics it ran with, and ``extra``."""
+        the versions, host, command, seed, each run's random stream (``random_streams``:
+        run key -> entropy and spawn key) and physics it ran with, and ``extra``."""
         path = self.path / MANIFEST_NAME
         if path.exists():
             return
@@ -467,7 +471,7 @@ class ExperimentDir:
             "platform": platform.platform(),
             "command": sys.argv,
             "seed": config.seed,
-            "seeds": seeds,
+            "random_streams": random_streams,
             "physics": physics_settings(config.physics),
             "started_at": now(),
             **(extra or {}),
@@ -489,9 +493,11 @@ class ExperimentDir:
         write_atomic(path, dump_json(manifest))
 
     def manifest(self) -> dict[str, Any]:
-        """manifest.json ({} when it is missing or unreadable: it is informative only)."""
+        """manifest.json ({} when it is missing or unreadable: it is informative only),
+        one written before store schema 3 under today's names (``random_streams`` was
+        ``seeds``, an adaptation's ``gstar`` was ``grammar``)."""
         try:
-            return _read_json(self.path / MANIFEST_NAME)
+            return current_names(_read_json(self.path / MANIFEST_NAME), "manifest")
         except StoreError:
             return {}
 

@@ -135,7 +135,7 @@ def test_both_arms_see_the_same_seeds(smoke_adapt):
         g = json.loads(specs[f"d2-G-run-{k:02d}"])
         gstar = json.loads(specs[f"d2-Gstar-run-{k:02d}"])
         assert g["spawn_key"] == gstar["spawn_key"] and g["seed"] == gstar["seed"]
-        assert g["grammar"] == "G" and gstar["grammar"] == "G*"
+        assert g["arm"] == "G" and gstar["arm"] == "G*"
         states = [
             rows(
                 smoke_adapt,

@@ -17,7 +17,7 @@ def test_a_contrast_is_reported_beside_the_paper_protocol(
 ):
     config = yaml.safe_load(SMOKE.read_text())
     config["name"] = "no-champions"
-    config["adaptation"]["seed_champions"] = False
+    config["adaptation"]["place_champions"] = False
     path = tmp_path / "contrast.yaml"
     path.write_text(yaml.safe_dump(config))
     out = tmp_path / "contrast"

@@ -32,7 +32,7 @@ def test_directory_holds_everything(smoke_evolve):
         "git_commit",
         "ode_version",
         "host",
-        "seeds",
+        "random_streams",
         "physics",
         "started_at",
         "finished_at",
@@ -43,7 +43,7 @@ def test_directory_holds_everything(smoke_evolve):
     assert len(summary["runs"]) == 2
     for run in summary["runs"]:
         for key in [
-            "seed",
+            "random_stream",
             "best_fitness",
             "generations",
             "termination",

@@ -103,7 +103,7 @@ def test_another_grammar_end_to_end(serpenoid_evolve, tmp_path):
            "--quiet")  # fmt: skip
     with ExperimentDir.open(adapted) as exp:
         assert exp.grammar_copy().digest == rules.digest
-        arms = {run.grammar for run in exp.store.finished_runs()}
+        arms = {run.arm for run in exp.store.finished_runs()}
     assert arms == {"G", "G*"}
     assert not functions_of(adapted) & LEFT_OUT
 

@@ -107,19 +107,19 @@ def test_the_grammars_choices_and_fallbacks_are_recorded(smoke_evolve, smoke_ada
             for run in exp.store.runs():
                 records = exp.store.generations(run.key)
                 for r in records:
-                    counts = r.extra["grammar"]
+                    counts = r.extra["usage"]
                     assert counts["choices"] >= 0
-                    if run.grammar == "G*":
+                    if run.arm == "G*":
                         assert set(counts) == {"choices", "unseen_context", "zero_mass",
                                                "uniform"}  # fmt: skip
                         falls = counts["unseen_context"] + counts["zero_mass"] + counts["uniform"]
                         assert falls <= counts["choices"]
                     else:
                         assert set(counts) == {"choices"}
-                assert records[0].extra["grammar"]["choices"] > 0  # generation 0 from G / G*
+                assert records[0].extra["usage"]["choices"] > 0  # generation 0 from G / G*
     rows = tables(smoke_adapt)["generations"]
     assert all(r["grammar_choices"] is not None for r in rows)
-    assert all((r["grammar_zero_mass"] is None) == (r["grammar"] == "G") for r in rows)
+    assert all((r["grammar_zero_mass"] is None) == (r["arm"] == "G") for r in rows)
 
 
 def test_mechanism_diagnostics(smoke_adapt):
@@ -193,7 +193,7 @@ def contrast_config(tmp_path: Path, **adaptation: object) -> Path:
 
 @pytest.mark.parametrize(
     "contrast",
-    [{"seed_champions": False}, {"crossover": False, "mutation_probability": 1.0}],
+    [{"place_champions": False}, {"crossover": False, "mutation_probability": 1.0}],
     ids=["no-seed-champions", "mutation-only"],
 )
 def test_the_contrasts_run(smoke_evolve, smoke_adapt, tmp_path, contrast):
@@ -210,7 +210,7 @@ def test_the_contrasts_run(smoke_evolve, smoke_adapt, tmp_path, contrast):
         assert getattr(effective.adaptation, key) == value
     for key in run_keys(out):
         gens = generations_of(out, key)
-        if "seed_champions" in contrast:
+        if "place_champions" in contrast:
             assert {r.origin for r in gens[0]} == {"init"}
         else:
             assert any(r.origin == "seed" for r in gens[0])
@@ -243,7 +243,7 @@ def test_the_healthy_evolve_keeps_ramped_half_and_half(smoke_evolve):
         ]
         assert stored == expected
         assert {r.origin for r in generations_of(smoke_evolve, run.key)[0]} == {"init"}
-    assert np.all([r.spec["seeds"] == 0 for r in runs])
+    assert np.all([r.spec["champions"] == 0 for r in runs])
 
 
 def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
@@ -251,13 +251,13 @@ def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
     from snakebot.store.directory import config_difference
 
     data = to_mapping(load_config(ExperimentConfig, SMOKE))
-    for key in ("initialization", "seed_champions", "crossover"):
+    for key in ("initialization", "place_champions", "crossover"):
         del data["adaptation"][key]
     for version, meant in ((1, "ramped"), (2, "ramped"), (3, "ramped"), (4, "grammar")):
         started = yaml.safe_dump({**data, "config_version": version})
         config = load_config(ExperimentConfig, None, yaml.safe_load(started))
         assert config.adaptation.initialization == meant
-        assert config.adaptation.seed_champions and config.adaptation.crossover
+        assert config.adaptation.place_champions and config.adaptation.crossover
         assert config_difference(started, dump_yaml(config)) is None
         other = "grammar" if meant == "ramped" else "ramped"
         changed = dump_yaml(load_config(
@@ -288,7 +288,7 @@ def test_the_contrast_configs_depart_from_the_paper_in_one_key_each():
     experiments = SMOKE.parent
     paper = load_config(ExperimentConfig, None, _paper_v4())
     for name, departure in (
-        ("contrast-no-champions", {"seed_champions": False}),
+        ("contrast-no-champions", {"place_champions": False}),
         ("contrast-mutation-only", {"crossover": False, "mutation_probability": 1.0}),
     ):
         config = load_config(ExperimentConfig, experiments / f"{name}.yaml")
@@ -339,7 +339,7 @@ def test_where_generation_0_s_best_came_from(smoke_adapt):
                              for a, d in summary["mechanism"]["2"].items()):  # fmt: skip
             assert sum(made_by.values()) == 2 and set(made_by) <= {"seed", "init"}
             expected: dict[str, int] = {}
-            for run in (r for r in exp.store.finished_runs() if r.grammar == arm):
+            for run in (r for r in exp.store.finished_runs() if r.arm == arm):
                 best = exp.store.generations(run.key)[0].best
                 gen0 = [rec for gen, rec in exp.store.individuals(run.key, 0) if gen == 0]
                 top = min((r for r in gen0 if r.fitness == best and r.fidelity == "full"),

@@ -58,7 +58,7 @@ def test_gstarplus_runs_share_the_seeds_and_start_as_gstar(three_arms):
         runs = {r.key: r for r in exp.store.runs()}
         for k in range(2):
             plus, gstar = runs[f"d2-Gstarplus-run-{k:02d}"], runs[f"d2-Gstar-run-{k:02d}"]
-            assert plus.grammar == "G*+" and plus.spec["spawn_key"] == gstar.spec["spawn_key"]
+            assert plus.arm == "G*+" and plus.spec["spawn_key"] == gstar.spec["spawn_key"]
             # Generation 0 is drawn before anything is learned: G*'s, individual for individual.
             first = [r.genotype_xml for _, r in exp.store.individuals(plus.key, 0)]
             assert first == [r.genotype_xml for _, r in exp.store.individuals(gstar.key, 0)]
@@ -72,7 +72,7 @@ def test_the_stored_updates_are_the_table_learned_from_the_stored_populations(th
     """Relearning every generation from its stored individuals gives the stored updates."""
     config = load_config(ExperimentConfig, three_arms / "config.yaml")
     with ExperimentDir.open(three_arms) as exp:
-        gstar = from_dict(json.loads(exp.store.meta("grammar")), label="G*")
+        gstar = from_dict(json.loads(exp.store.meta("gstar")), label="G*")
         records = exp.store.generations("d2-Gstarplus-run-00")
         grammar = online_grammar(gstar, config.adaptation.online_programs, 0.5)
         for record in records:
@@ -150,7 +150,7 @@ def test_the_reports_show_every_arm_and_the_extension_apart(three_arms):
     (level,) = summary["levels"]
     assert list(level["arms"]) == ["G", "G*", "G*+"]
     assert 0 <= level["p_final"] <= 1 and level["paired"]["pairs"] == 2  # the paper's: G* vs G
-    assert [(c["grammar"], c["against"]) for c in level["extension"]] == [
+    assert [(c["arm"], c["against"]) for c in level["extension"]] == [
         ("G*+", "G*"), ("G*+", "G")
     ]  # fmt: skip
     mechanism = summary["mechanism"]["2"]
@@ -216,8 +216,8 @@ def test_a_gstarplus_run_stepped_by_hand_learns_as_the_sweep_did(three_arms):
         run = next(r for r in exp.store.runs() if r.key == "d2-Gstarplus-run-01")
         stored = exp.store.generations(run.key)
         individuals = exp.store.individuals(run.key)
-        gstar = from_dict(json.loads(exp.store.meta("grammar")), label="G*")
-        seeds = tuple(json.loads(exp.store.meta("healthy_seeds")))
+        gstar = from_dict(json.loads(exp.store.meta("gstar")), label="G*")
+        seeds = tuple(json.loads(exp.store.meta("healthy_champions")))
     spec = RunSpec(run.key, run.ordinal, run.spec["seed"], tuple(run.spec["spawn_key"]),
                    tuple(run.damaged), "G*+", seeds)  # fmt: skip
     online = OnlineGrammar(gstar, programs=config.adaptation.online_programs, rate=0.5)

@@ -85,7 +85,7 @@ def test_d3_an_old_sweep_without_a_snapshot_refuses_changed_sources(healthy, tmp
     out = tmp_path / "a"
     assert run(*_adapt_cmd(healthy, out, "--workers", "1")[3:]).exit_code == 0
     with ExperimentDir.open(out, readonly=False) as exp:  # make it a sweep of the first kind
-        exp.store._db.execute("DELETE FROM meta WHERE key IN ('healthy_seeds', 'grammar')")
+        exp.store._db.execute("DELETE FROM meta WHERE key IN ('healthy_champions', 'gstar')")
     assert run("learn-grammar", "--from", healthy, "--smoothing", "2", "-q").exit_code == 0
     one_line_error(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet"),
                    "changed since")  # fmt: skip

@@ -12,8 +12,8 @@ from headless import invoke
 from snakebot.results import COLUMNS, load
 
 MEAN_FD_FH = (
-    "SELECT grammar, damage, generation, avg(fd_fh) FROM v_generations "
-    "GROUP BY grammar, damage, generation ORDER BY grammar, damage, generation"
+    "SELECT arm, damage, generation, avg(fd_fh) FROM v_generations "
+    "GROUP BY arm, damage, generation ORDER BY arm, damage, generation"
 )
 
 
@@ -52,14 +52,14 @@ def test_csv_reads_back_with_the_store_numbers_and_types(experiment):
     assert ordered["fitness"].tolist() == [f for (f,) in fitness]
 
 
-def test_views_answer_the_mean_fd_fh_per_grammar_and_generation(adapt_report):
+def test_views_answer_the_mean_fd_fh_per_arm_and_generation(adapt_report):
     rows = _store(adapt_report["dir"], MEAN_FD_FH)
     assert {r[0] for r in rows} == {"G", "G*"} and {r[1] for r in rows} == {2}
     frames = load(adapt_report["dir"])
-    expected = frames.generations.groupby(["grammar", "damage", "generation"]).fd_fh.mean()
-    for grammar, damage, generation, mean in rows:
-        assert math.isclose(mean, expected[(grammar, damage, generation)], rel_tol=1e-12)
-    runs = _store(adapt_report["dir"], "SELECT grammar, damage, segments FROM v_runs")
+    expected = frames.generations.groupby(["arm", "damage", "generation"]).fd_fh.mean()
+    for arm, damage, generation, mean in rows:
+        assert math.isclose(mean, expected[(arm, damage, generation)], rel_tol=1e-12)
+    runs = _store(adapt_report["dir"], "SELECT arm, damage, segments FROM v_runs")
     assert set(runs) == {("G", 2, "3;10"), ("G*", 2, "3;10")}
 
 
@@ -70,7 +70,7 @@ def test_results_api_types(adapt_report):
         assert {c: str(t) for c, t in frame.dtypes.items()} == {
             c: str(pd.Series(dtype=t).dtype) for c, t in columns.items()
         }, name
-    assert set(frames.runs["grammar"]) == {"G", "G*"}
+    assert set(frames.runs["arm"]) == {"G", "G*"}
     assert frames.runs["fh"].notna().all() and (frames.runs["damage"] == 2).all()
     assert frames.individuals["parent_a"].notna().any()  # genealogy: offspring know parents
 

@@ -141,10 +141,10 @@ def test_adapt_animations_only_for_the_best_run_of_each_arm(adapt_report, tmp_pa
     exp = ExperimentDir.open(copy)
     runs = exp.store.finished_runs()
     chosen = showcase_runs(exp)
-    groups = {(len(r.damaged), r.grammar) for r in runs}
+    groups = {(len(r.damaged), r.arm) for r in runs}
     assert len(runs) > len(chosen) == len(groups)
     for run in chosen:
-        group = [r for r in runs if r.grammar == run.grammar]
+        group = [r for r in runs if r.arm == run.arm]
         assert run.best_fitness == max(r.best_fitness for r in group)
     assert ensure_media(exp) == []
     gifs = sorted(p.stem for p in (copy / ANIMATIONS_DIR).glob("*.gif"))

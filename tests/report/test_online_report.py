@@ -32,7 +32,7 @@ def test_adding_gstarplus_leaves_the_papers_comparison_as_it_was():
     paper_numbers = ("p_final", "a12_final", "p_auc", "a12_auc", "paired")
     assert [getattr(three, k) for k in paper_numbers] == [getattr(two, k) for k in paper_numbers]
     assert two.extension == [] and extension_table([two]) is None
-    assert [(c.grammar, c.against) for c in three.extension] == [("G*+", "G*"), ("G*+", "G")]
+    assert [(c.arm, c.against) for c in three.extension] == [("G*+", "G*"), ("G*+", "G")]
     fh = 10.0
     assert recovery_table([three], fh).rows == recovery_table([two], fh).rows
     assert paired_table([three]).rows == paired_table([two]).rows

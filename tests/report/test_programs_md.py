@@ -40,4 +40,4 @@ def test_adapt_programs_name_damage_and_grammar(adapt_report):
     for arm, label in (("G", "G"), ("Gstar", "G*")):
         for k in range(2):
             assert f"## d2-{arm}-run-{k:02d}: fitness " in text
-        assert f"damaged segments 3,10, grammar {label}\n" in text
+        assert f"damaged segments 3,10, arm {label}\n" in text

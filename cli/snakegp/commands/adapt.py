@@ -65,7 +65,7 @@ from snakegp.options import (
     help="Accept a healthy experiment with unfinished runs (seed from the finished ones).",
 )  # fmt: skip
 @experiment_options
-@click.option("--runs", type=int, help="Runs per damage level and grammar (adaptation.runs).")
+@click.option("--runs", type=int, help="Runs per damage level and arm (adaptation.runs).")
 @click.option("--population", type=int, help="Population size (adaptation.population).")
 @click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
 @click.option(

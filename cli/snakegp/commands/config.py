@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import click
 
-from snakegp.options import SET_OPTION
+from snakegp.options import SET_OPTION, note_old_config_keys
 
 
 @click.command()
@@ -23,3 +23,4 @@ def config(config_path: str | None, sets: tuple[str, ...]) -> None:
     from snakebot.experiments.configs import resolve_config
 
     click.echo(dump_yaml(resolve_config(config_path, None, False, {}, sets)), nl=False)
+    note_old_config_keys(config_path, sets)

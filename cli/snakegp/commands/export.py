@@ -41,7 +41,7 @@ def export_files() -> set[str]:
 )
 def export(directory: Path, fmt: str, out: Path | None, no_individuals: bool) -> None:
     """Write runs, generations, individuals and trials as tidy tables: one row per run,
-    per generation, per individual and per measured fitness, with grammar, damage
+    per generation, per individual and per measured fitness, with the arm, damage
     level, damaged segments, seed, Fd/Fh and termination as columns of their own
     (docs/results.md). The tables are read in one transaction and written as one set:
     --out holds this export's tables and nothing else. Also gives a store made before

@@ -7,7 +7,7 @@ from pathlib import Path
 import click
 
 from snakebot.config import ExperimentConfig, load_config, with_settings
-from snakegp.options import SET_OPTION, run_with_progress, set_resume_hint
+from snakegp.options import SET_OPTION, note_old_config_keys, run_with_progress, set_resume_hint
 
 
 @click.command("reproduce")
@@ -55,3 +55,4 @@ def reproduce_command(config_path: str, out: Path, workers: int | None, dask: st
         lock.release()
     click.echo(f"finished stages: {', '.join(done.get('finished', {}))}")
     click.echo(f"results: {out / 'report.html'}")
+    note_old_config_keys(config_path, sets)
