@@ -40,12 +40,16 @@ def gaits(physics: PhysicsConfig) -> dict[str, tuple[np.ndarray, np.ndarray, tup
     arc = genotype_from_sexprs("(sin time)", "(cos time)")
     return {
         "serpenoid 0.5,0.25,0.31416,0.7,1.5708": (
-            *serpenoid_tables(*REFERENCE_SERPENOID, physics), ()),
+            *serpenoid_tables(*REFERENCE_SERPENOID, physics),
+            (),
+        ),
         "straight body at rest": (zero, zero.copy(), ()),
         "rolling arc (sin time), (cos time)": (*angle_tables(arc, physics), ()),
         "limp body (serpenoid, every joint limp)": (
-            *serpenoid_tables(*REFERENCE_SERPENOID, physics), tuple(range(physics.joints))),
-    }  # fmt: skip
+            *serpenoid_tables(*REFERENCE_SERPENOID, physics),
+            tuple(range(physics.joints)),
+        ),
+    }
 
 
 def agree(ode: float, mujoco: float) -> bool:
@@ -54,8 +58,9 @@ def agree(ode: float, mujoco: float) -> bool:
     return abs(mujoco - ode) <= TOLERANCE * ode
 
 
-def measure(fidelity: Fidelity, pitch: np.ndarray, yaw: np.ndarray, damaged: tuple[int, ...]
-            ) -> dict[str, Any]:  # fmt: skip
+def measure(
+    fidelity: Fidelity, pitch: np.ndarray, yaw: np.ndarray, damaged: tuple[int, ...]
+) -> dict[str, Any]:
     trial = recorded_trial(fidelity, pitch, yaw, damaged)
     return {
         "fitness": trial.result.fitness,
@@ -77,20 +82,27 @@ def main() -> None:
     for name, (pitch, yaw, damaged) in gaits(physics).items():
         got = {e: measure(f, pitch, yaw, damaged) for e, f in engines.items()}
         o, m = got["ode"], got["mujoco"]
-        rows.append({
-            "gait": name, **{f"{e}_{k}": v for e, r in got.items() for k, v in r.items()},
-            "share": m["fitness"] / o["fitness"] if o["fitness"] >= STILL else None,
-            "same_class": o["gait"] == m["gait"],
-            "fitness_agrees": agree(o["fitness"], m["fitness"]),
-        })  # fmt: skip
-    print("| gait | ODE fitness | MuJoCo fitness | MuJoCo / ODE | ODE class | MuJoCo class "
-          "| ODE direction | MuJoCo direction |")  # fmt: skip
+        rows.append(
+            {
+                "gait": name,
+                **{f"{e}_{k}": v for e, r in got.items() for k, v in r.items()},
+                "share": m["fitness"] / o["fitness"] if o["fitness"] >= STILL else None,
+                "same_class": o["gait"] == m["gait"],
+                "fitness_agrees": agree(o["fitness"], m["fitness"]),
+            }
+        )
+    print(
+        "| gait | ODE fitness | MuJoCo fitness | MuJoCo / ODE | ODE class | MuJoCo class "
+        "| ODE direction | MuJoCo direction |"
+    )
     print("|---|---|---|---|---|---|---|---|")
     for r in rows:
         share = "" if r["share"] is None else f"{r['share']:.2f}"
-        print(f"| {r['gait']} | {r['ode_fitness']:.1f} | {r['mujoco_fitness']:.1f} | {share} | "
-              f"{r['ode_gait']} | {r['mujoco_gait']} | {r['ode_direction_deg']:.0f} | "
-              f"{r['mujoco_direction_deg']:.0f} |")  # fmt: skip
+        print(
+            f"| {r['gait']} | {r['ode_fitness']:.1f} | {r['mujoco_fitness']:.1f} | {share} | "
+            f"{r['ode_gait']} | {r['mujoco_gait']} | {r['ode_direction_deg']:.0f} | "
+            f"{r['mujoco_direction_deg']:.0f} |"
+        )
     cost = {e: float(np.mean([r[f"{e}_core_s_per_trial"] for r in rows])) for e in engines}
     print(
         f"core-seconds per trial (mean over the gaits): ODE {cost['ode']:.3f} "
@@ -99,11 +111,21 @@ def main() -> None:
         f"MuJoCo {mujoco_engine.version()}); MuJoCo / ODE {cost['mujoco'] / cost['ode']:.2f}"
     )
     if args.json:
-        args.json.write_text(json.dumps({
-            "engines": {e: f.describe() for e, f in engines.items()},
-            "mujoco_version": mujoco_engine.version(), "tolerance": TOLERANCE, "still": STILL,
-            "gaits": rows, "core_s_per_trial": cost,
-        }, indent=1, default=_plain) + "\n")  # fmt: skip
+        args.json.write_text(
+            json.dumps(
+                {
+                    "engines": {e: f.describe() for e, f in engines.items()},
+                    "mujoco_version": mujoco_engine.version(),
+                    "tolerance": TOLERANCE,
+                    "still": STILL,
+                    "gaits": rows,
+                    "core_s_per_trial": cost,
+                },
+                indent=1,
+                default=_plain,
+            )
+            + "\n"
+        )
 
 
 def _plain(value: Any) -> Any:

@@ -85,8 +85,10 @@ def main() -> None:
     started = time.perf_counter()
     with ExperimentDir.open(args.directory) as exp:
         physics = exp.config().physics
-        runs = [(r.key, float(r.best_fitness or 0), best_genotype(exp, r).to_xml())
-                for r in exp.store.finished_runs()]  # fmt: skip
+        runs = [
+            (r.key, float(r.best_fitness or 0), best_genotype(exp, r).to_xml())
+            for r in exp.store.finished_runs()
+        ]
     named = checks(physics, engines=mujoco_engine.available())
     if "MuJoCo" not in named:
         print(f"(no MuJoCo column: {mujoco_engine.INSTALL_HINT})")
@@ -120,10 +122,18 @@ def main() -> None:
     print(f"artefacts (keep < 80%): {counts}")
     print(f"({time.perf_counter() - started:.0f} s)")
     if args.json:
-        args.json.write_text(json.dumps({
-            "directory": args.directory.name, "checks": {k: v.describe() for k, v in named.items()},
-            "runs": rows, "artefacts": artefacts,
-        }, indent=1) + "\n")  # fmt: skip
+        args.json.write_text(
+            json.dumps(
+                {
+                    "directory": args.directory.name,
+                    "checks": {k: v.describe() for k, v in named.items()},
+                    "runs": rows,
+                    "artefacts": artefacts,
+                },
+                indent=1,
+            )
+            + "\n"
+        )
 
 
 if __name__ == "__main__":

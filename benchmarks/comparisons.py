@@ -50,19 +50,28 @@ def sweep_tests(summary: dict[str, Any], source: str, confirmatory_final: bool) 
     for level in summary["levels"]:
         paired = level["paired"]
         for measure in ("final", "auc"):
-            out.append({
-                "source": source, "damage": level["damage"], "test": f"G* - G, {measure}",
-                "pairs": paired["pairs"], "p": paired[f"p_{measure}"],
-                "confirmatory": confirmatory_final and measure == "final",
-            })  # fmt: skip
+            out.append(
+                {
+                    "source": source,
+                    "damage": level["damage"],
+                    "test": f"G* - G, {measure}",
+                    "pairs": paired["pairs"],
+                    "p": paired[f"p_{measure}"],
+                    "confirmatory": confirmatory_final and measure == "final",
+                }
+            )
         for comparison in level.get("extension", []):
             for measure in ("final", "auc"):
-                out.append({
-                    "source": source, "damage": level["damage"],
-                    "test": f"{_arm(comparison)} - {comparison['against']}, {measure}",
-                    "pairs": comparison["paired"]["pairs"],
-                    "p": comparison["paired"][f"p_{measure}"], "confirmatory": False,
-                })  # fmt: skip
+                out.append(
+                    {
+                        "source": source,
+                        "damage": level["damage"],
+                        "test": f"{_arm(comparison)} - {comparison['against']}, {measure}",
+                        "pairs": comparison["paired"]["pairs"],
+                        "p": comparison["paired"][f"p_{measure}"],
+                        "confirmatory": False,
+                    }
+                )
     return out
 
 
@@ -72,10 +81,16 @@ def lead_tests(data: dict[str, Any]) -> list[dict]:
     for key, test in data.items():
         if not isinstance(test, dict) or "wilcoxon_p" not in test:
             continue
-        out.append({
-            "source": "lead", "damage": 1, "test": key.replace("_", " "),
-            "pairs": test["pairs"], "p": test["wilcoxon_p"], "confirmatory": key == "new_auc",
-        })  # fmt: skip
+        out.append(
+            {
+                "source": "lead",
+                "damage": 1,
+                "test": key.replace("_", " "),
+                "pairs": test["pairs"],
+                "p": test["wilcoxon_p"],
+                "confirmatory": key == "new_auc",
+            }
+        )
     return out
 
 
@@ -88,16 +103,22 @@ def nested_tests(data: dict[str, Any], source: str) -> list[dict]:
         else [
             (f"rate {s['online_rate']}, programs {s['online_programs']}", s["levels"])
             for s in data["sweeps"]
-        ]  # fmt: skip
+        ]
     )
     for name, levels in groups:
         for damage, level in levels.items():
             for key, test in level.items():
                 if isinstance(test, dict) and "wilcoxon_p" in test:
-                    out.append({
-                        "source": f"{source}: {name}", "damage": int(damage), "test": key,
-                        "pairs": test["pairs"], "p": test["wilcoxon_p"], "confirmatory": False,
-                    })  # fmt: skip
+                    out.append(
+                        {
+                            "source": f"{source}: {name}",
+                            "damage": int(damage),
+                            "test": key,
+                            "pairs": test["pairs"],
+                            "p": test["wilcoxon_p"],
+                            "confirmatory": False,
+                        }
+                    )
     return out
 
 
@@ -118,8 +139,9 @@ def collect(replication: Path = REPLICATION) -> tuple[list[dict], list[str]]:
         else:
             tests += sweep_tests(data, source, confirmatory_final=source == "decisive")
     exploratory = [t for t in tests if not t["confirmatory"]]
-    for test, adjusted in zip(exploratory, holm_adjusted([t["p"] for t in exploratory]),
-                              strict=True):  # fmt: skip
+    for test, adjusted in zip(
+        exploratory, holm_adjusted([t["p"] for t in exploratory]), strict=True
+    ):
         test["p_holm"] = adjusted
     for test in tests:
         judged = test["p"] if test["confirmatory"] else test["p_holm"]

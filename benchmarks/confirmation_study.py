@@ -93,9 +93,18 @@ CANDIDATES: dict[str, tuple[dict[str, Any], dict[str, Any], str]] = {
 def candidate_config(name: str, args: argparse.Namespace) -> ExperimentConfig:
     physics, fidelity, _ = CANDIDATES[name]
     base = load_yaml(ROOT / "experiments" / "paper.yaml")
-    data = merge(base, {"name": f"confirm-{name}", "seed": args.seed, "runs": args.runs,
-                        "workers": args.workers, "config_version": 2,
-                        "physics": physics, "fidelity": fidelity})  # fmt: skip
+    data = merge(
+        base,
+        {
+            "name": f"confirm-{name}",
+            "seed": args.seed,
+            "runs": args.runs,
+            "workers": args.workers,
+            "config_version": 2,
+            "physics": physics,
+            "fidelity": fidelity,
+        },
+    )
     # every candidate is version 2 with its changes: what it means stays fixed
     config = from_mapping(ExperimentConfig, with_version_defaults(data))
     config.validate()
@@ -165,8 +174,10 @@ def cost(args: argparse.Namespace, name: str) -> dict[str, Any]:
 def champion_settings(config: ExperimentConfig) -> dict[str, Fidelity]:
     physics = config.physics
     named = champion_checks(physics)
-    keep = {k: named[k] for k in ("reference", "finer", "other headings", "rows model",
-                                  "other friction")}  # fmt: skip
+    keep = {
+        k: named[k]
+        for k in ("reference", "finer", "other headings", "rows model", "other friction")
+    }
     keep["as evolved"] = full_fidelity(config)
     return keep
 
@@ -183,8 +194,10 @@ def stage_champions(args: argparse.Namespace, executor: Any) -> None:
             continue
         config = candidate_config(name, args)
         with ExperimentDir.open(run_dir(args, name)) as exp:
-            runs = [(r.key, float(r.best_fitness or 0), best_genotype(exp, r).to_xml())
-                    for r in exp.store.finished_runs()]  # fmt: skip
+            runs = [
+                (r.key, float(r.best_fitness or 0), best_genotype(exp, r).to_xml())
+                for r in exp.store.finished_runs()
+            ]
         named = champion_settings(config)
         print(f"[champions] {name}: {len(runs)} x {len(named)}", flush=True)
         values = executor.map(_task, [(xml, f) for _k, _f, xml in runs for f in named.values()])
@@ -206,10 +219,14 @@ def stage_audit(args: argparse.Namespace, executor: Any) -> None:
             continue
         n = max(config.evolution.elitism, 1)
         items = []
-        raced = {r["tables_hash"] for r in query(args, name, "SELECT tables_hash FROM trials "
-                                                 "WHERE fidelity = 'full#0'")}  # fmt: skip
-        done = {r["tables_hash"] for r in query(args, name, "SELECT tables_hash FROM trials "
-                                                "WHERE fidelity = 'full'")}  # fmt: skip
+        raced = {
+            r["tables_hash"]
+            for r in query(args, name, "SELECT tables_hash FROM trials WHERE fidelity = 'full#0'")
+        }
+        done = {
+            r["tables_hash"]
+            for r in query(args, name, "SELECT tables_hash FROM trials WHERE fidelity = 'full'")
+        }
         with ExperimentDir.open(run_dir(args, name)) as exp:
             db = exp.store
             for run in db.finished_runs():
@@ -246,8 +263,12 @@ def chaos_population(args: argparse.Namespace) -> dict[str, tuple[str, str]]:
     path = args.out / "chaos_population.json"
     if path.exists():
         return {k: tuple(v) for k, v in json.loads(path.read_text()).items()}  # type: ignore[misc]
-    rows = query(args, args.candidates[0], "SELECT genotype_xml, fitness FROM individuals "
-                 "WHERE fidelity = 'full' ORDER BY fitness DESC")  # fmt: skip
+    rows = query(
+        args,
+        args.candidates[0],
+        "SELECT genotype_xml, fitness FROM individuals "
+        "WHERE fidelity = 'full' ORDER BY fitness DESC",
+    )
     distinct: dict[str, tuple[str, str]] = {}
     for r in rows:  # best first
         sexprs = Genotype.from_xml(r["genotype_xml"]).sexprs()
@@ -345,8 +366,14 @@ def winners_curse(rows: list[list[dict[str, Any]]], rng: np.random.Generator) ->
 
 
 def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
-    data: dict[str, Any] = {"candidates": {}, "arguments": {
-        "seed": args.seed, "runs": args.runs, "chaos_genotypes": args.chaos_genotypes}}  # fmt: skip
+    data: dict[str, Any] = {
+        "candidates": {},
+        "arguments": {
+            "seed": args.seed,
+            "runs": args.runs,
+            "chaos_genotypes": args.chaos_genotypes,
+        },
+    }
     for name in args.candidates:
         if not evolved(args, name):
             continue
@@ -367,8 +394,10 @@ def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
         audit = run_dir(args, name) / "racing_audit.json"
         if audit.exists():
             rows = json.loads(audit.read_text())
-            entry["racing_audit"] = {"stopped": len(rows),
-                                     "wrong_stops": sum(r["wrong_stop"] for r in rows)}  # fmt: skip
+            entry["racing_audit"] = {
+                "stopped": len(rows),
+                "wrong_stops": sum(r["wrong_stop"] for r in rows),
+            }
         data["candidates"][name] = entry
     base = data["candidates"].get("v2", {}).get("cost", {}).get("core_s_per_requested")
     for entry in data["candidates"].values():
@@ -380,8 +409,10 @@ def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
 
 
 def print_tables(data: dict[str, Any]) -> None:
-    print("| candidate | requested | confirmations | trials | stopped | core-s/req | x v2 | "
-          "artefacts (ref, half step, headings, rows, friction) | wrong stops |")  # fmt: skip
+    print(
+        "| candidate | requested | confirmations | trials | stopped | core-s/req | x v2 | "
+        "artefacts (ref, half step, headings, rows, friction) | wrong stops |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for name, e in data["candidates"].items():
         c = e["cost"]
@@ -399,8 +430,10 @@ def print_tables(data: dict[str, Any]) -> None:
             f"{c.get('relative_to_v2', float('nan')):.2f} | {arts} of {n} | {wrong} |"
         )
     if "chaos" in data:
-        print("\n| setting | spread median | p90 | 1-trial error median | p90 | curse k=1/2/4 | "
-              "cpu s/trial | order agreement (k=4 vs ref) |")  # fmt: skip
+        print(
+            "\n| setting | spread median | p90 | 1-trial error median | p90 | curse k=1/2/4 | "
+            "cpu s/trial | order agreement (k=4 vs ref) |"
+        )
         print("|---|---|---|---|---|---|---|---|")
         for name, c in data["chaos"].items():
             w = c["winners_curse"]
@@ -432,8 +465,9 @@ def main() -> None:
                 if stage == "chaos":
                     stage_chaos(args, executor, m)
                 else:
-                    {"evolve": stage_evolve, "champions": stage_champions,
-                     "audit": stage_audit}[stage](args, executor)  # fmt: skip
+                    {"evolve": stage_evolve, "champions": stage_champions, "audit": stage_audit}[
+                        stage
+                    ](args, executor)
     data = report(args, m)
     print_tables(data)
     if args.json:

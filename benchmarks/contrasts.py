@@ -133,8 +133,9 @@ def main() -> None:
     print(table(results))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"decisive": str(args.decisive), "results": results},
-                                        indent=1) + "\n")  # fmt: skip
+        args.json.write_text(
+            json.dumps({"decisive": str(args.decisive), "results": results}, indent=1) + "\n"
+        )
 
 
 if __name__ == "__main__":

@@ -113,19 +113,33 @@ REFERENCE_GAIT = (
 #: spelled out so that the candidates mean the same whatever today's defaults are).
 CANDIDATE_BASE = {
     "physics": {"solver": "step", "substeps": 10, "rolling_model": "rows"},
-    "fidelity": {"trials": 1, "heading_step_deg": 22.5, "aggregate": "mean",
-                 "screen_substeps": 0, "screen_rolling_model": "same", "screen_solver": "same"},
-}  # fmt: skip
+    "fidelity": {
+        "trials": 1,
+        "heading_step_deg": 22.5,
+        "aggregate": "mean",
+        "screen_substeps": 0,
+        "screen_rolling_model": "same",
+        "screen_solver": "same",
+    },
+}
 
 
 def candidate_config(name: str, base: dict[str, Any], args: argparse.Namespace) -> ExperimentConfig:
     physics, fidelity, _ = CANDIDATES[name]
     physics = {**CANDIDATE_BASE["physics"], **physics}
     fidelity = {**CANDIDATE_BASE["fidelity"], **fidelity}
-    data = merge(base, {"name": f"study-{name}", "seed": args.seed, "runs": args.runs,
-                        "workers": args.workers, "physics": physics, "fidelity": fidelity,
-                        "evolution": {"population": args.population,
-                                      "max_generations": args.generations}})  # fmt: skip
+    data = merge(
+        base,
+        {
+            "name": f"study-{name}",
+            "seed": args.seed,
+            "runs": args.runs,
+            "workers": args.workers,
+            "physics": physics,
+            "fidelity": fidelity,
+            "evolution": {"population": args.population, "max_generations": args.generations},
+        },
+    )
     config = from_mapping(ExperimentConfig, data)
     config.validate()
     return config
@@ -172,8 +186,15 @@ def _measure_task(task: tuple[str, str, Fidelity]) -> list[dict[str, Any]]:
     for heading in fidelity.headings_deg:
         single = dataclasses.replace(fidelity, headings_deg=(heading,))
         (r,) = measure(single, pitch[None], yaw[None], ())
-        out.append({"heading": heading, "fitness": r.fitness, "valid": r.valid,
-                    "cpu_s": r.cpu_seconds, "direction_deg": r.direction_deg})  # fmt: skip
+        out.append(
+            {
+                "heading": heading,
+                "fitness": r.fitness,
+                "valid": r.valid,
+                "cpu_s": r.cpu_seconds,
+                "direction_deg": r.direction_deg,
+            }
+        )
     return out
 
 
@@ -261,9 +282,18 @@ def evolved_checks(args: argparse.Namespace, name: str) -> list[dict[str, Any]]:
             if key in seen:
                 continue
             seen.add(key)
-            rows.append({"candidate": name, "run": run.key, "rank": len(seen) - 1,
-                         "champion": rank == 0, "key": key, "sexprs": g.sexprs(),
-                         "recorded": ind.fitness, "fidelity": ind.fidelity})  # fmt: skip
+            rows.append(
+                {
+                    "candidate": name,
+                    "run": run.key,
+                    "rank": len(seen) - 1,
+                    "champion": rank == 0,
+                    "key": key,
+                    "sexprs": g.sexprs(),
+                    "recorded": ind.fitness,
+                    "fidelity": ind.fidelity,
+                }
+            )
             if len(seen) >= 10:
                 break
     return rows
@@ -303,11 +333,16 @@ def build_population(args: argparse.Namespace) -> dict[str, tuple[str, str]]:
                 inds = exp.store.individuals(run.key, gen)
                 size = min(args.per_generation, len(inds))
                 for i in rng.choice(len(inds), size=size, replace=False):
-                    picked.append({"source": f"{name} {run.key} {phase}",
-                                   "sexprs": _sexprs(inds[int(i)][1])})  # fmt: skip
+                    picked.append(
+                        {"source": f"{name} {run.key} {phase}", "sexprs": _sexprs(inds[int(i)][1])}
+                    )
     g_rng = np.random.Generator(np.random.PCG64(np.random.SeedSequence(args.seed)))
-    for g in ramped_population(context_free_grammar(), g_rng, args.random_programs,
-                               from_mapping(ExperimentConfig, base_config()).gp):  # fmt: skip
+    for g in ramped_population(
+        context_free_grammar(),
+        g_rng,
+        args.random_programs,
+        from_mapping(ExperimentConfig, base_config()).gp,
+    ):
         picked.append({"source": "random from G", "sexprs": g.sexprs()})
     unique: dict[str, dict[str, Any]] = {}
     for p in picked:
@@ -409,9 +444,12 @@ def report(args: argparse.Namespace, m: Measurements) -> dict[str, Any]:
         values, invalid, cpu = column(setting, keys)
         refs, _, _ = column(ref, keys)
         out["settings"][name] = {
-            **setting.describe(), **agreement(values, refs), "invalid": invalid,
-            "cpu_mean_s": float(np.mean(cpu)), "cpu_max_s": float(np.max(cpu)),
-        }  # fmt: skip
+            **setting.describe(),
+            **agreement(values, refs),
+            "invalid": invalid,
+            "cpu_mean_s": float(np.mean(cpu)),
+            "cpu_max_s": float(np.max(cpu)),
+        }
     rows_ref = settings["reference-rows"]
     torque_ref = settings["reference-torque"]
     if all((k, s.name) in m.data for k in keys for s in (rows_ref, torque_ref)):
@@ -446,9 +484,15 @@ def candidate_summary(
         f, ok, _ = m.fitness(c["key"], ref)
         single = m.data[c["key"], ref.name][0]
         keep = f / c["recorded"] if c["recorded"] > 0 else float("nan")
-        rows.append({**{k: c[k] for k in ("run", "rank", "champion", "recorded", "fidelity")},
-                     "reference": f, "reference_heading0": single["fitness"], "keep": keep,
-                     "sexprs": c["sexprs"]})  # fmt: skip
+        rows.append(
+            {
+                **{k: c[k] for k in ("run", "rank", "champion", "recorded", "fidelity")},
+                "reference": f,
+                "reference_heading0": single["fitness"],
+                "keep": keep,
+                "sexprs": c["sexprs"],
+            }
+        )
     champions = [r for r in rows if r["champion"]]
     top = [r for r in rows if r["rank"] < 10]
     requested = sum(g.requested for g in gens)
@@ -476,25 +520,35 @@ def candidate_summary(
 
 
 def print_tables(data: dict[str, Any]) -> None:
-    print("\n| candidate | champions < 80% | top-10 < 80% | champion fitness -> reference |"
-          " CPU s per simulated (evolve) |")  # fmt: skip
+    print(
+        "\n| candidate | champions < 80% | top-10 < 80% | champion fitness -> reference |"
+        " CPU s per simulated (evolve) |"
+    )
     print("|---|---|---|---|---|")
     for name, c in data["candidates"].items():
         both = zip(c["champion_fitness"], c["champion_reference"], strict=True)
         pairs = ", ".join(f"{a:.0f}->{b:.0f}" for a, b in both)
         per = c["evolve_cpu_per_simulated_s"]
-        print(f"| {name} | {c['champion_artefacts']}/{c['runs']} | {c['top10_artefacts']}/"
-              f"{c['top10']} | {pairs} | {per:.3f} |")  # fmt: skip
-    print("\n| setting | pairs agree | Spearman | Kendall | top-10% | MAE | invalid |"
-          " CPU mean s | CPU max s |")  # fmt: skip
+        print(
+            f"| {name} | {c['champion_artefacts']}/{c['runs']} | {c['top10_artefacts']}/"
+            f"{c['top10']} | {pairs} | {per:.3f} |"
+        )
+    print(
+        "\n| setting | pairs agree | Spearman | Kendall | top-10% | MAE | invalid |"
+        " CPU mean s | CPU max s |"
+    )
     print("|---|---|---|---|---|---|---|---|---|")
     for name, s in data["settings"].items():
-        print(f"| {name} | {s['pairs_agree']:.3f} | {s['spearman']:.3f} | {s['kendall']:.3f} | "
-              f"{s['top10_overlap']:.2f} | {s['mean_abs_error']:.2f} | {s['invalid']} | "
-              f"{s['cpu_mean_s']:.3f} | {s['cpu_max_s']:.2f} |")  # fmt: skip
+        print(
+            f"| {name} | {s['pairs_agree']:.3f} | {s['spearman']:.3f} | {s['kendall']:.3f} | "
+            f"{s['top10_overlap']:.2f} | {s['mean_abs_error']:.2f} | {s['invalid']} | "
+            f"{s['cpu_mean_s']:.3f} | {s['cpu_max_s']:.2f} |"
+        )
     for model, f in data.get("noise_floor", {}).items():
-        print(f"noise floor {model} ({f['genotypes']}): pairs {f['pairs_agree']:.3f} "
-              f"Spearman {f['spearman']:.3f} MAE {f['mean_abs_error']:.2f}")  # fmt: skip
+        print(
+            f"noise floor {model} ({f['genotypes']}): pairs {f['pairs_agree']:.3f} "
+            f"Spearman {f['spearman']:.3f} MAE {f['mean_abs_error']:.2f}"
+        )
     if "models" in data:
         f = data["models"]
         print(

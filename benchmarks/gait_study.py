@@ -344,8 +344,10 @@ def keep(out: Path, levels: dict[str, int], args: argparse.Namespace) -> None:
     kept = kept_path(out, args)
     if kept is None or not (out / "champions.json").exists():
         return
-    data = {"summary": _summarise_store(out, levels),
-            "champions": json.loads((out / "champions.json").read_text())}  # fmt: skip
+    data = {
+        "summary": _summarise_store(out, levels),
+        "champions": json.loads((out / "champions.json").read_text()),
+    }
     kept.parent.mkdir(parents=True, exist_ok=True)
     kept.write_text(json.dumps(data, indent=1) + "\n")
 
@@ -625,8 +627,15 @@ def effects_figure(data: dict[str, Any], path: Path) -> None:
         ax.set_xticklabels(terms, rotation=60, fontsize=8)
         ax.set_title(name, fontsize=10)
         if not any(values):  # a response that never varied: say so, not an empty box
-            ax.text(0.5, 0.5, "the same in every configuration:\nevery effect is 0",
-                    ha="center", va="center", transform=ax.transAxes, fontsize=9)  # fmt: skip
+            ax.text(
+                0.5,
+                0.5,
+                "the same in every configuration:\nevery effect is 0",
+                ha="center",
+                va="center",
+                transform=ax.transAxes,
+                fontsize=9,
+            )
     if confirmed:
         _confirmation_panels(axes[2], confirmed)
     names = [f"{k} {v['name']}: {v['low']} -> {v['high']}" for k, v in data["factors"].items()]

@@ -40,8 +40,10 @@ def sweep_settings(summary_path: Path) -> dict[str, Any]:
     """The G*+ settings of the sweep whose summary.json is ``summary_path``."""
     config = yaml.safe_load((summary_path.parent / "config.yaml").read_text())
     adaptation = config["adaptation"]
-    return {"online_rate": adaptation["online_rate"],
-            "online_programs": adaptation["online_programs"]}  # fmt: skip
+    return {
+        "online_rate": adaptation["online_rate"],
+        "online_programs": adaptation["online_programs"],
+    }
 
 
 def drift(summary: dict[str, Any], damage: int) -> dict[str, Any]:
@@ -113,8 +115,12 @@ def table(sweeps: list[dict[str, Any]]) -> str:
 def main() -> None:
     parser = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     parser.add_argument("summaries", type=Path, nargs="+", help="each G*+ sweep's summary.json")
-    parser.add_argument("--decisive", type=Path, required=True,
-                        help="the decisive run's adapt summary.json (G and G*)")  # fmt: skip
+    parser.add_argument(
+        "--decisive",
+        type=Path,
+        required=True,
+        help="the decisive run's adapt summary.json (G and G*)",
+    )
     parser.add_argument("--json", type=Path)
     args = parser.parse_args()
     decisive = json.loads(args.decisive.read_text())
@@ -122,8 +128,9 @@ def main() -> None:
     print(table(sweeps))
     if args.json:
         args.json.parent.mkdir(parents=True, exist_ok=True)
-        args.json.write_text(json.dumps({"decisive": str(args.decisive), "sweeps": sweeps},
-                                        indent=1) + "\n")  # fmt: skip
+        args.json.write_text(
+            json.dumps({"decisive": str(args.decisive), "sweeps": sweeps}, indent=1) + "\n"
+        )
 
 
 if __name__ == "__main__":

@@ -44,10 +44,21 @@ def run_arm(name: str, mutation: str, out: Path) -> dict[str, Any]:
     started = time.perf_counter()
     before = resource.getrusage(resource.RUSAGE_CHILDREN)
     subprocess.run(
-        [str(snakegp), "evolve", "--config", str(PRESET), "--out", str(target), "--quiet",
-         "--set", f"evolution.mutation={mutation}", *resume],
-        check=True, env={**os.environ, "PYTHONPATH": str(HERE)},
-    )  # fmt: skip
+        [
+            str(snakegp),
+            "evolve",
+            "--config",
+            str(PRESET),
+            "--out",
+            str(target),
+            "--quiet",
+            "--set",
+            f"evolution.mutation={mutation}",
+            *resume,
+        ],
+        check=True,
+        env={**os.environ, "PYTHONPATH": str(HERE)},
+    )
     after = resource.getrusage(resource.RUSAGE_CHILDREN)
     summary = json.loads((target / "summary.json").read_text())
     bests = [r["best_fitness"] for r in summary["runs"]]
@@ -56,12 +67,13 @@ def run_arm(name: str, mutation: str, out: Path) -> dict[str, Any]:
         "mutation": mutation,
         "best_of_run": bests,
         "median": statistics.median(bests),
-        "mean": mean, "mean_ci95": [low, high],
+        "mean": mean,
+        "mean_ci95": [low, high],
         "evaluations_requested": summary["evaluations_requested"],
         "core_s": (after.ru_utime + after.ru_stime) - (before.ru_utime + before.ru_stime),
         "wall_s": time.perf_counter() - started,
         "resumed": bool(resume),
-    }  # fmt: skip
+    }
 
 
 def compare(a: list[float], b: list[float]) -> dict[str, Any]:
@@ -87,9 +99,10 @@ def main() -> None:
     result = {
         "preset": "experiments/study.yaml",
         "arms": arms,
-        "constant_point_vs_grammar": compare(arms["grammar"]["best_of_run"],
-                                             arms["constant_point"]["best_of_run"]),
-    }  # fmt: skip
+        "constant_point_vs_grammar": compare(
+            arms["grammar"]["best_of_run"], arms["constant_point"]["best_of_run"]
+        ),
+    }
     text = json.dumps(result, indent=1)
     print(text)
     if args.json:

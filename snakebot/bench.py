@@ -232,23 +232,31 @@ def run_bench(
         # How much slower each physics step ran than with one worker: cores that
         # share caches or a host slow each other down, whatever the software does.
         step_slowdown = t.us_per_step / single.us_per_step if single else float("nan")
-        scaling.append({
-            "backend": t.backend, "workers": t.workers, "speedup": speedup,
-            "efficiency": speedup / t.workers, "target_efficiency": target,
-            "meets_target": bool(speedup / t.workers >= target) if t.workers > 1 else None,
-            "physics_step_slowdown": step_slowdown,
-        })  # fmt: skip
+        scaling.append(
+            {
+                "backend": t.backend,
+                "workers": t.workers,
+                "speedup": speedup,
+                "efficiency": speedup / t.workers,
+                "target_efficiency": target,
+                "meets_target": bool(speedup / t.workers >= target) if t.workers > 1 else None,
+                "physics_step_slowdown": step_slowdown,
+            }
+        )
     return {
         "snakegp_version": snakebot.__version__,
         "ode_version": snakebot.ode_version(),
         "population": {"programs": programs, "seed": 0, "plus": "reference serpenoid"},
         "repeat": repeat,
-        "physics": {"control_steps": config.physics.control_steps,
-                    "substeps": config.physics.substeps, "solver": config.physics.solver},
+        "physics": {
+            "control_steps": config.physics.control_steps,
+            "substeps": config.physics.substeps,
+            "solver": config.physics.solver,
+        },
         "timed_fidelity": first.describe(),
         "timings": [t.as_dict() for t in timings],
         "outside_physics_share": single.outside_share if single else None,
         "outside_physics_target": TARGET_OUTSIDE_SHARE,
         "scaling": scaling,
         "cache": cache,
-    }  # fmt: skip
+    }

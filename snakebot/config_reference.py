@@ -20,17 +20,32 @@ from snakebot.migrations import CONFIG_VERSION
 
 #: Every config key (dotted): its range (or choices) and what it means.
 KEYS: dict[str, tuple[str, str]] = {
-    "config_version": (f"1..{CONFIG_VERSION}", "what the keys a config omits mean: a config of an older version means the defaults of its time (docs/fidelity.md)"),
+    "config_version": (
+        f"1..{CONFIG_VERSION}",
+        "what the keys a config omits mean: a config of an older version means the defaults of its time (docs/fidelity.md)",
+    ),
     "name": ("any", "the experiment's name, shown in its reports"),
     "purpose": ("", "`test`: every report says the numbers are not results"),
-    "seed": ("0..2^128-1", "the experiment seed: every random stream of every run is drawn from it"),
+    "seed": (
+        "0..2^128-1",
+        "the experiment seed: every random stream of every run is drawn from it",
+    ),
     "runs": ("1..100000", "independent runs"),
-    "first_run": ("0..10^9", "the number of the first run: runs first_run .. first_run + runs - 1, run k alone is run k of a sweep"),
+    "first_run": (
+        "0..10^9",
+        "the number of the first run: runs first_run .. first_run + runs - 1, run k alone is run k of a sweep",
+    ),
     "workers": ("0..4096", "worker processes; 0: one per core (`--workers`)"),
     "batch_size": ("1..100000", "at most this many trials per task sent to a worker"),
     "parallel_runs": ("0..4096", "runs evolved side by side; 0: one more than the workers"),
-    "grammar_file": ("a .bnf file", "the grammar G (docs/gp.md, \"Grammar files\"), relative to the config file; empty: the paper's Fig. 4"),
-    "grammar_functions": ("symbol: package.module:function", "functions of one's own that the grammar file names as terminals, e.g. `{tanh: mylab.functions:tanh}` (docs/extending.md); imported only to evaluate programs"),
+    "grammar_file": (
+        "a .bnf file",
+        'the grammar G (docs/gp.md, "Grammar files"), relative to the config file; empty: the paper\'s Fig. 4',
+    ),
+    "grammar_functions": (
+        "symbol: package.module:function",
+        "functions of one's own that the grammar file names as terminals, e.g. `{tanh: mylab.functions:tanh}` (docs/extending.md); imported only to evaluate programs",
+    ),
     "physics.segments": ("2..200", "spheres of the body (joints: one fewer)"),
     "physics.radius": ("> 0 m", "radius of each sphere"),
     "physics.mass": ("> 0 kg", "mass of each sphere"),
@@ -40,12 +55,21 @@ KEYS: dict[str, tuple[str, str]] = {
     "physics.friction_mu": (">= 0", "Coulomb friction of the ground"),
     "physics.rolling_friction": (">= 0", "rolling-resistance coefficient"),
     "physics.rolling_model": ("", "how rolling resistance is applied (docs/physics.md)"),
-    "physics.friction_directions": ("", "`slip`: each contact's first friction direction along its slip (isotropic); `axes`: ODE's fixed axes"),
+    "physics.friction_directions": (
+        "",
+        "`slip`: each contact's first friction direction along its slip (isotropic); `axes`: ODE's fixed axes",
+    ),
     "physics.contact_erp": ("[0, 1]", "error reduction of contacts"),
     "physics.contact_cfm": (">= 0", "constraint force mixing of contacts"),
     "physics.self_collision": ("", "whether the spheres collide with each other"),
-    "physics.damage_mode": ("", "what a damaged joint does: `limp` (no motor), `held` (its servo holds 0), `locked` (rigid at 0)"),
-    "physics.time_unit": ("", "the unit of the programs' `time`: the control step index, or seconds"),
+    "physics.damage_mode": (
+        "",
+        "what a damaged joint does: `limp` (no motor), `held` (its servo holds 0), `locked` (rigid at 0)",
+    ),
+    "physics.time_unit": (
+        "",
+        "the unit of the programs' `time`: the control step index, or seconds",
+    ),
     "physics.angle_saturation": ("", "how a desired angle beyond the stops is brought within them"),
     "physics.gravity": ("m/s^2", "gravity"),
     "physics.erp": ("[0, 1]", "the world's error reduction"),
@@ -58,49 +82,118 @@ KEYS: dict[str, tuple[str, str]] = {
     "physics.initial_heading": ("[-100, 100] rad", "the heading the body starts straight along"),
     "physics.control_steps": ("1..100000", "control steps of a trial"),
     "physics.control_dt": ("(0, 10] s", "duration of one control step"),
-    "physics.max_speed": ("> 0 m/s", "a faster segment makes the trial invalid (an exploded simulation)"),
+    "physics.max_speed": (
+        "> 0 m/s",
+        "a faster segment makes the trial invalid (an exploded simulation)",
+    ),
     "physics.max_joint_gap": ("> 0 m", "a joint pulled further apart makes the trial invalid"),
     "gp.max_depth": ("1..200", "the deepest expression tree after every operator"),
-    "gp.max_size": ("1..100000, >= init_max_depth", "the most symbols of an expression after every operator"),
-    "gp.init_min_depth": ("1..init_max_depth", "the shallowest initial tree (ramped half-and-half)"),
+    "gp.max_size": (
+        "1..100000, >= init_max_depth",
+        "the most symbols of an expression after every operator",
+    ),
+    "gp.init_min_depth": (
+        "1..init_max_depth",
+        "the shallowest initial tree (ramped half-and-half)",
+    ),
     "gp.init_max_depth": ("init_min_depth..max_depth", "the deepest initial tree"),
     "evolution.population": ("2..1000000", "individuals per generation"),
-    "evolution.tournament_size": ("1..population", "contestants of a tournament (and of parsimony's fitness tournaments)"),
-    "evolution.elitism": ("0..population-1", "the fittest carried unchanged into the next generation"),
-    "evolution.reproduction_ratio": ("[0, 1]", "the share of a generation made by copying selected parents (the rest by crossover)"),
+    "evolution.tournament_size": (
+        "1..population",
+        "contestants of a tournament (and of parsimony's fitness tournaments)",
+    ),
+    "evolution.elitism": (
+        "0..population-1",
+        "the fittest carried unchanged into the next generation",
+    ),
+    "evolution.reproduction_ratio": (
+        "[0, 1]",
+        "the share of a generation made by copying selected parents (the rest by crossover)",
+    ),
     "evolution.mutation_probability": ("[0, 1]", "the probability that an offspring is mutated"),
-    "evolution.target_fitness": ("a number", "a run stops once its best is above it (in the fitness's units)"),
+    "evolution.target_fitness": (
+        "a number",
+        "a run stops once its best is above it (in the fitness's units)",
+    ),
     "evolution.max_generations": ("0..100000", "the last generation"),
-    "evolution.stagnation_generations": ("1..100000", "a run stops after this many generations without a better best"),
-    "evolution.initialization": ("`ramped`, `grammar`, package.module:function", "generation 0 after the champions placed in it (adaptation); `{name, params}` for parameters (docs/extending.md)"),
-    "evolution.selection": ("`tournament`, `parsimony`, package.module:function", "how a parent is chosen; `parsimony`: the double tournament (params `parsimony` in [1, 2], `size_first`)"),
-    "evolution.crossover": ("`subtree`, `none`, package.module:function", "how two parents are crossed; `none`: every offspring a copy"),
-    "evolution.mutation": ("`grammar`, package.module:function, or a list with rates", "how an offspring is mutated; several: `[{name, rate, params}, ...]`, one picked per mutation by rate_i / sum of rates"),
-    "evolution.fitness": ("`distance`, `velocity_along`, package.module:function", "what a trial's fitness is: the paper's distance, or a function of the trial's measures (docs/extending.md)"),
-    "adaptation.damage_levels": ("counts in 0..joints, distinct", "damaged segments per damage level of the sweep"),
+    "evolution.stagnation_generations": (
+        "1..100000",
+        "a run stops after this many generations without a better best",
+    ),
+    "evolution.initialization": (
+        "`ramped`, `grammar`, package.module:function",
+        "generation 0 after the champions placed in it (adaptation); `{name, params}` for parameters (docs/extending.md)",
+    ),
+    "evolution.selection": (
+        "`tournament`, `parsimony`, package.module:function",
+        "how a parent is chosen; `parsimony`: the double tournament (params `parsimony` in [1, 2], `size_first`)",
+    ),
+    "evolution.crossover": (
+        "`subtree`, `none`, package.module:function",
+        "how two parents are crossed; `none`: every offspring a copy",
+    ),
+    "evolution.mutation": (
+        "`grammar`, package.module:function, or a list with rates",
+        "how an offspring is mutated; several: `[{name, rate, params}, ...]`, one picked per mutation by rate_i / sum of rates",
+    ),
+    "evolution.fitness": (
+        "`distance`, `velocity_along`, package.module:function",
+        "what a trial's fitness is: the paper's distance, or a function of the trial's measures (docs/extending.md)",
+    ),
+    "adaptation.damage_levels": (
+        "counts in 0..joints, distinct",
+        "damaged segments per damage level of the sweep",
+    ),
     "adaptation.runs": ("1..100000", "runs per damage level and arm"),
     "adaptation.first_run": ("0..10^9", "the number of the first adaptation run"),
-    "adaptation.population": ("0 or 2..1000000", "the adaptation's population; 0: evolution.population"),
+    "adaptation.population": (
+        "0 or 2..1000000",
+        "the adaptation's population; 0: evolution.population",
+    ),
     "adaptation.mutation_probability": ("[0, 1]", "the adaptation's mutation probability"),
     "adaptation.max_generations": ("0..100000", "the adaptation's last generation"),
     "adaptation.stop_early": ("", "whether target fitness and stagnation end an adaptation run"),
-    "adaptation.initialization": ("an initialization operator", "generation 0 after the champions (`grammar`: drawn from the grammar under test)"),
-    "adaptation.place_champions": ("", "whether the healthy best-of-run genotypes are placed in generation 0 (false: a contrast; old spelling: adaptation.seed_champions)"),
-    "adaptation.crossover": ("", "whether the adaptation crosses over (false: `crossover: none`, a contrast)"),
+    "adaptation.initialization": (
+        "an initialization operator",
+        "generation 0 after the champions (`grammar`: drawn from the grammar under test)",
+    ),
+    "adaptation.place_champions": (
+        "",
+        "whether the healthy best-of-run genotypes are placed in generation 0 (false: a contrast; old spelling: adaptation.seed_champions)",
+    ),
+    "adaptation.crossover": (
+        "",
+        "whether the adaptation crosses over (false: `crossover: none`, a contrast)",
+    ),
     "adaptation.arms": ("`G`, `G*`, `G*+`, distinct", "the grammars compared"),
-    "adaptation.online_programs": ("1..population", "G*+: the fittest distinct programs it learns from each generation"),
+    "adaptation.online_programs": (
+        "1..population",
+        "G*+: the fittest distinct programs it learns from each generation",
+    ),
     "adaptation.online_rate": ("[0, 1]", "G*+: how far its table moves each generation"),
-    "fidelity.trials": ("1..64", "trials per full-fidelity fitness, trial j turned by j x heading_step_deg"),
+    "fidelity.trials": (
+        "1..64",
+        "trials per full-fidelity fitness, trial j turned by j x heading_step_deg",
+    ),
     "fidelity.heading_step_deg": ("[0, 360] degrees", "the turn between two trials of a fitness"),
     "fidelity.aggregate": ("", "how the trials' fitnesses are combined"),
-    "fidelity.screen_substeps": ("0..1000", "substeps of the screen that measures new individuals first; 0: no screening"),
-    "fidelity.screen_rolling_model": ("", "the screen's rolling model (`same`: physics.rolling_model)"),
+    "fidelity.screen_substeps": (
+        "0..1000",
+        "substeps of the screen that measures new individuals first; 0: no screening",
+    ),
+    "fidelity.screen_rolling_model": (
+        "",
+        "the screen's rolling model (`same`: physics.rolling_model)",
+    ),
     "fidelity.screen_solver": ("", "the screen's solver (`same`: physics.solver)"),
     "fidelity.racing": ("", "whether a confirmation stops an individual that cannot reach the top"),
     "fidelity.racing_spread": ("(0, 10]", "racing's per-trial spread, a share of the threshold"),
     "fidelity.racing_z": ("(0, 10]", "racing's standard errors of safety"),
-    "fidelity.stop_confirmation": ("", "what a best above the target must hold at before a run stops: the reference, or full fidelity alone"),
-}  # fmt: skip
+    "fidelity.stop_confirmation": (
+        "",
+        "what a best above the target must hold at before a run stops: the reference, or full fidelity alone",
+    ),
+}
 
 
 def keys() -> Iterator[tuple[str, Any, Any]]:
@@ -158,11 +251,16 @@ def reference() -> str:
         head = name.split(".")[0] if "." in name else ""
         if head != section:
             section = head
-            lines += [f"## {'`' + head + '`' if head else 'Top level'}", "",
-                      "| key | type | default | range | meaning |", "|---|---|---|---|---|"]  # fmt: skip
+            lines += [
+                f"## {'`' + head + '`' if head else 'Top level'}",
+                "",
+                "| key | type | default | range | meaning |",
+                "|---|---|---|---|---|",
+            ]
         span, meaning = KEYS[name]
-        lines.append(f"| `{name}` | {type_name(annotation)} | {_default(name, value)} | "
-                     f"{span} | {meaning} |")  # fmt: skip
+        lines.append(
+            f"| `{name}` | {type_name(annotation)} | {_default(name, value)} | {span} | {meaning} |"
+        )
     lines += [""]
     for i in range(len(lines) - 1, 0, -1):  # a blank line before each new section's heading
         if lines[i].startswith("## ") and lines[i - 1] != "":

@@ -210,9 +210,12 @@ class DaskExecutor:
                 # measured here it slowed the physics by 3-20% (snakegp bench).
                 with dask.config.set({"distributed.worker.profile.enabled": False}):
                     self._cluster = LocalCluster(
-                        n_workers=workers or default_workers(), threads_per_worker=1,
-                        processes=True, host="127.0.0.1", dashboard_address=None,
-                    )  # fmt: skip
+                        n_workers=workers or default_workers(),
+                        threads_per_worker=1,
+                        processes=True,
+                        host="127.0.0.1",
+                        dashboard_address=None,
+                    )
                 self._client = Client(self._cluster)
             else:
                 self._client = Client(address, timeout=connect_timeout_s)
@@ -260,8 +263,12 @@ class DaskExecutor:
 
     def describe(self) -> dict[str, Any]:
         """The backend, the address given, the worker count and the scheduler's address."""
-        return {"backend": "dask", "address": self.address, "workers": self.workers,
-                "scheduler": self._client.scheduler.address}  # fmt: skip
+        return {
+            "backend": "dask",
+            "address": self.address,
+            "workers": self.workers,
+            "scheduler": self._client.scheduler.address,
+        }
 
     def close(self) -> None:
         """Close the client, and the local cluster if this executor started one."""

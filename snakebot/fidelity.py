@@ -251,8 +251,13 @@ def full_fidelity(config: ExperimentConfig) -> Fidelity:
     """What an experiment's recorded fitnesses mean: its physics over its trials."""
     f = config.fidelity
     headings = tuple(j * f.heading_step_deg for j in range(f.trials))
-    return Fidelity("full", config.physics, headings, f.aggregate,
-                    fitness=fitness_choice(config.evolution.fitness))  # fmt: skip
+    return Fidelity(
+        "full",
+        config.physics,
+        headings,
+        f.aggregate,
+        fitness=fitness_choice(config.evolution.fitness),
+    )
 
 
 def screen_fidelity(config: ExperimentConfig) -> Fidelity | None:
@@ -265,8 +270,11 @@ def screen_fidelity(config: ExperimentConfig) -> Fidelity | None:
         changes["rolling_model"] = f.screen_rolling_model
     if f.screen_solver != "same":
         changes["solver"] = f.screen_solver
-    return Fidelity("screen", dataclasses.replace(config.physics, **changes),
-                    fitness=fitness_choice(config.evolution.fitness))  # fmt: skip
+    return Fidelity(
+        "screen",
+        dataclasses.replace(config.physics, **changes),
+        fitness=fitness_choice(config.evolution.fitness),
+    )
 
 
 def reference_fidelity(
@@ -327,10 +335,11 @@ def reference_check(
     trial per heading, and the trials combined as the reference combines them."""
     reference = reference_fidelity(physics, fitness=fitness)
     trials = [
-        measure(dataclasses.replace(reference, headings_deg=(h,)), pitch[None], yaw[None],
-                damaged)[0]
+        measure(dataclasses.replace(reference, headings_deg=(h,)), pitch[None], yaw[None], damaged)[
+            0
+        ]
         for h in reference.headings_deg
-    ]  # fmt: skip
+    ]
     result = combine(trials, reference.headings_deg, reference.aggregate)
     return ReferenceCheck(reference, tuple(trials), result)
 

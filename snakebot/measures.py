@@ -52,8 +52,14 @@ def measures_of(result: TrialResult, physics: PhysicsConfig) -> Measures:
     if physics.initial_heading:  # at heading 0 the numbers stay exactly the core's
         c, s = math.cos(physics.initial_heading), math.sin(physics.initial_heading)
         dx, dy = c * result.dx + s * result.dy, -s * result.dx + c * result.dy
-    return Measures(dx, dy, result.displacement_m, result.direction_deg,
-                    physics.control_steps * physics.control_dt, physics.body_length)  # fmt: skip
+    return Measures(
+        dx,
+        dy,
+        result.displacement_m,
+        result.direction_deg,
+        physics.control_steps * physics.control_dt,
+        physics.body_length,
+    )
 
 
 def velocity_along(measures: Measures, /, heading_deg: float = 0.0) -> float:
@@ -99,8 +105,7 @@ def fitness_function(
         return CheckedOperator("fitness", built_in, label, check_fitness, choice.kwargs)
     found = import_operator(choice.name, key)
     check_signature("fitness", found, choice.name, key, ARGUMENTS, choice.kwargs)
-    return CheckedOperator("fitness", found, f"{key} ({choice.name})", check_fitness,
-                           choice.kwargs)  # fmt: skip
+    return CheckedOperator("fitness", found, f"{key} ({choice.name})", check_fitness, choice.kwargs)
 
 
 def load_fitness(value: Operator, key: str = "evolution.fitness") -> None:

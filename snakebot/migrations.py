@@ -59,7 +59,7 @@ CONFIG_VERSIONS: tuple[ConfigVersion, ...] = (
             },
             "fidelity": {"trials": 1, "screen_substeps": 0, "screen_solver": "same"},
         },
-    ),  # fmt: skip
+    ),
     ConfigVersion(
         3,
         "added physics.friction_directions and fidelity.racing*, and made confirmations "
@@ -113,20 +113,29 @@ STORE_SCHEMAS: tuple[StoreSchema, ...] = (
         "fitness (the evaluation cache) in a trials table, with its raw measures",
         added_columns={
             "generations": (
-                ("std", "REAL"), ("cpu_s", "REAL NOT NULL DEFAULT 0"),
-                ("size_h_mean", "REAL"), ("size_h_max", "INTEGER"),
-                ("depth_h_mean", "REAL"), ("depth_h_max", "INTEGER"),
-                ("size_v_mean", "REAL"), ("size_v_max", "INTEGER"),
-                ("depth_v_mean", "REAL"), ("depth_v_max", "INTEGER"),
+                ("std", "REAL"),
+                ("cpu_s", "REAL NOT NULL DEFAULT 0"),
+                ("size_h_mean", "REAL"),
+                ("size_h_max", "INTEGER"),
+                ("depth_h_mean", "REAL"),
+                ("depth_h_max", "INTEGER"),
+                ("size_v_mean", "REAL"),
+                ("size_v_max", "INTEGER"),
+                ("depth_v_mean", "REAL"),
+                ("depth_v_max", "INTEGER"),
             ),
             "individuals": (
                 ("fidelity", "TEXT NOT NULL DEFAULT 'full'"),
-                ("parent_a", "INTEGER"), ("parent_b", "INTEGER"),
-                ("size_h", "INTEGER"), ("depth_h", "INTEGER"),
-                ("size_v", "INTEGER"), ("depth_v", "INTEGER"),
+                ("parent_a", "INTEGER"),
+                ("parent_b", "INTEGER"),
+                ("size_h", "INTEGER"),
+                ("depth_h", "INTEGER"),
+                ("size_v", "INTEGER"),
+                ("depth_v", "INTEGER"),
                 # where a mutation put its grammar-derived subtree (NULL: no mutation, or
                 # a store written before these columns): the expression and preorder index
-                ("mutated_expression", "TEXT"), ("mutated_node", "INTEGER"),
+                ("mutated_expression", "TEXT"),
+                ("mutated_node", "INTEGER"),
             ),
             # the raw measures of a fitness (NULL in a store written before they were kept)
             "trials": (("dx", "REAL"), ("dy", "REAL")),
@@ -141,7 +150,7 @@ STORE_SCHEMAS: tuple[StoreSchema, ...] = (
         "'healthy_seeds': STORED_NAMES). A store migrated from 2 keeps the old names in "
         "what it wrote before; both are read",
     ),
-)  # fmt: skip
+)
 #: The schema this snakegp writes (it reads every schema of STORE_SCHEMAS).
 SCHEMA_VERSION = STORE_SCHEMAS[-1].number
 #: The fidelity of every fitness of a schema-1 store (individuals without a fidelity).

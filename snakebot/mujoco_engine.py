@@ -241,11 +241,14 @@ def _run(
     # Actuator k drives joint act_joint[k], its pitch axis where act_pitch[k].
     names = [model.actuator(k).name for k in range(model.nu)]
     act_pitch = np.array([n.startswith("pitch") for n in names], dtype=bool)
-    act_joint = np.array([int(n.removeprefix("pitch").removeprefix("yaw")) for n in names],
-                         dtype=np.int64)  # fmt: skip
+    act_joint = np.array(
+        [int(n.removeprefix("pitch").removeprefix("yaw")) for n in names], dtype=np.int64
+    )
     held = np.array([mode == "held" and j in broken for j in act_joint], dtype=bool)
-    limited = (np.clip(pitch, -p.angle_limit, p.angle_limit),
-               np.clip(yaw, -p.angle_limit, p.angle_limit))  # fmt: skip
+    limited = (
+        np.clip(pitch, -p.angle_limit, p.angle_limit),
+        np.clip(yaw, -p.angle_limit, p.angle_limit),
+    )
     targets = np.where(act_pitch, limited[0][:, act_joint], limited[1][:, act_joint])
     targets[:, held] = 0.0
     bodies = np.array([model.body(f"s{i}").id for i in range(p.segments)])
@@ -304,17 +307,32 @@ def _run(
     cpu = time.thread_time() - cpu_start
     steps = substeps * (t + 1)
     if not valid:
-        result = TrialResult(fitness=0.0, displacement_m=0.0, dx=0.0, dy=0.0, direction_deg=0.0,
-                             valid=False, reason=reason, physics_steps=steps,
-                             cpu_seconds=cpu)  # fmt: skip
+        result = TrialResult(
+            fitness=0.0,
+            displacement_m=0.0,
+            dx=0.0,
+            dy=0.0,
+            direction_deg=0.0,
+            valid=False,
+            reason=reason,
+            physics_steps=steps,
+            cpu_seconds=cpu,
+        )
     else:
         dx, dy = float(end[0] - start[0]), float(end[1] - start[1])
         displacement = math.hypot(dx, dy)
         fitness = 100.0 * displacement / (2.0 * p.body_length)
-        result = TrialResult(fitness=fitness, displacement_m=displacement, dx=dx, dy=dy,
-                             direction_deg=_direction(dx, dy, displacement, axis_c, axis_s),
-                             valid=True, reason="", physics_steps=steps,
-                             cpu_seconds=cpu)  # fmt: skip
+        result = TrialResult(
+            fitness=fitness,
+            displacement_m=displacement,
+            dx=dx,
+            dy=dy,
+            direction_deg=_direction(dx, dy, displacement, axis_c, axis_s),
+            valid=True,
+            reason="",
+            physics_steps=steps,
+            cpu_seconds=cpu,
+        )
     return _Trial(result, trajectory, contacts, angles)
 
 

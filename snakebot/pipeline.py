@@ -257,8 +257,9 @@ def _tables(grammar_json: str) -> dict[str, Any]:
     was learned over the packaged one."""
     data = json.loads(grammar_json)
     data.pop("source", None)
-    data["grammar_sha256"] = learned_grammar_digest(data.pop("grammar", None),
-                                                    default_rules().digest)  # fmt: skip
+    data["grammar_sha256"] = learned_grammar_digest(
+        data.pop("grammar", None), default_rules().digest
+    )
     return dict(data)
 
 
@@ -269,8 +270,9 @@ def _digest(path: Path) -> str:
 def _healthy(pipeline: Pipeline, executor: Executor, on_generation: Any, _say: Say) -> None:
     resume = (pipeline.healthy / DB_NAME).exists()
     (pipeline.out / CHAMPIONS_NAME).unlink(missing_ok=True)  # measured from the old runs
-    run_evolve(pipeline.config, pipeline.healthy, executor, resume=resume,
-               on_generation=on_generation).close()  # fmt: skip
+    run_evolve(
+        pipeline.config, pipeline.healthy, executor, resume=resume, on_generation=on_generation
+    ).close()
 
 
 def _grammar(pipeline: Pipeline, _executor: Executor, _on_generation: Any, _say: Say) -> None:
@@ -286,8 +288,15 @@ def _adapt(pipeline: Pipeline, executor: Executor, on_generation: Any, _say: Say
     resume = (pipeline.adapt / DB_NAME).exists()
     if resume:
         _check_adapt_sources(pipeline)
-    run_adapt(config, pipeline.healthy, pipeline.adapt, executor, damage, resume=resume,
-              on_generation=on_generation).close()  # fmt: skip
+    run_adapt(
+        config,
+        pipeline.healthy,
+        pipeline.adapt,
+        executor,
+        damage,
+        resume=resume,
+        on_generation=on_generation,
+    ).close()
 
 
 def _report(pipeline: Pipeline, _executor: Executor, _on_generation: Any, say: Say) -> None:
@@ -324,15 +333,20 @@ def champion_check(pipeline: Pipeline) -> list[dict[str, Any]]:
             in_mujoco = None if transfer is None else measure_genotype(transfer, genotype).fitness
             keeps = kept_share(at_reference, recorded)
             transfers = None if in_mujoco is None else kept_share(in_mujoco, recorded)
-            rows.append({
-                "run": run.key, "fitness": recorded, "reference": at_reference,
-                "keeps": keeps, "artefact": is_artefact(keeps),
-                "mujoco": in_mujoco, "mujoco_keeps": transfers,
-                "mujoco_artefact": None if in_mujoco is None else is_artefact(transfers),
-            })  # fmt: skip
+            rows.append(
+                {
+                    "run": run.key,
+                    "fitness": recorded,
+                    "reference": at_reference,
+                    "keeps": keeps,
+                    "artefact": is_artefact(keeps),
+                    "mujoco": in_mujoco,
+                    "mujoco_keeps": transfers,
+                    "mujoco_artefact": None if in_mujoco is None else is_artefact(transfers),
+                }
+            )
     engines = {"mujoco": None if transfer is None else transfer.describe()}
-    write_atomic(path, dump_json({"reference": reference.describe(), **engines,
-                                  "champions": rows}))  # fmt: skip
+    write_atomic(path, dump_json({"reference": reference.describe(), **engines, "champions": rows}))
     return rows
 
 

@@ -35,44 +35,107 @@ from snakebot.store.directory import ExperimentDir
 #: says what each means). The store's views (:data:`snakebot.store.database.VIEWS`) have
 #: the same columns in the same order.
 RUN_COLUMNS: dict[str, str] = {
-    "run_key": "string", "ordinal": "int64", "kind": "string", "arm": "string",
-    "damage": "int64", "segments": "string", "seed": "string", "spawn_key": "string",
-    "fh": "float64", "status": "string", "termination": "string",
-    "best_fitness": "float64", "best_generation": "Int64", "best_index": "Int64",
-    "generations": "Int64", "gait": "string", "direction_deg": "float64",
-    "displacement_m": "float64", "final_fd_fh": "float64",
-}  # fmt: skip
+    "run_key": "string",
+    "ordinal": "int64",
+    "kind": "string",
+    "arm": "string",
+    "damage": "int64",
+    "segments": "string",
+    "seed": "string",
+    "spawn_key": "string",
+    "fh": "float64",
+    "status": "string",
+    "termination": "string",
+    "best_fitness": "float64",
+    "best_generation": "Int64",
+    "best_index": "Int64",
+    "generations": "Int64",
+    "gait": "string",
+    "direction_deg": "float64",
+    "displacement_m": "float64",
+    "final_fd_fh": "float64",
+}
 GENERATION_COLUMNS: dict[str, str] = {
-    "run_key": "string", "arm": "string", "damage": "int64", "generation": "int64",
-    "best": "float64", "mean": "float64", "median": "float64", "worst": "float64",
+    "run_key": "string",
+    "arm": "string",
+    "damage": "int64",
+    "generation": "int64",
+    "best": "float64",
+    "mean": "float64",
+    "median": "float64",
+    "worst": "float64",
     "std": "float64",
     **{c: "Int64" if c.startswith("n_") else "float64" for c in FIDELITY_STAT_COLUMNS},
-    "fd_fh": "float64", "diversity": "float64", "requested": "int64",
-    "simulated": "int64", "confirmed": "Int64", "confirmation_trials": "Int64",
-    "stopped": "Int64", "invalid": "int64", "invalid_share": "float64",
-    "grammar_choices": "Int64", "grammar_unseen_context": "Int64",
-    "grammar_zero_mass": "Int64", "grammar_uniform": "Int64",
-    "size_h_mean": "float64", "size_h_max": "Int64", "depth_h_mean": "float64",
-    "depth_h_max": "Int64", "size_v_mean": "float64", "size_v_max": "Int64",
-    "depth_v_mean": "float64", "depth_v_max": "Int64", "cpu_s": "float64", "wall_s": "float64",
-}  # fmt: skip
+    "fd_fh": "float64",
+    "diversity": "float64",
+    "requested": "int64",
+    "simulated": "int64",
+    "confirmed": "Int64",
+    "confirmation_trials": "Int64",
+    "stopped": "Int64",
+    "invalid": "int64",
+    "invalid_share": "float64",
+    "grammar_choices": "Int64",
+    "grammar_unseen_context": "Int64",
+    "grammar_zero_mass": "Int64",
+    "grammar_uniform": "Int64",
+    "size_h_mean": "float64",
+    "size_h_max": "Int64",
+    "depth_h_mean": "float64",
+    "depth_h_max": "Int64",
+    "size_v_mean": "float64",
+    "size_v_max": "Int64",
+    "depth_v_mean": "float64",
+    "depth_v_max": "Int64",
+    "cpu_s": "float64",
+    "wall_s": "float64",
+}
 INDIVIDUAL_COLUMNS: dict[str, str] = {
-    "run_key": "string", "arm": "string", "damage": "int64", "generation": "int64",
-    "idx": "int64", "origin": "string", "parent_a": "Int64", "parent_b": "Int64",
-    "mutated_expression": "string", "mutated_node": "Int64",
-    "fitness": "float64", "fidelity": "string", "valid": "bool", "reason": "string",
-    "direction_deg": "float64", "displacement_m": "float64", "size_h": "Int64",
-    "depth_h": "Int64", "size_v": "Int64", "depth_v": "Int64", "tables_hash": "string",
+    "run_key": "string",
+    "arm": "string",
+    "damage": "int64",
+    "generation": "int64",
+    "idx": "int64",
+    "origin": "string",
+    "parent_a": "Int64",
+    "parent_b": "Int64",
+    "mutated_expression": "string",
+    "mutated_node": "Int64",
+    "fitness": "float64",
+    "fidelity": "string",
+    "valid": "bool",
+    "reason": "string",
+    "direction_deg": "float64",
+    "displacement_m": "float64",
+    "size_h": "Int64",
+    "depth_h": "Int64",
+    "size_v": "Int64",
+    "depth_v": "Int64",
+    "tables_hash": "string",
     "genotype_xml": "string",
-}  # fmt: skip
+}
 TRIAL_COLUMNS: dict[str, str] = {
-    "run_key": "string", "arm": "string", "damage": "int64", "generation": "int64",
-    "fidelity": "string", "tables_hash": "string", "fitness": "float64", "valid": "bool",
-    "reason": "string", "direction_deg": "float64", "displacement_m": "float64",
-    "dx": "float64", "dy": "float64", "cpu_s": "float64",
-}  # fmt: skip
-COLUMNS = {"runs": RUN_COLUMNS, "generations": GENERATION_COLUMNS,
-           "individuals": INDIVIDUAL_COLUMNS, "trials": TRIAL_COLUMNS}  # fmt: skip
+    "run_key": "string",
+    "arm": "string",
+    "damage": "int64",
+    "generation": "int64",
+    "fidelity": "string",
+    "tables_hash": "string",
+    "fitness": "float64",
+    "valid": "bool",
+    "reason": "string",
+    "direction_deg": "float64",
+    "displacement_m": "float64",
+    "dx": "float64",
+    "dy": "float64",
+    "cpu_s": "float64",
+}
+COLUMNS = {
+    "runs": RUN_COLUMNS,
+    "generations": GENERATION_COLUMNS,
+    "individuals": INDIVIDUAL_COLUMNS,
+    "trials": TRIAL_COLUMNS,
+}
 #: The tables that ``individuals=False`` leaves out (they are large).
 LARGE_TABLES = ("individuals", "trials")
 #: The dtype map an export writes beside its CSV files (:func:`load` applies it).
@@ -98,61 +161,106 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
         out["runs"].append(_run_row(exp.kind, run, fd_fh[-1] if fd_fh else None))
         for g in generations:
             sizes = g.sizes or {}
-            out["generations"].append({
-                **label, "generation": g.generation, "best": g.best, "mean": g.mean,
-                "median": g.median, "worst": g.worst, "std": g.std,
-                **{c: g.extra.get(c) for c in FIDELITY_STAT_COLUMNS},
-                "fd_fh": g.extra.get("fd_fh"), "diversity": g.diversity,
-                "requested": g.requested, "simulated": g.simulated,
-                "confirmed": g.extra.get("confirmed"),
-                "confirmation_trials": g.extra.get("confirmation_trials"),
-                "stopped": g.extra.get("stopped"), "invalid": g.invalid,
-                "invalid_share": g.invalid / max(1, sizes_of.get((run.key, g.generation), 0)),
-                **_grammar_usage(g.extra.get("usage")),
-                **{k: sizes.get(k) for k in SIZE_COLUMNS},
-                "cpu_s": g.cpu_s, "wall_s": g.wall_s,
-            })  # fmt: skip
+            out["generations"].append(
+                {
+                    **label,
+                    "generation": g.generation,
+                    "best": g.best,
+                    "mean": g.mean,
+                    "median": g.median,
+                    "worst": g.worst,
+                    "std": g.std,
+                    **{c: g.extra.get(c) for c in FIDELITY_STAT_COLUMNS},
+                    "fd_fh": g.extra.get("fd_fh"),
+                    "diversity": g.diversity,
+                    "requested": g.requested,
+                    "simulated": g.simulated,
+                    "confirmed": g.extra.get("confirmed"),
+                    "confirmation_trials": g.extra.get("confirmation_trials"),
+                    "stopped": g.extra.get("stopped"),
+                    "invalid": g.invalid,
+                    "invalid_share": g.invalid / max(1, sizes_of.get((run.key, g.generation), 0)),
+                    **_grammar_usage(g.extra.get("usage")),
+                    **{k: sizes.get(k) for k in SIZE_COLUMNS},
+                    "cpu_s": g.cpu_s,
+                    "wall_s": g.wall_s,
+                }
+            )
     if individuals:
         out["individuals"] = [
-            {"run_key": run.key, "arm": run.arm, "damage": len(run.damaged),
-             "generation": gen, "idx": i.idx, "origin": i.origin,
-             "parent_a": (i.parents + (None, None))[0],
-             "parent_b": (i.parents + (None, None))[1],
-             "mutated_expression": i.mutated[0] if i.mutated else "",
-             "mutated_node": i.mutated[1] if i.mutated else None, "fitness": i.fitness,
-             "fidelity": i.fidelity, "valid": i.valid, "reason": i.reason,
-             "direction_deg": i.direction_deg, "displacement_m": i.displacement_m,
-             "size_h": i.shape.size_h if i.shape else None,
-             "depth_h": i.shape.depth_h if i.shape else None,
-             "size_v": i.shape.size_v if i.shape else None,
-             "depth_v": i.shape.depth_v if i.shape else None,
-             "tables_hash": i.tables_hash, "genotype_xml": i.genotype_xml}
-            for run in runs for gen, i in exp.store.individuals(run.key)
-        ]  # fmt: skip
+            {
+                "run_key": run.key,
+                "arm": run.arm,
+                "damage": len(run.damaged),
+                "generation": gen,
+                "idx": i.idx,
+                "origin": i.origin,
+                "parent_a": (i.parents + (None, None))[0],
+                "parent_b": (i.parents + (None, None))[1],
+                "mutated_expression": i.mutated[0] if i.mutated else "",
+                "mutated_node": i.mutated[1] if i.mutated else None,
+                "fitness": i.fitness,
+                "fidelity": i.fidelity,
+                "valid": i.valid,
+                "reason": i.reason,
+                "direction_deg": i.direction_deg,
+                "displacement_m": i.displacement_m,
+                "size_h": i.shape.size_h if i.shape else None,
+                "depth_h": i.shape.depth_h if i.shape else None,
+                "size_v": i.shape.size_v if i.shape else None,
+                "depth_v": i.shape.depth_v if i.shape else None,
+                "tables_hash": i.tables_hash,
+                "genotype_xml": i.genotype_xml,
+            }
+            for run in runs
+            for gen, i in exp.store.individuals(run.key)
+        ]
         out["trials"] = [
-            {"run_key": run.key, "arm": run.arm, "damage": len(run.damaged),
-             "generation": t.generation, "fidelity": t.fidelity, "tables_hash": t.tables_hash,
-             "fitness": t.fitness, "valid": t.valid, "reason": t.reason,
-             "direction_deg": t.direction_deg, "displacement_m": t.displacement_m,
-             "dx": t.dx, "dy": t.dy, "cpu_s": t.cpu_s}
-            for run in runs for t in exp.store.trials(run.key)
-        ]  # fmt: skip
+            {
+                "run_key": run.key,
+                "arm": run.arm,
+                "damage": len(run.damaged),
+                "generation": t.generation,
+                "fidelity": t.fidelity,
+                "tables_hash": t.tables_hash,
+                "fitness": t.fitness,
+                "valid": t.valid,
+                "reason": t.reason,
+                "direction_deg": t.direction_deg,
+                "displacement_m": t.displacement_m,
+                "dx": t.dx,
+                "dy": t.dy,
+                "cpu_s": t.cpu_s,
+            }
+            for run in runs
+            for t in exp.store.trials(run.key)
+        ]
     return out
 
 
 def _run_row(kind: str, run: RunRecord, final: float | None) -> dict[str, Any]:
     spec = run.spec
     return {
-        "run_key": run.key, "ordinal": run.ordinal, "kind": kind, "arm": run.arm,
-        "damage": len(run.damaged), "segments": ";".join(map(str, run.damaged)),
-        "seed": str(spec.get("seed")), "spawn_key": ";".join(map(str, spec.get("spawn_key", []))),
-        "fh": spec.get("fh"), "status": run.status,
-        "termination": run.termination, "best_fitness": run.best_fitness,
-        "best_generation": run.best_generation, "best_index": run.best_index,
+        "run_key": run.key,
+        "ordinal": run.ordinal,
+        "kind": kind,
+        "arm": run.arm,
+        "damage": len(run.damaged),
+        "segments": ";".join(map(str, run.damaged)),
+        "seed": str(spec.get("seed")),
+        "spawn_key": ";".join(map(str, spec.get("spawn_key", []))),
+        "fh": spec.get("fh"),
+        "status": run.status,
+        "termination": run.termination,
+        "best_fitness": run.best_fitness,
+        "best_generation": run.best_generation,
+        "best_index": run.best_index,
         "generations": run.last_generation,
-        "gait": run.result.get("gait"), "direction_deg": run.result.get("direction_deg"),
-        "displacement_m": run.result.get("displacement_m"), "final_fd_fh": final,
-    }  # fmt: skip
+        "gait": run.result.get("gait"),
+        "direction_deg": run.result.get("direction_deg"),
+        "displacement_m": run.result.get("displacement_m"),
+        "final_fd_fh": final,
+    }
 
 
 @dataclass(frozen=True)
@@ -182,8 +290,7 @@ def load(directory: str | Path, individuals: bool = True) -> Results:
     else:
         rows = tables(path, individuals)
         frames = {name: _frame(pd, rows.get(name, []), name) for name in COLUMNS}
-    return Results(frames["runs"], frames["generations"], frames["individuals"],
-                   frames["trials"])  # fmt: skip
+    return Results(frames["runs"], frames["generations"], frames["individuals"], frames["trials"])
 
 
 def is_export(path: Path) -> bool:
@@ -231,8 +338,11 @@ def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
 
 def _current_columns(frame: Any) -> Any:
     """A DataFrame of an export with its columns under today's names."""
-    renamed = {old: new for new, old in STORED_NAMES["columns"].items()
-               if old in frame.columns and new not in frame.columns}  # fmt: skip
+    renamed = {
+        old: new
+        for new, old in STORED_NAMES["columns"].items()
+        if old in frame.columns and new not in frame.columns
+    }
     return frame.rename(columns=renamed)
 
 
@@ -261,19 +371,32 @@ def hall_of_fame(
                 seen = best.get((key, ind.genotype_xml))
                 if seen is None or ind.fitness > seen["fitness"]:
                     best[(key, ind.genotype_xml)] = {
-                        "run_key": key, "generation": gen, "idx": ind.idx,
-                        "fitness": ind.fitness, "fidelity": ind.fidelity, "origin": ind.origin,
+                        "run_key": key,
+                        "generation": gen,
+                        "idx": ind.idx,
+                        "fitness": ind.fitness,
+                        "fidelity": ind.fidelity,
+                        "origin": ind.origin,
                         "xml": ind.genotype_xml,
-                    }  # fmt: skip
+                    }
     ranked = sorted(best.values(), key=lambda r: (-r["fitness"], r["run_key"], r["generation"]))
     out = []
     for rank, row in enumerate(ranked[:k], start=1):
         genotype = Genotype.from_xml(row.pop("xml"), rules)
         horizontal, vertical = genotype.sexprs()
         sizes, depths = genotype.sizes(), genotype.depths()
-        out.append({"rank": rank, **row, "size_h": sizes[0], "depth_h": depths[0],
-                    "size_v": sizes[1], "depth_v": depths[1], "horizontal": horizontal,
-                    "vertical": vertical})  # fmt: skip
+        out.append(
+            {
+                "rank": rank,
+                **row,
+                "size_h": sizes[0],
+                "depth_h": depths[0],
+                "size_v": sizes[1],
+                "depth_v": depths[1],
+                "horizontal": horizontal,
+                "vertical": vertical,
+            }
+        )
     return out
 
 

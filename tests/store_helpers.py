@@ -54,11 +54,17 @@ def committed_generations(directory: Path) -> int:
 def kill_after(args: list[str], out: Path, generations: int, timeout_s: float = 300) -> None:
     """Run ``snakegp ARGS --out OUT`` in a child and SIGKILL it once ``generations``
     generations are committed (the test fails if it finished first)."""
-    proc = subprocess.Popen([sys.executable, "-m", "snakegp.main", *args, "--out", str(out)],
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)  # fmt: skip
+    proc = subprocess.Popen(
+        [sys.executable, "-m", "snakegp.main", *args, "--out", str(out)],
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+    )
     deadline = time.monotonic() + timeout_s
-    while (time.monotonic() < deadline and proc.poll() is None
-           and committed_generations(out) < generations):  # fmt: skip
+    while (
+        time.monotonic() < deadline
+        and proc.poll() is None
+        and committed_generations(out) < generations
+    ):
         time.sleep(0.02)
     assert proc.poll() is None, "the run finished before it could be killed"
     proc.kill()

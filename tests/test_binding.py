@@ -182,9 +182,11 @@ def test_every_layer_has_the_same_physics_defaults():
     from snakebot.physics import TABLE_FIELDS, sim_params
 
     # The fields that shape the angle tables stay in Python (snakebot.gp.phenotype).
-    config = {CORE_NAMES.get(f.name, f.name): getattr(PhysicsConfig(), f.name)
-              for f in dataclasses.fields(PhysicsConfig)
-              if f.name not in TABLE_FIELDS}  # fmt: skip
+    config = {
+        CORE_NAMES.get(f.name, f.name): getattr(PhysicsConfig(), f.name)
+        for f in dataclasses.fields(PhysicsConfig)
+        if f.name not in TABLE_FIELDS
+    }
     core = core_fields(_core.SimParams())
     converted = core_fields(sim_params(PhysicsConfig()))
     stub = stub_defaults()

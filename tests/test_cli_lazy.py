@@ -16,8 +16,7 @@ HEAVY = ("scipy", "matplotlib", "pandas", "sympy")
 
 def _imported_after(code: str) -> list[str]:
     probe = f"import sys\n{code}\nimport json\nprint(json.dumps(sorted(sys.modules)))"
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                          check=True)  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     modules = json.loads(done.stdout.strip().splitlines()[-1])
     return [m for m in HEAVY if m in modules]
 
@@ -35,10 +34,17 @@ def test_help_imports_no_heavy_module():
 #: store package itself loads with the Ctrl-C handler every command installs
 #: (snakebot.store.interruption), and with it the database module: its SQLite only.
 LIBRARY = (
-    "snakebot.report", "snakebot.pipeline", "snakebot.experiments", "snakebot.analysis",
-    "snakebot.evolution", "snakebot.gp", "snakebot.results", "snakebot.fidelity",
-    "snakebot.store.directory", "snakebot.grammar",
-)  # fmt: skip
+    "snakebot.report",
+    "snakebot.pipeline",
+    "snakebot.experiments",
+    "snakebot.analysis",
+    "snakebot.evolution",
+    "snakebot.gp",
+    "snakebot.results",
+    "snakebot.fidelity",
+    "snakebot.store.directory",
+    "snakebot.grammar",
+)
 
 
 def test_every_commands_help_imports_no_heavy_module_and_no_layer_that_runs_anything():
@@ -51,8 +57,7 @@ def test_every_commands_help_imports_no_heavy_module_and_no_layer_that_runs_anyt
     )
     assert _imported_after(code) == []
     probe = f"import sys\n{code}\nimport json\nprint(json.dumps(sorted(sys.modules)))"
-    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True,
-                          check=True)  # fmt: skip
+    done = subprocess.run([sys.executable, "-c", probe], capture_output=True, text=True, check=True)
     modules = json.loads(done.stdout.strip().splitlines()[-1])
     assert [m for m in modules if m.startswith(LIBRARY)] == []
 

@@ -45,8 +45,9 @@ def test_physics_limits_are_the_cores(name):
 
 def test_every_physics_number_the_core_checks_has_limits():
     numbers = {
-        name for name, value in vars(PhysicsConfig()).items()
+        name
+        for name, value in vars(PhysicsConfig()).items()
         if isinstance(value, int | float) and not isinstance(value, bool)
-    }  # fmt: skip
+    }
     # gravity: the core asks only that it be finite, which every float key is
     assert numbers - set(field_limits(PhysicsConfig)) == {"gravity"}

@@ -29,8 +29,9 @@ def test_docs_config_md_is_the_generated_reference():
 
 
 def test_snakegp_config_prints_the_resolved_config_as_yaml():
-    result = CliRunner().invoke(main, ["config", "--config", str(SMOKE), "--set",
-                                       "evolution.population=12"])  # fmt: skip
+    result = CliRunner().invoke(
+        main, ["config", "--config", str(SMOKE), "--set", "evolution.population=12"]
+    )
     assert result.exit_code == 0, result.output
     printed = from_mapping(ExperimentConfig, yaml.safe_load(result.stdout))
     expected = load_config(ExperimentConfig, SMOKE, {"evolution": {"population": 12}})

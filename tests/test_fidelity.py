@@ -36,8 +36,9 @@ ROWS_REFERENCE_FITNESS = 127.16053943506829
 
 
 def test_the_old_model_gives_its_recorded_reference_fitness():
-    rows = PhysicsConfig(rolling_model="rows", solver="step", substeps=10,
-                         friction_directions="axes")  # fmt: skip
+    rows = PhysicsConfig(
+        rolling_model="rows", solver="step", substeps=10, friction_directions="axes"
+    )
     assert simulate(*serpenoid_tables(*REFERENCE_SERPENOID, rows), rows).fitness == (
         ROWS_REFERENCE_FITNESS
     )
@@ -94,8 +95,9 @@ def test_torque_reruns_are_bit_identical_in_one_and_two_processes():
         "p = PhysicsConfig(rolling_model='torque')\n"
         "print(repr(simulate(*serpenoid_tables(*REFERENCE_SERPENOID, p), p).fitness))\n"
     )
-    there = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
-                           check=True).stdout.strip()  # fmt: skip
+    there = subprocess.run(
+        [sys.executable, "-c", code], capture_output=True, text=True, check=True
+    ).stdout.strip()
     assert here[0] == here[1] == float(there)
 
 
@@ -104,24 +106,32 @@ def test_perturbed_trials_turn_the_body_and_aggregate():
     fidelity = Fidelity("full", TORQUE, (0.0, 45.0), "mean")
     (mean,) = measure(fidelity, tables[0][None], tables[1][None], ())
     singles = [
-        measure(dataclasses.replace(fidelity, headings_deg=(h,)), tables[0][None],
-                tables[1][None], ())[0]
+        measure(
+            dataclasses.replace(fidelity, headings_deg=(h,)), tables[0][None], tables[1][None], ()
+        )[0]
         for h in (0.0, 45.0)
-    ]  # fmt: skip
+    ]
     assert mean.fitness == math.fsum(s.fitness for s in singles) / 2
     assert singles[0].fitness != singles[1].fitness  # the turn is felt (numerics, friction)
     assert abs(singles[0].fitness - singles[1].fitness) < 0.1 * singles[0].fitness
-    (low,) = measure(dataclasses.replace(fidelity, aggregate="min"), tables[0][None],
-                     tables[1][None], ())  # fmt: skip
+    (low,) = measure(
+        dataclasses.replace(fidelity, aggregate="min"), tables[0][None], tables[1][None], ()
+    )
     assert low.fitness == min(s.fitness for s in singles)
 
 
 def _multi_fidelity_config(tmp_path, generations: int = 3):
     smoke = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
-    smoke["fidelity"] = {"trials": 2, "heading_step_deg": 45.0, "screen_substeps": 2,
-                         "screen_rolling_model": "torque", "racing": False}  # fmt: skip
-    smoke["evolution"].update(max_generations=generations, stagnation_generations=generations,
-                              target_fitness=1e9)  # fmt: skip
+    smoke["fidelity"] = {
+        "trials": 2,
+        "heading_step_deg": 45.0,
+        "screen_substeps": 2,
+        "screen_rolling_model": "torque",
+        "racing": False,
+    }
+    smoke["evolution"].update(
+        max_generations=generations, stagnation_generations=generations, target_fitness=1e9
+    )
     path = tmp_path / "multi.yaml"
     path.write_text(yaml.safe_dump(smoke))
     return path
@@ -130,8 +140,10 @@ def _multi_fidelity_config(tmp_path, generations: int = 3):
 def test_multi_fidelity_keeps_the_confirmed_fitness_in_store_and_cache(tmp_path):
     config_path = _multi_fidelity_config(tmp_path)
     out = tmp_path / "mf"
-    result = CliRunner().invoke(main, ["evolve", "--config", str(config_path), "--out", str(out),
-                                       "--workers", "1", "--quiet"])  # fmt: skip
+    result = CliRunner().invoke(
+        main,
+        ["evolve", "--config", str(config_path), "--out", str(out), "--workers", "1", "--quiet"],
+    )
     assert result.exit_code == 0, result.output
     config = load_config(ExperimentConfig, out / "config.yaml")
     full, screen = full_fidelity(config), screen_fidelity(config)
@@ -145,9 +157,20 @@ def test_multi_fidelity_keeps_the_confirmed_fitness_in_store_and_cache(tmp_path)
         (confirmed,) = measure(full, pitch[None], yaw[None], ())
         assert run["best_fitness"] == confirmed.fitness  # the champion's fitness is full
     db_individuals = rows["individuals"]
-    names = ["run_key", "generation", "idx", "origin", "genotype_xml", "tables_hash",
-             "fitness", "valid", "reason", "direction_deg", "displacement_m",
-             "fidelity"]  # fmt: skip
+    names = [
+        "run_key",
+        "generation",
+        "idx",
+        "origin",
+        "genotype_xml",
+        "tables_hash",
+        "fitness",
+        "valid",
+        "reason",
+        "direction_deg",
+        "displacement_m",
+        "fidelity",
+    ]
     by_generation: dict[tuple[str, int], list[dict]] = {}
     for row in db_individuals:
         rec = dict(zip(names, row[: len(names)], strict=True))
@@ -190,8 +213,10 @@ def test_slip_aligned_friction_is_another_model_and_less_anisotropic():
     for directions in ("axes", "slip"):
         physics = PhysicsConfig(friction_directions=directions, solver="step")
         tables = serpenoid_tables(*REFERENCE_SERPENOID, physics)
-        f = [measure(Fidelity("x", physics, (h,)), tables[0][None], tables[1][None], ())[0].fitness
-             for h in (0.0, 22.5, 45.0, 67.5)]  # fmt: skip
+        f = [
+            measure(Fidelity("x", physics, (h,)), tables[0][None], tables[1][None], ())[0].fitness
+            for h in (0.0, 22.5, 45.0, 67.5)
+        ]
         spreads[directions], means[directions] = np.std(f) / np.mean(f), np.mean(f)
     assert spreads["slip"] < spreads["axes"]
     assert means["slip"] != means["axes"]  # it is a different model, and it is used
@@ -216,8 +241,11 @@ def test_version_2_experiments_keep_their_cache_keys(tmp_path, name, level):
     path = tmp_path / "v2.yaml"
     path.write_text(yaml.safe_dump(data))
     config = load_config(ExperimentConfig, path)
-    fidelity = {"full": full_fidelity(config), "screen": screen_fidelity(config),
-                "reference": reference_fidelity(config.physics)}[level]  # fmt: skip
+    fidelity = {
+        "full": full_fidelity(config),
+        "screen": screen_fidelity(config),
+        "reference": reference_fidelity(config.physics),
+    }[level]
     assert fidelity is not None
     salt = hashlib.sha256(fidelity.cache_salt((3, 7))).hexdigest()[:16]
     assert salt == VERSION_2_SALTS[name, level]

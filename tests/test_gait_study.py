@@ -11,16 +11,30 @@ def load():
     return load_benchmark("gait_study")
 
 
-def summary(study, name="c-", *, runs=10, sidewinding=8, passed=9, artefacts=(0, 1, 1),
-            fd_fh=None, cost=0.04, any_artefact=1):  # fmt: skip
+def summary(
+    study,
+    name="c-",
+    *,
+    runs=10,
+    sidewinding=8,
+    passed=9,
+    artefacts=(0, 1, 1),
+    fd_fh=None,
+    cost=0.04,
+    any_artefact=1,
+):
     below = {str(level): 0.8 for level in study.DAMAGE_LEVELS}
     above = {str(level): 1.2 for level in study.DAMAGE_LEVELS}
     return {
-        "name": name, "runs": runs, "sidewinding": sidewinding, "passed_target": passed,
+        "name": name,
+        "runs": runs,
+        "sidewinding": sidewinding,
+        "passed_target": passed,
         "artefacts": dict(zip(("reference", "finer", "other headings"), artefacts, strict=True)),
-        "any_artefact": any_artefact, "core_s_per_requested": cost,
+        "any_artefact": any_artefact,
+        "core_s_per_requested": cost,
         "generation0_fd_fh": fd_fh or {"limp": above, "held": above, "locked": below},
-    }  # fmt: skip
+    }
 
 
 def test_the_design_is_a_resolution_iv_fraction_of_16_distinct_configurations():
@@ -34,8 +48,9 @@ def test_the_design_is_a_resolution_iv_fraction_of_16_distinct_configurations():
     columns = {k: [r[k] for r in rows] for k in study.FACTORS}
     for a, b in itertools.combinations(study.FACTORS, 2):  # mains clear of 2-factor terms
         product = [x * y for x, y in zip(columns[a], columns[b], strict=True)]
-        assert all(sum(p * q for p, q in zip(product, columns[c], strict=True)) == 0
-                   for c in study.FACTORS)  # fmt: skip
+        assert all(
+            sum(p * q for p, q in zip(product, columns[c], strict=True)) == 0 for c in study.FACTORS
+        )
 
 
 def test_the_rule_takes_each_criterion_as_declared():
@@ -96,5 +111,6 @@ def test_kept_results_stand_only_for_the_study_s_own_scale(tmp_path):
         assert study.kept_path(out, args) is None
         levels = {k: (1 if k in "AE" else -1) for k in study.FACTORS}
         assert study.summarise(out, levels, args)["measured"] is False  # not the kept one
-    assert study.summarise(out, {k: (1 if k in "AE" else -1) for k in study.FACTORS},
-                           at_scale)["measured"]  # fmt: skip
+    assert study.summarise(out, {k: (1 if k in "AE" else -1) for k in study.FACTORS}, at_scale)[
+        "measured"
+    ]

@@ -22,8 +22,11 @@ def test_layers_contract_is_kept():
     lint = Path(sys.executable).with_name("lint-imports")
     done = subprocess.run(
         [str(lint), "--config", str(REPO / "pyproject.toml"), "--no-cache"],
-        cwd=REPO, capture_output=True, text=True, timeout=300,
-    )  # fmt: skip
+        cwd=REPO,
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert done.returncode == 0, done.stdout[-2000:]
 
 
@@ -122,8 +125,9 @@ def test_the_architecture_page_draws_the_imports_the_code_has():
     for line in table.splitlines():
         cells = [c.strip() for c in line.strip().strip("|").split("|")]
         if len(cells) == 2 and cells[0].startswith("`"):
-            drawn[cells[0].strip("`")] = {c.strip().strip("`") for c in cells[1].split(",")
-                                          if c.strip().startswith("`")}  # fmt: skip
+            drawn[cells[0].strip("`")] = {
+                c.strip().strip("`") for c in cells[1].split(",") if c.strip().startswith("`")
+            }
     graph = grimp.build_graph("snakebot", "snakegp")
     code: dict[str, set[str]] = {}
     for module in graph.modules:

@@ -82,12 +82,24 @@ def test_older_configs_mean_the_values_of_their_time():
         "adaptation": {"initialization": "ramped"},
     }
     version_1 = {
-        "physics": {"solver": "step", "friction_directions": "axes", "rolling_model": "rows",
-                    "step_memory_reserve": 65536, "initial_heading": 0.0, "substeps": 10},
-        "fidelity": {"stop_confirmation": "full", "heading_step_deg": 22.5, "racing": False,
-                     "trials": 1, "screen_substeps": 0, "screen_solver": "same"},
+        "physics": {
+            "solver": "step",
+            "friction_directions": "axes",
+            "rolling_model": "rows",
+            "step_memory_reserve": 65536,
+            "initial_heading": 0.0,
+            "substeps": 10,
+        },
+        "fidelity": {
+            "stop_confirmation": "full",
+            "heading_step_deg": 22.5,
+            "racing": False,
+            "trials": 1,
+            "screen_substeps": 0,
+            "screen_solver": "same",
+        },
         "adaptation": {"initialization": "ramped"},
-    }  # fmt: skip
+    }
     assert LEGACY_VALUES == {1: version_1, 2: version_2, 3: ramped, 4: full_stop}
 
 
@@ -121,8 +133,11 @@ def test_every_version_keeps_its_cache_keys(version, name, level):
     data = yaml.safe_load((REPO / "experiments" / f"{name}.yaml").read_text())
     data["config_version"] = version
     config = load_config(ExperimentConfig, None, data)
-    fidelity = {"full": full_fidelity(config), "screen": screen_fidelity(config),
-                "reference": reference_fidelity(config.physics)}[level]  # fmt: skip
+    fidelity = {
+        "full": full_fidelity(config),
+        "screen": screen_fidelity(config),
+        "reference": reference_fidelity(config.physics),
+    }[level]
     assert fidelity is not None
     assert (
         hashlib.sha256(fidelity.cache_salt((3, 7))).hexdigest()[:16] == SALTS[version, name, level]
@@ -146,8 +161,10 @@ def test_a_schema_1_store_is_read_as_it_is_and_migrated_when_written(tmp_path):
     db.executescript(SCHEMA)  # the tables of schema 1, without the columns added since
     db.execute("INSERT INTO meta VALUES ('schema_version', '1')")
     db.execute("INSERT INTO runs (run_key, ordinal, spec) VALUES ('run-00', 0, '{}')")
-    db.execute("INSERT INTO individuals VALUES ('run-00', 0, 0, 'init', '<g/>', 'h', 1.5, 1, "
-               "'', 80.0, 0.2)")  # fmt: skip
+    db.execute(
+        "INSERT INTO individuals VALUES ('run-00', 0, 0, 'init', '<g/>', 'h', 1.5, 1, "
+        "'', 80.0, 0.2)"
+    )
     db.commit()
     db.close()
     with contextlib.closing(Store.open(tmp_path, readonly=True)) as store:

@@ -217,9 +217,18 @@ def test_the_engine_is_in_the_cache_salt_only_when_it_is_not_ode():
 @needs_mujoco
 def test_simulate_engine_mujoco_prints_the_trial():
     runner = CliRunner()
-    args = ["simulate", "--engine", "mujoco", "--serpenoid", "0.5,0.25,0.31416,0.7,1.5708",
-            "--set", "physics.control_steps=20", "--set", "fidelity.trials=1",
-            "--json"]  # fmt: skip
+    args = [
+        "simulate",
+        "--engine",
+        "mujoco",
+        "--serpenoid",
+        "0.5,0.25,0.31416,0.7,1.5708",
+        "--set",
+        "physics.control_steps=20",
+        "--set",
+        "fidelity.trials=1",
+        "--json",
+    ]
     result = runner.invoke(main, args)
     assert result.exit_code == 0, result.output
     out = json.loads(result.output)
@@ -234,8 +243,9 @@ def test_without_mujoco_the_error_says_how_to_install_it(monkeypatch):
     assert not mujoco_engine.available()
     with pytest.raises(ExecutionError, match=r"pip install 'snakegp\[mujoco\]'"):
         mujoco_engine.require()
-    result = CliRunner().invoke(main, ["simulate", "--engine", "mujoco", "--serpenoid",
-                                       "0.5,0.25,0.31416,0.7,1.5708"])  # fmt: skip
+    result = CliRunner().invoke(
+        main, ["simulate", "--engine", "mujoco", "--serpenoid", "0.5,0.25,0.31416,0.7,1.5708"]
+    )
     assert result.exit_code == 2
     lines = result.stderr.strip().splitlines()
     assert len(lines) == 1 and "pip install 'snakegp[mujoco]'" in lines[0], lines

@@ -26,8 +26,11 @@ def test_constant_point_changes_one_constant_only():
         assert child.sizes() == g.sizes() and child.depths() == g.depths()
         before = g.tree(expression).nodes()
         after = child.tree(expression).nodes()
-        differ = [i for i, (a, b) in enumerate(zip(before, after, strict=True))
-                  if (a.alt, a.k) != (b.alt, b.k)]  # fmt: skip
+        differ = [
+            i
+            for i, (a, b) in enumerate(zip(before, after, strict=True))
+            if (a.alt, a.k) != (b.alt, b.k)
+        ]
         assert differ == [index]  # exactly the node at the point, a constant
         other = "vertical" if expression == "horizontal" else "horizontal"
         assert child.tree(other) == g.tree(other)
@@ -46,9 +49,20 @@ def test_constant_point_changes_one_constant_only():
 def test_constant_point_runs_as_a_researchers_operator(tmp_path, monkeypatch):
     monkeypatch.syspath_prepend(str(BENCHMARKS))
     out = tmp_path / "c"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=1",
-                 "--set", "evolution.mutation=lab_operators:constant_point",
-                 "--set", "evolution.mutation_probability=1.0")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "runs=1",
+        "--set",
+        "evolution.mutation=lab_operators:constant_point",
+        "--set",
+        "evolution.mutation_probability=1.0",
+    )
     assert result.exit_code == 0, result.output
     assert (out / "operators").is_dir()
 

@@ -41,8 +41,13 @@ def test_the_rule_stops_only_what_its_bound_says():
 
 def _config(tmp_path, **fidelity) -> ExperimentConfig:
     data = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
-    data["fidelity"] = {"trials": 3, "heading_step_deg": 30.0, "screen_substeps": 2,
-                        "racing": True, **fidelity}  # fmt: skip
+    data["fidelity"] = {
+        "trials": 3,
+        "heading_step_deg": 30.0,
+        "screen_substeps": 2,
+        "racing": True,
+        **fidelity,
+    }
     path = tmp_path / "racing.yaml"
     path.write_text(yaml.safe_dump(data))
     return load_config(ExperimentConfig, path)
@@ -66,8 +71,12 @@ def test_a_completed_confirmation_is_the_non_racing_mean_bit_for_bit(tmp_path):
     for a, b in zip(expected, got, strict=True):
         assert b is not None and a is not None
         assert (a.fitness, a.displacement_m, a.direction_deg, a.valid, a.reason) == (
-            b.fitness, b.displacement_m, b.direction_deg, b.valid, b.reason
-        )  # fmt: skip
+            b.fitness,
+            b.displacement_m,
+            b.direction_deg,
+            b.valid,
+            b.reason,
+        )
     stored = {level for level, _key, _r in raced.fresh}
     assert stored == {"full", "full#0", "full#1", "full#2"}  # every trial kept, marked
 
@@ -76,14 +85,16 @@ def test_a_threshold_stops_the_hopeless_and_keeps_their_trials(tmp_path):
     config = _config(tmp_path, racing_spread=0.05, racing_z=1.0)
     genotypes = _movers(config, 16)
     with make_executor(1) as executor:
-        evaluator = Evaluator(executor, full_fidelity(config), (), 2, screen_fidelity(config),
-                              racing(config))  # fmt: skip
+        evaluator = Evaluator(
+            executor, full_fidelity(config), (), 2, screen_fidelity(config), racing(config)
+        )
         first = evaluator.confirm(genotypes)
         best = max(r.fitness for r in first.results if r is not None)
         again = evaluator.confirm(genotypes, threshold=best)  # the cache answers
         assert again.simulated == 0 and again.results == first.results
-        fresh = Evaluator(executor, full_fidelity(config), (), 2, screen_fidelity(config),
-                          racing(config))  # fmt: skip
+        fresh = Evaluator(
+            executor, full_fidelity(config), (), 2, screen_fidelity(config), racing(config)
+        )
         raced = fresh.confirm(genotypes, threshold=best)
     stopped = [i for i, r in enumerate(raced.results) if r is None]
     assert stopped, "nothing was stopped: the test shows nothing"
@@ -95,8 +106,11 @@ def test_a_threshold_stops_the_hopeless_and_keeps_their_trials(tmp_path):
     assert rule is not None
     for i in stopped:  # stopped by the rule on the trials it had, which are kept
         assert fresh.raced_out(keys[i])
-        done = [fresh.caches[f"full#{j}"][keys[i]].fitness for j in range(3)
-                if keys[i] in fresh.caches[f"full#{j}"]]  # fmt: skip
+        done = [
+            fresh.caches[f"full#{j}"][keys[i]].fitness
+            for j in range(3)
+            if keys[i] in fresh.caches[f"full#{j}"]
+        ]
         assert 1 <= len(done) < 3 and rule.hopeless(done, 3, best)
 
 
@@ -104,10 +118,21 @@ def _racing_yaml(tmp_path, generations: int = 5):
     data = yaml.safe_load((REPO / "experiments" / "smoke.yaml").read_text())
     # dWorldStep under the pyramid: with this seed it stops individuals (the point)
     data["physics"].update(solver="step", friction_directions="axes")
-    data["fidelity"] = {"trials": 3, "heading_step_deg": 30.0, "screen_substeps": 2,
-                        "racing": True, "racing_spread": 0.05, "racing_z": 1.0}  # fmt: skip
-    data["evolution"].update(population=24, elitism=2, max_generations=generations,
-                             stagnation_generations=generations, target_fitness=1e9)  # fmt: skip
+    data["fidelity"] = {
+        "trials": 3,
+        "heading_step_deg": 30.0,
+        "screen_substeps": 2,
+        "racing": True,
+        "racing_spread": 0.05,
+        "racing_z": 1.0,
+    }
+    data["evolution"].update(
+        population=24,
+        elitism=2,
+        max_generations=generations,
+        stagnation_generations=generations,
+        target_fitness=1e9,
+    )
     path = tmp_path / "racing.yaml"
     path.write_text(yaml.safe_dump(data))
     return path
@@ -120,8 +145,10 @@ def raced_runs(tmp_path_factory):
     outs = {}
     for workers in ("1", "2"):
         out = tmp / f"w{workers}"
-        result = CliRunner().invoke(main, ["evolve", "--config", str(config), "--out", str(out),
-                                           "--workers", workers, "--quiet"])  # fmt: skip
+        result = CliRunner().invoke(
+            main,
+            ["evolve", "--config", str(config), "--out", str(out), "--workers", workers, "--quiet"],
+        )
         assert result.exit_code == 0, result.output
         outs[workers] = out
     return tmp, config, outs

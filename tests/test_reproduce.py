@@ -52,9 +52,18 @@ def reference(tmp_path_factory) -> Path:
 
 
 def test_reproduce_writes_every_stage(reference):
-    for name in ("config.yaml", "pipeline.json", "champions.json", "report.html",
-                 "healthy/summary.json", "healthy/grammar.json", "healthy/report.html",
-                 "adapt/summary.json", "adapt/recovery.csv", "adapt/report.html"):  # fmt: skip
+    for name in (
+        "config.yaml",
+        "pipeline.json",
+        "champions.json",
+        "report.html",
+        "healthy/summary.json",
+        "healthy/grammar.json",
+        "healthy/report.html",
+        "adapt/summary.json",
+        "adapt/recovery.csv",
+        "adapt/report.html",
+    ):
         assert (reference / name).is_file(), name
     done = json.loads((reference / "pipeline.json").read_text())
     assert list(done["finished"]) == ["healthy", "grammar", "adapt", "report"]
@@ -82,11 +91,22 @@ def test_reproduce_writes_every_stage(reference):
 
 def _kill_in(out: Path, stage: str) -> None:
     """Start the pipeline and SIGKILL it inside ``stage``."""
-    cmd = [sys.executable, "-m", "snakegp.main", "reproduce", "--config", str(SMOKE),
-           "--out", str(out), "--workers", "1"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakegp.main",
+        "reproduce",
+        "--config",
+        str(SMOKE),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+    ]
     env = {**os.environ, "PYTHONUNBUFFERED": "1"}
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True,
-                            env=env)  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.STDOUT, text=True, env=env
+    )
     assert proc.stdout is not None
     deadline = time.monotonic() + 300
     started = False
@@ -125,8 +145,10 @@ def _one_line_error(result, fragment):
 
 
 def test_bad_input_loses_nothing(reference, tmp_path):
-    _one_line_error(run("reproduce", "--config", tmp_path / "none.yaml", "--out", tmp_path / "o"),
-                    "no such config file")  # fmt: skip
+    _one_line_error(
+        run("reproduce", "--config", tmp_path / "none.yaml", "--out", tmp_path / "o"),
+        "no such config file",
+    )
     bad = tmp_path / "bad.yaml"
     bad.write_text("runs: zero\n")
     _one_line_error(run("reproduce", "--config", bad, "--out", tmp_path / "o"), "'runs'")
@@ -134,8 +156,10 @@ def test_bad_input_loses_nothing(reference, tmp_path):
     other = tmp_path / "other"
     other.mkdir()
     (other / "notes.txt").write_text("mine")
-    _one_line_error(run("reproduce", "--config", SMOKE, "--out", other),
-                    "holds something other than a reproduce run")  # fmt: skip
+    _one_line_error(
+        run("reproduce", "--config", SMOKE, "--out", other),
+        "holds something other than a reproduce run",
+    )
     changed = tmp_path / "changed.yaml"
     changed.write_text(SMOKE.read_text().replace("seed: 3", "seed: 4"))
     before = results(reference)
@@ -146,8 +170,9 @@ def test_bad_input_loses_nothing(reference, tmp_path):
     for child in (half / "adapt").iterdir():
         if child.name == "store.sqlite":
             child.unlink()
-    _one_line_error(run("reproduce", "--config", SMOKE, "--out", half),
-                    "is not an experiment directory")  # fmt: skip
+    _one_line_error(
+        run("reproduce", "--config", SMOKE, "--out", half), "is not an experiment directory"
+    )
     assert results(reference) == before
 
 
@@ -163,8 +188,19 @@ def test_stages_are_locked_for_the_whole_pipeline(tmp_path):
     """Item 3: no other command writes a stage while the pipeline runs, even between its
     stages (the adaptation sweep's directory is locked before it exists)."""
     out = tmp_path / "running"
-    cmd = [sys.executable, "-m", "snakegp.main", "reproduce", "--config", str(SMOKE),
-           "--out", str(out), "--workers", "1", "--quiet"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakegp.main",
+        "reproduce",
+        "--config",
+        str(SMOKE),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     try:
         deadline = time.monotonic() + 120
@@ -172,8 +208,17 @@ def test_stages_are_locked_for_the_whole_pipeline(tmp_path):
             assert proc.poll() is None, "the pipeline ended early"
             time.sleep(0.02)
         for stage in ("healthy", "adapt"):
-            other = run("evolve", "--config", SMOKE, "--seed", "4", "--out", out / stage,
-                        "--force", "--quiet")  # fmt: skip
+            other = run(
+                "evolve",
+                "--config",
+                SMOKE,
+                "--seed",
+                "4",
+                "--out",
+                out / stage,
+                "--force",
+                "--quiet",
+            )
             _one_line_error(other, "in use by snakegp")
     finally:
         proc.kill()
@@ -184,8 +229,19 @@ def test_a_stage_changed_between_two_runs_is_refused(reference, tmp_path):
     """Item 3: a healthy experiment replaced between two runs is not reported beside an
     adaptation made from the old one."""
     out = _copy(reference, tmp_path / "changed")
-    result = run("evolve", "--config", SMOKE, "--seed", "4", "--out", out / "healthy", "--force",
-                 "--quiet", "--workers", "1")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--seed",
+        "4",
+        "--out",
+        out / "healthy",
+        "--force",
+        "--quiet",
+        "--workers",
+        "1",
+    )
     assert result.exit_code == 0, result.output
     page = (out / "report.html").read_bytes()
     again = run("reproduce", "--config", SMOKE, "--out", out, "--quiet")

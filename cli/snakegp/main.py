@@ -38,10 +38,20 @@ except KeyboardInterrupt:  # Ctrl-C while Python starts: one line, not a traceba
 #: The exit code of an interrupted command (the shell's 128 + SIGINT).
 INTERRUPTED = 130
 #: What a file system says of a path a user gave: one line, not a traceback.
-FILE_SYSTEM_ERRORS = frozenset({
-    errno.ENAMETOOLONG, errno.EROFS, errno.EACCES, errno.EPERM, errno.ENOSPC, errno.EDQUOT,
-    errno.ENOTDIR, errno.ELOOP, errno.EISDIR, errno.EEXIST,
-})  # fmt: skip
+FILE_SYSTEM_ERRORS = frozenset(
+    {
+        errno.ENAMETOOLONG,
+        errno.EROFS,
+        errno.EACCES,
+        errno.EPERM,
+        errno.ENOSPC,
+        errno.EDQUOT,
+        errno.ENOTDIR,
+        errno.ELOOP,
+        errno.EISDIR,
+        errno.EEXIST,
+    }
+)
 
 
 class SnakegpGroup(click.Group):
@@ -136,33 +146,56 @@ def _by_ctrl_c(exc: BaseException | None) -> bool:
 #: (click's LazyGroup pattern), so ``snakegp --help`` imports neither scipy nor
 #: matplotlib; tests/test_cli_lazy.py checks each line against the command's help.
 COMMANDS: dict[str, tuple[str, str]] = {
-    "simulate": ("snakegp.commands.simulate:simulate",
-                 "Simulate a gait and print fitness, displacement, direction and gait class."),
-    "evolve": ("snakegp.commands.evolve:evolve",
-               "Evolve Snakebot gaits with strongly typed GP from the grammar G."),
-    "learn-grammar": ("snakegp.commands.learn_grammar:learn_grammar",
-                      "Learn the probability distribution table of G* (paper Section 3.2..."),
-    "show-grammar": ("snakegp.commands.show_grammar:show_grammar",
-                     "Print the probability distribution table of a learned grammar..."),
-    "adapt": ("snakegp.commands.adapt:adapt",
-              "Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*..."),
-    "report": ("snakegp.commands.report:report",
-               "Rebuild summary.json, tables, figures and programs.md of an experiment..."),
-    "export": ("snakegp.commands.export:export",
-               "Write runs, generations, individuals and trials as tidy tables..."),
-    "top": ("snakegp.commands.top:top",
-            "The K fittest distinct genotypes of a run (or of every run)..."),
-    "replay": ("snakegp.commands.replay:replay",
-               "Simulate one trial (or load a recorded best-of-run) and write an animation..."),
-    "analyze": ("snakegp.commands.analyze:analyze",
-                "Measure gaits as the paper's Figure 3 does..."),
-    "bench": ("snakegp.commands.bench:bench",
-              "Time the fixed benchmark population..."),
-    "reproduce": ("snakegp.commands.reproduce:reproduce_command",
-                  "Run the healthy experiment, learn G*, run the adaptation sweep..."),
-    "config": ("snakegp.commands.config:config",
-               "Print the resolved config as YAML (every key, defaults filled in) and exit."),
-}  # fmt: skip
+    "simulate": (
+        "snakegp.commands.simulate:simulate",
+        "Simulate a gait and print fitness, displacement, direction and gait class.",
+    ),
+    "evolve": (
+        "snakegp.commands.evolve:evolve",
+        "Evolve Snakebot gaits with strongly typed GP from the grammar G.",
+    ),
+    "learn-grammar": (
+        "snakegp.commands.learn_grammar:learn_grammar",
+        "Learn the probability distribution table of G* (paper Section 3.2...",
+    ),
+    "show-grammar": (
+        "snakegp.commands.show_grammar:show_grammar",
+        "Print the probability distribution table of a learned grammar...",
+    ),
+    "adapt": (
+        "snakegp.commands.adapt:adapt",
+        "Adapt the healthy best-of-run gaits to damaged bodies, with G and with G*...",
+    ),
+    "report": (
+        "snakegp.commands.report:report",
+        "Rebuild summary.json, tables, figures and programs.md of an experiment...",
+    ),
+    "export": (
+        "snakegp.commands.export:export",
+        "Write runs, generations, individuals and trials as tidy tables...",
+    ),
+    "top": (
+        "snakegp.commands.top:top",
+        "The K fittest distinct genotypes of a run (or of every run)...",
+    ),
+    "replay": (
+        "snakegp.commands.replay:replay",
+        "Simulate one trial (or load a recorded best-of-run) and write an animation...",
+    ),
+    "analyze": (
+        "snakegp.commands.analyze:analyze",
+        "Measure gaits as the paper's Figure 3 does...",
+    ),
+    "bench": ("snakegp.commands.bench:bench", "Time the fixed benchmark population..."),
+    "reproduce": (
+        "snakegp.commands.reproduce:reproduce_command",
+        "Run the healthy experiment, learn G*, run the adaptation sweep...",
+    ),
+    "config": (
+        "snakegp.commands.config:config",
+        "Print the resolved config as YAML (every key, defaults filled in) and exit.",
+    ),
+}
 
 
 class LazyGroup(SnakegpGroup):

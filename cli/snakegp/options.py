@@ -179,10 +179,13 @@ _GENOTYPE_OPTIONS = [
 #: ``--set SECTION.KEY=VALUE`` on every command that takes a config
 #: (:func:`snakebot.config.with_settings`).
 SET_OPTION = click.option(
-    "--set", "sets", multiple=True, metavar="SECTION.KEY=VALUE",
+    "--set",
+    "sets",
+    multiple=True,
+    metavar="SECTION.KEY=VALUE",
     help="Override one config key, checked as in the YAML file (repeatable): "
     "--set physics.friction_mu=2 --set fidelity.trials=1.",
-)  # fmt: skip
+)
 
 
 def _refuse_damaged(ctx: click.Context, _param: click.Parameter, value: str | None) -> None:
@@ -319,13 +322,17 @@ def old_spelling(old: str, new: str, parameter: str, **option: Any) -> Callable[
 def grammar_file_option(command: F) -> F:
     """``--grammar-file FILE.bnf`` on evolve and adapt: the grammar file of the programs
     (config key grammar_file); ``--bnf`` is its old spelling."""
-    command = old_spelling("--bnf", "--grammar-file", "bnf",
-                           type=click.Path(dir_okay=False))(command)  # fmt: skip
+    command = old_spelling("--bnf", "--grammar-file", "bnf", type=click.Path(dir_okay=False))(
+        command
+    )
     return click.option(  # type: ignore[no-any-return]
-        "--grammar-file", "bnf", type=click.Path(dir_okay=False), metavar="FILE.bnf",
+        "--grammar-file",
+        "bnf",
+        type=click.Path(dir_okay=False),
+        metavar="FILE.bnf",
         help="The grammar file of the programs (grammar_file; default: the paper's Fig. 4, "
         "snakebot.bnf; docs/gp.md).",
-    )(command)  # fmt: skip
+    )(command)
 
 
 #: The decorator evolve and adapt take the grammar file with (the name it had).
@@ -354,9 +361,12 @@ def experiment_from(command: F) -> F:
         "old_dir", required=False, metavar="[DIR]", type=click.Path(path_type=Path)
     )(with_directory)
     return click.option(  # type: ignore[return-value]
-        "--from", "from_dir", type=click.Path(path_type=Path), metavar="DIR",
+        "--from",
+        "from_dir",
+        type=click.Path(path_type=Path),
+        metavar="DIR",
         help="The experiment directory (a positional DIR is the old spelling).",
-    )(decorated)  # fmt: skip
+    )(decorated)
 
 
 def experiment_options(command: F) -> F:

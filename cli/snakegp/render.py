@@ -90,9 +90,12 @@ class Progress:
     """Called once per committed generation; ``total_generations`` bounds the ETA."""
 
     def __init__(
-        self, total_runs: int, total_generations: int, quiet: bool = False,
+        self,
+        total_runs: int,
+        total_generations: int,
+        quiet: bool = False,
         clock: Callable[[], float] = time.perf_counter,
-    ) -> None:  # fmt: skip
+    ) -> None:
         self.total_runs = total_runs
         self.total_generations = max(1, total_generations)
         self.quiet = quiet
@@ -109,9 +112,11 @@ class Progress:
             from rich.progress import Progress as RichProgress
 
             self._live = RichProgress(
-                TextColumn("{task.description}"), BarColumn(), TimeElapsedColumn(),
+                TextColumn("{task.description}"),
+                BarColumn(),
+                TimeElapsedColumn(),
                 TextColumn("{task.fields[status]}"),
-            )  # fmt: skip
+            )
             self._task = self._live.add_task("snakegp", total=self.total_generations, status="")
             self._live.start()
 
@@ -146,9 +151,11 @@ class Progress:
         )
         if self._live is not None:
             self._live.update(
-                self._task, completed=self.done_generations, status=status,
+                self._task,
+                completed=self.done_generations,
+                status=status,
                 description=f"{self.total_runs} runs",
-            )  # fmt: skip
+            )
         elif not self.quiet:
             click.echo(status)
 

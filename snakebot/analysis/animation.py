@@ -382,9 +382,13 @@ def render_animation(
 
 
 def _animation_figure(
-    traj: np.ndarray, radius: float, bad: tuple[int, ...], with_contacts: bool, title: str,
+    traj: np.ndarray,
+    radius: float,
+    bad: tuple[int, ...],
+    with_contacts: bool,
+    title: str,
     dpi: int,
-) -> tuple[Figure, list[_BodyPanel], Any]:  # fmt: skip
+) -> tuple[Figure, list[_BodyPanel], Any]:
     """The two panels (from above, from the side) with fixed axes, the static parts
     drawn once into the background, and the clock text."""
     segments = traj.shape[1]
@@ -446,9 +450,15 @@ def _animation_figure(
 
 
 def _write_frames(
-    fig: Figure, writer: AbstractMovieWriter, rc: dict[str, str], path: Path, suffix: str,
-    dpi: int, steps: list[int], show: Callable[[int], None],
-) -> None:  # fmt: skip
+    fig: Figure,
+    writer: AbstractMovieWriter,
+    rc: dict[str, str],
+    path: Path,
+    suffix: str,
+    dpi: int,
+    steps: list[int],
+    show: Callable[[int], None],
+) -> None:
     """Grab one frame per step into a temporary file beside ``path``, then rename it:
     the animation appears complete or not at all."""
     try:

@@ -578,8 +578,9 @@ def plot_adaptation(
         elif high_n < MIN_BAND_RUNS:
             labels.append(f"{arm}: mean and each run ({runs_text}: too few for a CI)")
         else:
-            labels.append(f"{arm}: mean, {level:.0%} CI; each run where n<{MIN_BAND_RUNS} "
-                          f"({runs_text})")  # fmt: skip
+            labels.append(
+                f"{arm}: mean, {level:.0%} CI; each run where n<{MIN_BAND_RUNS} ({runs_text})"
+            )
     if reference is not None:
         handles.append(Line2D([], [], color="black", ls=":", lw=1.0))
         labels.append(f"healthy ({reference:g})")

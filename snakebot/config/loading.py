@@ -99,15 +99,15 @@ def to_mapping(config: Any) -> dict[str, Any]:
     for f in dataclasses.fields(config):
         value = getattr(config, f.name)
         if f.name == "grammar_functions":
-            out[f.name] = {symbol: v.as_data() if isinstance(v, OperatorChoice) else v
-                           for symbol, v in value}  # fmt: skip
+            out[f.name] = {
+                symbol: v.as_data() if isinstance(v, OperatorChoice) else v for symbol, v in value
+            }
         elif isinstance(value, OperatorChoice):
             out[f.name] = value.as_data()
         elif dataclasses.is_dataclass(value):
             out[f.name] = to_mapping(value)
         elif isinstance(value, tuple):
-            out[f.name] = [v.as_data(True) if isinstance(v, OperatorChoice) else v
-                           for v in value]  # fmt: skip
+            out[f.name] = [v.as_data(True) if isinstance(v, OperatorChoice) else v for v in value]
         else:
             out[f.name] = value
     return out

@@ -141,13 +141,15 @@ def check_function_bindings(bindings: FunctionBindings, key: str = "grammar_func
     for symbol, choice in bindings:
         where = f"{key}.{symbol}"
         require(
-            bool(_FUNCTION_SYMBOL.match(symbol)), where,
+            bool(_FUNCTION_SYMBOL.match(symbol)),
+            where,
             "must be a word of letters, digits and _ (at most 40) to be a grammar symbol",
-        )  # fmt: skip
+        )
         require(
-            symbol not in RESERVED_SYMBOLS, where,
+            symbol not in RESERVED_SYMBOLS,
+            where,
             "names one of the phenotype's own functions or variables; choose another symbol",
-        )  # fmt: skip
+        )
         name, _params = choice_parts(choice)
         require(
             is_qualified_name(name), where, f"must be package.module:function, got {show(name)}"
@@ -186,8 +188,9 @@ def _choice(value: Any, key: str, rated: bool) -> OperatorChoice:
     known = ("name", "params", "rate") if rated else ("name", "params")
     unknown = sorted(str(k) for k in set(value) - set(known))
     if unknown:
-        raise ConfigError(f"unknown config key '{key}.{unknown[0]}' (known keys: "
-                          f"{', '.join(known)})")  # fmt: skip
+        raise ConfigError(
+            f"unknown config key '{key}.{unknown[0]}' (known keys: {', '.join(known)})"
+        )
     name = value.get("name")
     if not isinstance(name, str):
         raise ConfigError(f"config key '{key}.name' must be a string, got {show(name)}")
@@ -197,8 +200,7 @@ def _choice(value: Any, key: str, rated: bool) -> OperatorChoice:
     pairs = []
     for param, given in params.items():
         if not isinstance(param, str) or not param.isidentifier():
-            raise ConfigError(f"config key '{key}.params' has {show(param)}, not a keyword "
-                              "name")  # fmt: skip
+            raise ConfigError(f"config key '{key}.params' has {show(param)}, not a keyword name")
         pairs.append((param, _param(given, f"{key}.params.{param}")))
     rate = value.get("rate", 1.0)
     if rated:
@@ -216,8 +218,10 @@ def _param(value: Any, key: str) -> Any:
         raise ConfigError(f"config key '{key}' must be finite, got {show(value)}")
     if value is None or isinstance(value, bool | int | float | str):
         return value
-    raise ConfigError(f"config key '{key}' must be a number, string, true/false or a list "
-                      f"of them, got {show(value)}")  # fmt: skip
+    raise ConfigError(
+        f"config key '{key}' must be a number, string, true/false or a list "
+        f"of them, got {show(value)}"
+    )
 
 
 def _plain_param(value: Any) -> Any:

@@ -63,8 +63,9 @@ def settings(items: Sequence[str]) -> dict[str, Any]:
         for i, name in enumerate(names[:-1]):
             node = node.setdefault(name, {})
             if not isinstance(node, dict):
-                raise ConfigError(f"--set {'.'.join(names)}: {'.'.join(names[: i + 1])} is set "
-                                  "to a value too")  # fmt: skip
+                raise ConfigError(
+                    f"--set {'.'.join(names)}: {'.'.join(names[: i + 1])} is set to a value too"
+                )
         if names[-1] in node:
             raise ConfigError(f"--set {'.'.join(names)} is given twice")
         node[names[-1]] = value

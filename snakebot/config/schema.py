@@ -149,8 +149,12 @@ class TreeLimits:
     def _check_shape(self, where: str) -> None:
         # The generator itself copes with any of these (a single terminal at worst).
         deepest = MAX_TREE_DEPTH
-        for name, high in (("max_depth", deepest), ("max_size", 100_000),
-                           ("init_min_depth", deepest), ("init_max_depth", deepest)):  # fmt: skip
+        for name, high in (
+            ("max_depth", deepest),
+            ("max_size", 100_000),
+            ("init_min_depth", deepest),
+            ("init_max_depth", deepest),
+        ):
             value = getattr(self, name)
             require(
                 not isinstance(value, bool) and isinstance(value, int) and 1 <= value <= high,
@@ -318,8 +322,9 @@ class AdaptationConfig:
 
     def validate(self, where: str = "adaptation") -> None:
         """The initialization's name, the declared limits, the damage levels and arms."""
-        check_operator("initialization", operator_name(self.initialization),
-                       f"{where}.initialization")  # fmt: skip
+        check_operator(
+            "initialization", operator_name(self.initialization), f"{where}.initialization"
+        )
         require(len(self.damage_levels) > 0, f"{where}.damage_levels", "must not be empty")
         for level in self.damage_levels:
             require(level >= 0, f"{where}.damage_levels", "must hold counts >= 0")

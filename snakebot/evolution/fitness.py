@@ -179,11 +179,16 @@ class Evaluator:
         cache.setdefault(
             trial.tables_hash,
             TrialResult(
-                fitness=trial.fitness, displacement_m=trial.displacement_m,
-                dx=trial.dx or 0.0, dy=trial.dy or 0.0, direction_deg=trial.direction_deg,
-                valid=trial.valid, reason=trial.reason, physics_steps=0,
+                fitness=trial.fitness,
+                displacement_m=trial.displacement_m,
+                dx=trial.dx or 0.0,
+                dy=trial.dy or 0.0,
+                direction_deg=trial.direction_deg,
+                valid=trial.valid,
+                reason=trial.reason,
+                physics_steps=0,
             ),
-        )  # fmt: skip
+        )
 
     def take_fresh(self, generation: int) -> list[TrialRecord]:
         """The measurements since the last call, as records of ``generation``."""
@@ -200,7 +205,7 @@ class Evaluator:
                 cpu_s=r.cpu_seconds,
                 dx=r.dx,
                 dy=r.dy,
-            )  # fmt: skip
+            )
             for level, key, r in self.fresh
         ]
         self.fresh.clear()

@@ -157,12 +157,20 @@ class Individual:
         """The individual as the store keeps it, at position ``idx``."""
         r = self.result
         return IndividualRecord(
-            idx=idx, origin=self.origin, genotype_xml=self.genotype.to_xml(),
-            tables_hash=self.tables_hash, fitness=r.fitness, valid=r.valid, reason=r.reason,
-            displacement_m=r.displacement_m, direction_deg=r.direction_deg,
-            fidelity=self.fidelity, parents=self.parents, shape=_shape(self.genotype),
+            idx=idx,
+            origin=self.origin,
+            genotype_xml=self.genotype.to_xml(),
+            tables_hash=self.tables_hash,
+            fitness=r.fitness,
+            valid=r.valid,
+            reason=r.reason,
+            displacement_m=r.displacement_m,
+            direction_deg=r.direction_deg,
+            fidelity=self.fidelity,
+            parents=self.parents,
+            shape=_shape(self.genotype),
             mutated=self.mutated,
-        )  # fmt: skip
+        )
 
 
 #: A generation's individuals, in order.
@@ -283,8 +291,9 @@ def vary(
     grammar = counting(ops.grammar)
     seen: Sequence[float] | Sequence[selection.Contestant] = fitness
     if ops.sees_individuals:  # a selection of individuals (parsimony, one's own)
-        seen = tuple(selection.Contestant.of(i, ind.genotype, ind.fitness)
-                     for i, ind in enumerate(pop))  # fmt: skip
+        seen = tuple(
+            selection.Contestant.of(i, ind.genotype, ind.fitness) for i, ind in enumerate(pop)
+        )
 
     def pick() -> int:
         return ops.select(seen, rng, evo)  # type: ignore[arg-type]
@@ -303,8 +312,9 @@ def vary(
     for i, newcomer in enumerate(made):
         if rng.random() < evo.mutation_probability:
             genotype, point = ops.mutate(newcomer.genotype, grammar, rng, ops.limits)
-            made[i] = dataclasses.replace(newcomer, genotype=genotype, origin="mutation",
-                                          mutated=point)  # fmt: skip
+            made[i] = dataclasses.replace(
+                newcomer, genotype=genotype, origin="mutation", mutated=point
+            )
     return Offspring(tuple(made), usage(grammar))
 
 
@@ -349,10 +359,11 @@ def confirm_top(pop: Population, evaluator: Evaluator, n: int) -> tuple[Populati
     ]:
         confirmed = evaluator.confirm([pop[i].genotype for i in todo], threshold(pop, n, full))
         changes = {
-            i: dataclasses.replace(pop[i], stopped=True) if result is None
+            i: dataclasses.replace(pop[i], stopped=True)
+            if result is None
             else dataclasses.replace(pop[i], result=result, fidelity=full)
             for i, result in zip(todo, confirmed.results, strict=True)
-        }  # fmt: skip
+        }
         pop = _with(pop, changes)
         simulated += confirmed.simulated
     return pop, simulated
@@ -415,10 +426,17 @@ def _measured(
     newcomers = offspring.newcomers
     measured = evaluator.evaluate([n.genotype for n in newcomers])
     pop = elites + tuple(
-        Individual(genotype=n.genotype, origin=n.origin, parents=n.parents, mutated=n.mutated,
-                   result=result, tables_hash=key, fidelity=measured.fidelity)
+        Individual(
+            genotype=n.genotype,
+            origin=n.origin,
+            parents=n.parents,
+            mutated=n.mutated,
+            result=result,
+            tables_hash=key,
+            fidelity=measured.fidelity,
+        )
         for n, result, key in zip(newcomers, measured.results, measured.hashes, strict=True)
-    )  # fmt: skip
+    )
     top_n = max(ops.evo.elitism, 1)
     pop, confirmed = confirm_top(pop, evaluator, top_n)
     pop, held = confirm_target(pop, evaluator, ops.evo.target_fitness, top_n)
@@ -434,8 +452,16 @@ def _measured(
     extra["usage"] = offspring.usage  # the grammar's choices and fallbacks
     if isinstance(ops.grammar, LearningGrammar):  # G*+: learns from this generation
         extra[ops.grammar.record_key] = learn_online(ops.grammar, pop)
-    record = _record(number, pop, len(newcomers), simulated, trials,
-                     time.perf_counter() - started, rng_state, extra)  # fmt: skip
+    record = _record(
+        number,
+        pop,
+        len(newcomers),
+        simulated,
+        trials,
+        time.perf_counter() - started,
+        rng_state,
+        extra,
+    )
     return Generation(number, pop, record, tuple(trials))
 
 
@@ -474,12 +500,18 @@ def run_evolution(
     best_of_run = generation.population[top]
     result = best_of_run.result
     return RunOutcome(
-        key=spec.key, termination=reason, best_fitness=result.fitness,
-        best_generation=best_generation, best_index=top, best_xml=best_of_run.genotype.to_xml(),
-        last_generation=generation.number, direction_deg=result.direction_deg,
-        displacement_m=result.displacement_m, best_fidelity=best_of_run.fidelity,
+        key=spec.key,
+        termination=reason,
+        best_fitness=result.fitness,
+        best_generation=best_generation,
+        best_index=top,
+        best_xml=best_of_run.genotype.to_xml(),
+        last_generation=generation.number,
+        direction_deg=result.direction_deg,
+        displacement_m=result.displacement_m,
+        best_fidelity=best_of_run.fidelity,
         reference_fitness=_at_reference(best_of_run, evaluator),
-    )  # fmt: skip
+    )
 
 
 def _at_reference(individual: Individual, evaluator: Evaluator) -> float | None:
@@ -557,15 +589,18 @@ def restore(
         evaluator.remember(trial)
     pop = tuple(
         Individual(
-            genotype=Genotype.from_xml(rec.genotype_xml, rules), origin=rec.origin,
-            parents=rec.parents, mutated=rec.mutated,
+            genotype=Genotype.from_xml(rec.genotype_xml, rules),
+            origin=rec.origin,
+            parents=rec.parents,
+            mutated=rec.mutated,
             result=evaluator.caches[rec.fidelity][rec.tables_hash],
-            tables_hash=rec.tables_hash, fidelity=rec.fidelity,
+            tables_hash=rec.tables_hash,
+            fidelity=rec.fidelity,
             stopped=rec.fidelity != evaluator.full.name and evaluator.raced_out(rec.tables_hash),
         )
         for gen, rec in rows
         if gen == last.generation
-    )  # fmt: skip
+    )
     return Generation(last.generation, pop, last)
 
 
@@ -574,17 +609,25 @@ def restore(
 
 def _trial_of(generation: int, rec: IndividualRecord) -> TrialRecord:
     return TrialRecord(
-        fidelity=rec.fidelity, tables_hash=rec.tables_hash, generation=generation,
-        fitness=rec.fitness, valid=rec.valid, reason=rec.reason,
-        displacement_m=rec.displacement_m, direction_deg=rec.direction_deg, cpu_s=0.0,
-    )  # fmt: skip
+        fidelity=rec.fidelity,
+        tables_hash=rec.tables_hash,
+        generation=generation,
+        fitness=rec.fitness,
+        valid=rec.valid,
+        reason=rec.reason,
+        displacement_m=rec.displacement_m,
+        direction_deg=rec.direction_deg,
+        cpu_s=0.0,
+    )
 
 
 def _shape(genotype: Genotype) -> TreeShape:
     return TreeShape(
-        genotype.horizontal.size, genotype.horizontal.depth,
-        genotype.vertical.size, genotype.vertical.depth,
-    )  # fmt: skip
+        genotype.horizontal.size,
+        genotype.horizontal.depth,
+        genotype.vertical.size,
+        genotype.vertical.depth,
+    )
 
 
 def fidelity_stats(fitness: np.ndarray, fidelity: Sequence[str]) -> dict[str, Any]:
@@ -599,8 +642,12 @@ def fidelity_stats(fitness: np.ndarray, fidelity: Sequence[str]) -> dict[str, An
     for level in ("full", "screen", "reference")[: 3 if "reference" in fidelity else 2]:
         values = fitness[levels == level] if len(levels) else fitness[:0]
         out[f"n_{level}"] = int(values.size)
-        for name, value in (("best", np.max), ("mean", np.mean), ("std", np.std),
-                            ("worst", np.min)):  # fmt: skip
+        for name, value in (
+            ("best", np.max),
+            ("mean", np.mean),
+            ("std", np.std),
+            ("worst", np.min),
+        ):
             out[f"{name}_{level}"] = float(value(values)) if values.size else None
     return out
 
@@ -625,11 +672,19 @@ def _record(
     best = pop[ranking(pop)[0]].fitness  # never a stopped individual's
     extra = {**extra, **fidelity_stats(fitness, [ind.fidelity for ind in pop])}
     return GenerationRecord(
-        generation=generation, best=float(best), mean=float(fitness.mean()),
-        median=float(np.median(fitness)), worst=float(fitness.min()),
+        generation=generation,
+        best=float(best),
+        mean=float(fitness.mean()),
+        median=float(np.median(fitness)),
+        worst=float(fitness.min()),
         diversity=len({ind.genotype.key() for ind in pop}) / len(pop),
-        requested=requested, simulated=simulated,
+        requested=requested,
+        simulated=simulated,
         invalid=sum(not ind.result.valid for ind in pop),
-        wall_s=wall_s, rng_state=dict(rng_state), extra=extra, std=float(fitness.std()),
-        cpu_s=sum(t.cpu_s for t in trials), sizes=sizes,
-    )  # fmt: skip
+        wall_s=wall_s,
+        rng_state=dict(rng_state),
+        extra=extra,
+        std=float(fitness.std()),
+        cpu_s=sum(t.cpu_s for t in trials),
+        sizes=sizes,
+    )

@@ -60,9 +60,12 @@ from snakebot.grammar.cfg import Grammar
 from snakebot.measures import load_fitness
 
 __all__ = [  # what snakebot.code judges, re-exported where the operators are
-    "CheckedOperator", "OperatorSource", "check_signature", "import_operator",
+    "CheckedOperator",
+    "OperatorSource",
+    "check_signature",
+    "import_operator",
     "operator_source",
-]  # fmt: skip
+]
 
 
 class Initialization(Protocol):
@@ -89,9 +92,12 @@ class IndividualSelection(Protocol):
     """The index of one parent, given the generation's individuals in population order."""
 
     def __call__(
-        self, individuals: Sequence[Contestant], rng: np.random.Generator,
-        evo: EvolutionConfig, /,
-    ) -> int: ...  # fmt: skip
+        self,
+        individuals: Sequence[Contestant],
+        rng: np.random.Generator,
+        evo: EvolutionConfig,
+        /,
+    ) -> int: ...
 
 
 class Crossover(Protocol):
@@ -260,8 +266,9 @@ def check_initialization(result: Any, args: Sequence[Any], label: str) -> list[G
     """``n`` genotypes within the limits (args: grammar, rng, n, limits)."""
     grammar, _rng, n, limits = args
     if not isinstance(result, list | tuple):
-        raise OperatorError(f"{label} returned a {type(result).__name__}, not a list of {n} "
-                            "genotypes")  # fmt: skip
+        raise OperatorError(
+            f"{label} returned a {type(result).__name__}, not a list of {n} genotypes"
+        )
     if len(result) != n:
         raise OperatorError(f"{label} returned {len(result)} genotypes, not the {n} asked for")
     for i, genotype in enumerate(result):
@@ -305,10 +312,12 @@ def check_mutation(
     check_genotype(child, limits, grammar, f"{label} returned")
     if point is not None:
         ok = (
-            isinstance(point, tuple | list) and len(point) == 2
+            isinstance(point, tuple | list)
+            and len(point) == 2
             and point[0] in ("horizontal", "vertical")
-            and isinstance(point[1], numbers.Integral) and not isinstance(point[1], bool)
-        )  # fmt: skip
+            and isinstance(point[1], numbers.Integral)
+            and not isinstance(point[1], bool)
+        )
         if ok:
             ok = 0 <= int(point[1]) < len(child.tree(point[0]).nodes())
         if not ok:
@@ -379,9 +388,12 @@ class Operators:
 
     @classmethod
     def chosen(
-        cls, grammar: Grammar, evo: EvolutionConfig, limits: TreeLimits,
+        cls,
+        grammar: Grammar,
+        evo: EvolutionConfig,
+        limits: TreeLimits,
         initialization_key: str = "evolution.initialization",
-    ) -> Operators:  # fmt: skip
+    ) -> Operators:
         """The operators ``evo`` names (``evolution.initialization`` and the rest; a
         researcher's own imported and checked: :func:`load_operator`).
         ``initialization_key`` names where the initialization was given, for errors."""
@@ -390,12 +402,14 @@ class Operators:
         load_fitness(evo.fitness)  # measured with the operators' offspring: checked with them
         require_functions(grammar.rules)  # the grammar's own functions, likewise
         return cls(
-            grammar, evo, limits,
+            grammar,
+            evo,
+            limits,
             initialize=named_operator("initialization", evo.initialization, keys["initialization"]),  # type: ignore[arg-type]
             select=named_operator("selection", evo.selection, keys["selection"]),  # type: ignore[arg-type]
             crossover=named_operator("crossover", evo.crossover, keys["crossover"]),  # type: ignore[arg-type]
             mutate=named_mutation(evo.mutation, keys["mutation"]),
-        )  # fmt: skip
+        )
 
     @property
     def sees_individuals(self) -> bool:

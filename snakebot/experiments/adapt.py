@@ -169,10 +169,12 @@ class HealthySnapshot:
     def meta(self) -> dict[str, str]:
         """The snapshot as the sweep's store keeps it in its meta table (:meth:`stored`)."""
         return {
-            "healthy": self.healthy, "healthy_runs": json.dumps(list(self.runs)),
-            "healthy_champions": json.dumps(list(self.champions_xml)), "fh": repr(self.fh),
+            "healthy": self.healthy,
+            "healthy_runs": json.dumps(list(self.runs)),
+            "healthy_champions": json.dumps(list(self.champions_xml)),
+            "fh": repr(self.fh),
             "gstar": self.grammar_json,
-        }  # fmt: skip
+        }
 
     @classmethod
     def take(
@@ -217,10 +219,12 @@ class HealthySnapshot:
         if not meta.get("healthy_champions") or not meta.get("gstar"):
             return None
         return cls(
-            str(meta.get("healthy") or ""), tuple(json.loads(meta.get("healthy_runs") or "[]")),
-            tuple(json.loads(meta["healthy_champions"] or "[]")), float(meta.get("fh") or "nan"),
+            str(meta.get("healthy") or ""),
+            tuple(json.loads(meta.get("healthy_runs") or "[]")),
+            tuple(json.loads(meta["healthy_champions"] or "[]")),
+            float(meta.get("fh") or "nan"),
             str(meta["gstar"]),
-        )  # fmt: skip
+        )
 
 
 #: The meta keys of a sweep's snapshot (HealthySnapshot.meta).
@@ -251,12 +255,19 @@ def adapt_specs(
         for arm in arms:
             first = config.adaptation.first_run
             for k in range(first, first + config.adaptation.runs):
-                specs.append(RunSpec(
-                    key=f"d{level}-{arm_key(arm)}-run-{k:02d}", ordinal=len(specs),
-                    seed=config.seed, spawn_key=(ADAPT_BRANCH, level, k), damaged=segments,
-                    arm=arm, champions_xml=champions,
-                    stop_early=config.adaptation.stop_early, fh=snapshot.fh,
-                ))  # fmt: skip
+                specs.append(
+                    RunSpec(
+                        key=f"d{level}-{arm_key(arm)}-run-{k:02d}",
+                        ordinal=len(specs),
+                        seed=config.seed,
+                        spawn_key=(ADAPT_BRANCH, level, k),
+                        damaged=segments,
+                        arm=arm,
+                        champions_xml=champions,
+                        stop_early=config.adaptation.stop_early,
+                        fh=snapshot.fh,
+                    )
+                )
     return specs
 
 
@@ -320,9 +331,10 @@ def run_adapt(
     given_grammar = grammar_path
     grammar_path = grammar_path or healthy / "grammar.json"
     snapshot = (
-        None if resume
+        None
+        if resume
         else HealthySnapshot.take(healthy, grammar_path, config, allow_partial, rules)
-    )  # fmt: skip
+    )
     evo = adaptation_settings(config)
     # Operators: digested without running them, imported once the config is accepted
     # (a new sweep's before anything is made; a resumed one's after the comparison).
@@ -332,12 +344,29 @@ def run_adapt(
     if resume and given_grammar is not None:
         check_resumed_grammar(out, given_grammar, rules)
     exp = ExperimentDir.create(
-        out, "adapt", experiment_config_yaml(config), resume, force, grammar_copy(rules),
-        records, interruption,
-    )  # fmt: skip
+        out,
+        "adapt",
+        experiment_config_yaml(config),
+        resume,
+        force,
+        grammar_copy(rules),
+        records,
+        interruption,
+    )
     try:
-        return _run_sweep(exp, config, healthy, executor, damage, grammar_path, snapshot,
-                          rules, evo, on_generation, given_grammar)  # fmt: skip
+        return _run_sweep(
+            exp,
+            config,
+            healthy,
+            executor,
+            damage,
+            grammar_path,
+            snapshot,
+            rules,
+            evo,
+            on_generation,
+            given_grammar,
+        )
     except BaseException:
         exp.abandon()  # a new sweep that committed nothing leaves nothing
         exp.close()  # and its lock is free for the resume the message may suggest
@@ -361,11 +390,18 @@ INITIALIZATION_KEY = "adaptation.initialization"
 
 
 def _run_sweep(
-    exp: ExperimentDir, config: ExperimentConfig, healthy: Path, executor: Executor,
-    damage: Mapping[int, tuple[int, ...]], grammar_path: Path,
-    snapshot: HealthySnapshot | None, rules: RuleSet, evo: EvolutionConfig,
-    on_generation: OnGeneration | None, given_grammar: Path | None = None,
-) -> ExperimentDir:  # fmt: skip
+    exp: ExperimentDir,
+    config: ExperimentConfig,
+    healthy: Path,
+    executor: Executor,
+    damage: Mapping[int, tuple[int, ...]],
+    grammar_path: Path,
+    snapshot: HealthySnapshot | None,
+    rules: RuleSet,
+    evo: EvolutionConfig,
+    on_generation: OnGeneration | None,
+    given_grammar: Path | None = None,
+) -> ExperimentDir:
     out = exp.path
     if exp.resumed:
         started = _stored_damage(exp.store.meta("damage"))
@@ -391,11 +427,19 @@ def _run_sweep(
         return Operators.chosen(grammar, evo, config.gp, INITIALIZATION_KEY)
 
     run_experiment(
-        exp, config, specs, executor, operators_for, on_generation,
-        manifest_extra={"healthy": snapshot.healthy, "fh": snapshot.fh,
-                        "damage": {str(k): list(v) for k, v in damage.items()},
-                        "gstar": str(grammar_path)},
-    )  # fmt: skip
+        exp,
+        config,
+        specs,
+        executor,
+        operators_for,
+        on_generation,
+        manifest_extra={
+            "healthy": snapshot.healthy,
+            "fh": snapshot.fh,
+            "damage": {str(k): list(v) for k, v in damage.items()},
+            "gstar": str(grammar_path),
+        },
+    )
     return exp
 
 

@@ -40,18 +40,25 @@ from snakebot.store.directory import ExperimentDir, genotype_digest
 
 
 def record_best(
-    exp: ExperimentDir, run_key: str, genotype: Genotype, physics: PhysicsConfig,
+    exp: ExperimentDir,
+    run_key: str,
+    genotype: Genotype,
+    physics: PhysicsConfig,
     damaged: tuple[int, ...],
-) -> Recording:  # fmt: skip
+) -> Recording:
     """Write a run's best-of-run genotype files and its recorded trial."""
     rec = _recorded(genotype, physics, damaged)
     exp.write_best_files(
         run_key,
         {kind: genotype_file_text(genotype, f".{kind}") for kind in ("xml", "sexp")},
-        {"trajectory": rec.trajectory, "ground_contacts": rec.ground_contacts,
-         "joint_angles": rec.joint_angles, "damaged": np.array(damaged, int),
-         "genotype_sha256": np.array(genotype_digest(genotype.to_xml()))},
-    )  # fmt: skip
+        {
+            "trajectory": rec.trajectory,
+            "ground_contacts": rec.ground_contacts,
+            "joint_angles": rec.joint_angles,
+            "damaged": np.array(damaged, int),
+            "genotype_sha256": np.array(genotype_digest(genotype.to_xml())),
+        },
+    )
     return rec
 
 
@@ -68,9 +75,13 @@ def saved_recording(
 
 
 def gait_of(
-    genotype: Genotype, trajectory: np.ndarray, ground_contacts: np.ndarray,
-    direction_deg: float, displacement_m: float, physics: PhysicsConfig,
-) -> str:  # fmt: skip
+    genotype: Genotype,
+    trajectory: np.ndarray,
+    ground_contacts: np.ndarray,
+    direction_deg: float,
+    displacement_m: float,
+    physics: PhysicsConfig,
+) -> str:
     """The gait class of a recorded trial of ``genotype`` (:func:`trial_gait` of its
     tables; no simulation)."""
     pitch, yaw = angle_tables(genotype, physics)
@@ -90,16 +101,31 @@ def finish_run(
     rec = record_best(exp, spec.key, genotype, config.physics, spec.damaged)
     # The class of the trials that define the recorded fitness (their mean direction and
     # displacement), with the tracks of the heading-0 recording: computed once, here.
-    gait = gait_of(genotype, rec.trajectory, rec.ground_contacts, outcome.direction_deg,
-                   outcome.displacement_m, config.physics)  # fmt: skip
+    gait = gait_of(
+        genotype,
+        rec.trajectory,
+        rec.ground_contacts,
+        outcome.direction_deg,
+        outcome.displacement_m,
+        config.physics,
+    )
     paths = exp.best_paths(spec.key)
     exp.store.finish_run(
-        spec.key, outcome.termination, outcome.best_fitness, outcome.best_generation,
-        outcome.best_index, outcome.last_generation,
-        {"best_xml": exp.relative(paths["xml"]), "best_sexp": exp.relative(paths["sexp"]),
-         "direction_deg": outcome.direction_deg, "displacement_m": outcome.displacement_m,
-         "gait": gait, **_confirmation(outcome)},
-    )  # fmt: skip
+        spec.key,
+        outcome.termination,
+        outcome.best_fitness,
+        outcome.best_generation,
+        outcome.best_index,
+        outcome.last_generation,
+        {
+            "best_xml": exp.relative(paths["xml"]),
+            "best_sexp": exp.relative(paths["sexp"]),
+            "direction_deg": outcome.direction_deg,
+            "displacement_m": outcome.displacement_m,
+            "gait": gait,
+            **_confirmation(outcome),
+        },
+    )
 
 
 def _confirmation(outcome: RunOutcome) -> dict[str, Any]:
@@ -184,10 +210,13 @@ def recorded_gait(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) ->
     if saved is None:
         return None
     return gait_of(
-        best_genotype(exp, run), saved["trajectory"], saved["ground_contacts"].astype(bool),
+        best_genotype(exp, run),
+        saved["trajectory"],
+        saved["ground_contacts"].astype(bool),
         float(run.result.get("direction_deg", np.nan)),
-        float(run.result.get("displacement_m", np.nan)), physics,
-    )  # fmt: skip
+        float(run.result.get("displacement_m", np.nan)),
+        physics,
+    )
 
 
 def showcase_runs(exp: ExperimentDir) -> list[RunRecord]:
@@ -234,17 +263,26 @@ def _best_of(exp: ExperimentDir, run: RunRecord, physics: PhysicsConfig) -> Best
         direction = float(run.result.get("direction_deg", np.nan))
         displacement = float(run.result.get("displacement_m", np.nan))
         return BestOfRun(
-            key=run.key, trajectory=trajectory, ground_contacts=contacts,
+            key=run.key,
+            trajectory=trajectory,
+            ground_contacts=contacts,
             damaged=tuple(int(s) for s in saved["damaged"]),
-            fitness=float(run.best_fitness or 0.0), displacement_m=displacement,
-            direction_deg=direction, re_recorded=False, gait=run_gait(exp, run, physics),
-        )  # fmt: skip
+            fitness=float(run.best_fitness or 0.0),
+            displacement_m=displacement,
+            direction_deg=direction,
+            re_recorded=False,
+            gait=run_gait(exp, run, physics),
+        )
     rec = _recorded(genotype, physics, run.damaged)
     r = rec.result
     return BestOfRun(
-        key=run.key, trajectory=rec.trajectory, ground_contacts=rec.ground_contacts,
-        damaged=run.damaged, fitness=float(run.best_fitness or 0.0),
+        key=run.key,
+        trajectory=rec.trajectory,
+        ground_contacts=rec.ground_contacts,
+        damaged=run.damaged,
+        fitness=float(run.best_fitness or 0.0),
         displacement_m=float(run.result.get("displacement_m", r.displacement_m)),
-        direction_deg=float(run.result.get("direction_deg", r.direction_deg)), re_recorded=True,
+        direction_deg=float(run.result.get("direction_deg", r.direction_deg)),
+        re_recorded=True,
         gait=run_gait(exp, run, physics),
-    )  # fmt: skip
+    )

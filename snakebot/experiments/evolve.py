@@ -56,14 +56,21 @@ def run_evolve(
     grammar = ContextFreeGrammar(rules)
     ops = None if resume else Operators.chosen(grammar, config.evolution, config.gp)
     exp = ExperimentDir.create(
-        out, "evolve", experiment_config_yaml(config), resume, force, grammar_copy(rules),
-        records, interruption,
-    )  # fmt: skip
+        out,
+        "evolve",
+        experiment_config_yaml(config),
+        resume,
+        force,
+        grammar_copy(rules),
+        records,
+        interruption,
+    )
     try:
         ops = ops or Operators.chosen(grammar, config.evolution, config.gp)
         chosen = ops
-        run_experiment(exp, config, evolve_specs(config), executor, lambda _spec: chosen,
-                       on_generation, on_run)  # fmt: skip
+        run_experiment(
+            exp, config, evolve_specs(config), executor, lambda _spec: chosen, on_generation, on_run
+        )
     except BaseException:
         exp.abandon()  # a new experiment that committed nothing leaves nothing
         exp.close()  # and its lock is free for the resume the message may suggest

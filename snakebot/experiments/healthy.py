@@ -70,11 +70,15 @@ def best_programs(
             raise StoreError(f"{summary_path}: runs[{index}] names a file outside {directory}")
         run_id = run.get("run", index)
         key = run.get("key")
-        programs.append(ListedProgram(
-            run_id if isinstance(run_id, int) and not isinstance(run_id, bool) else index,
-            key if isinstance(key, str) else None, float(fitness), relative,
-            load_genotype(directory / relative, rules),  # no store: the packaged grammar
-        ))  # fmt: skip
+        programs.append(
+            ListedProgram(
+                run_id if isinstance(run_id, int) and not isinstance(run_id, bool) else index,
+                key if isinstance(key, str) else None,
+                float(fitness),
+                relative,
+                load_genotype(directory / relative, rules),  # no store: the packaged grammar
+            )
+        )
     if not programs:
         raise StoreError(f"{directory} has no finished run with a best-of-run genotype")
     return programs
@@ -110,10 +114,15 @@ def _stored_programs(
             genotype = best_genotype(exp, run)
             if rules is not None:
                 genotype = Genotype.from_xml(genotype.to_xml(), rules, label=run.key)
-            programs.append(ListedProgram(
-                run.ordinal, run.key, float(run.best_fitness or 0.0),
-                exp.relative(exp.best_paths(run.key)["xml"]), genotype,
-            ))  # fmt: skip
+            programs.append(
+                ListedProgram(
+                    run.ordinal,
+                    run.key,
+                    float(run.best_fitness or 0.0),
+                    exp.relative(exp.best_paths(run.key)["xml"]),
+                    genotype,
+                )
+            )
         return programs
 
 
@@ -168,6 +177,10 @@ def learn_from_experiment(
         for p in best_programs(directory, rules, kind=_kind, allow_partial=allow_partial)
     ]
     return LearnedGrammar.learn(
-        programs, context_depth=context_depth, reward=reward, smoothing=smoothing,
-        rules=rules, source=str(directory),
-    )  # fmt: skip
+        programs,
+        context_depth=context_depth,
+        reward=reward,
+        smoothing=smoothing,
+        rules=rules,
+        source=str(directory),
+    )

@@ -80,8 +80,15 @@ def evolve(
     runner = executor or InlineExecutor()
     try:
         specs = evolve_specs(experiment)
-        run_sweep(specs, lambda spec: run_evaluator(experiment, runner, spec), lambda _s: ops,
-                  1, observers, None, finished)  # fmt: skip
+        run_sweep(
+            specs,
+            lambda spec: run_evaluator(experiment, runner, spec),
+            lambda _s: ops,
+            1,
+            observers,
+            None,
+            finished,
+        )
     finally:
         if own:
             runner.close()

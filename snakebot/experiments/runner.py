@@ -71,8 +71,15 @@ def run_evaluator(config: ExperimentConfig, executor: Executor, spec: RunSpec) -
         reference = reference_fidelity(
             config.physics, fitness=fitness_choice(config.evolution.fitness)
         )
-    return Evaluator(executor, full_fidelity(config), spec.damaged, config.batch_size,
-                     screen_fidelity(config), racing(config), reference)  # fmt: skip
+    return Evaluator(
+        executor,
+        full_fidelity(config),
+        spec.damaged,
+        config.batch_size,
+        screen_fidelity(config),
+        racing(config),
+        reference,
+    )
 
 
 def operator_records(
@@ -124,6 +131,13 @@ def run_experiment(
     observers: list[Observer] = [StoreRecorder(exp.store, exp.settle)]
     if on_generation:
         observers.append(Callback(on_generation))
-    run_sweep(todo, lambda spec: run_evaluator(config, executor, spec), operators_for, parallel,
-              observers, exp.store, finished_run)  # fmt: skip
+    run_sweep(
+        todo,
+        lambda spec: run_evaluator(config, executor, spec),
+        operators_for,
+        parallel,
+        observers,
+        exp.store,
+        finished_run,
+    )
     exp.finish_manifest()

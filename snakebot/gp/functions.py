@@ -60,8 +60,9 @@ class NamedFunction:
 
     def callable(self, arity: int) -> Callable[..., Any]:
         """The imported function, checked to take ``arity`` operands and the params."""
-        return _imported(self.name, self.key or f"grammar_functions.{self.symbol}", arity,
-                         self.params)  # fmt: skip
+        return _imported(
+            self.name, self.key or f"grammar_functions.{self.symbol}", arity, self.params
+        )
 
     def evaluate(self, operands: list[tuple[Any, float]]) -> tuple[Any, float]:
         """What the phenotype's evaluator calls (:func:`call_function`)."""
@@ -103,9 +104,12 @@ def _imported(
 
 @lru_cache(maxsize=64)
 def _checked(
-    found: Callable[..., Any], name: str, key: str, arity: int,
+    found: Callable[..., Any],
+    name: str,
+    key: str,
+    arity: int,
     params: tuple[tuple[str, Any], ...],
-) -> Callable[..., Any]:  # fmt: skip
+) -> Callable[..., Any]:
     kind = f"grammar function of {arity} operand{'s' if arity != 1 else ''}"
     check_signature(kind, found, name, key, OPERANDS[arity], dict(params))
     if not params:

@@ -141,9 +141,13 @@ def random_tree(
 ) -> Node:
     """One expression tree of depth at most ``depth`` (exactly, for ``full``, size allowing)."""
     return derive(
-        grammar, expression, rng, max_depth=min(depth, limits.max_depth),
-        max_size=limits.max_size, method=method,
-    )  # fmt: skip
+        grammar,
+        expression,
+        rng,
+        max_depth=min(depth, limits.max_depth),
+        max_size=limits.max_size,
+        method=method,
+    )
 
 
 def random_genotype(
@@ -209,7 +213,11 @@ def grammar_population(
     the limits (docs/gp.md, "Initial population")."""
     limits = limits if limits is not None else TreeLimits()
     return [
-        Genotype(*(random_tree(grammar, e, rng, limits, limits.init_max_depth, GROW)
-                   for e in EXPRESSIONS))
+        Genotype(
+            *(
+                random_tree(grammar, e, rng, limits, limits.init_max_depth, GROW)
+                for e in EXPRESSIONS
+            )
+        )
         for _ in range(n)
-    ]  # fmt: skip
+    ]

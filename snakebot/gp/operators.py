@@ -102,9 +102,16 @@ def mutate_at(
     depth = max(limits.max_depth, above + rules.min_depth(node.tag, expression))
     prefix = tuple(n.alt.rule_id for n in nodes[:i])
     subtree = derive(
-        grammar, expression, rng, node.tag, context=prefix, statements_above=above,
-        max_depth=depth, max_size=size, method=GROW,
-    )  # fmt: skip
+        grammar,
+        expression,
+        rng,
+        node.tag,
+        context=prefix,
+        statements_above=above,
+        max_depth=depth,
+        max_size=size,
+        method=GROW,
+    )
     new_tree = tree.replaced(i, subtree)
     other = EXPRESSIONS[1 - EXPRESSIONS.index(expression)]
     child = genotype.replace(other, genotype.tree(other).copy()).replace(expression, new_tree)

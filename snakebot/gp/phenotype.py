@@ -319,8 +319,14 @@ def grid_tables(
 
 def angle_tables(genotype: Genotype, physics: PhysicsConfig) -> tuple[Array, Array]:
     """The (pitch, yaw) tables a trial of ``genotype`` under ``physics`` runs."""
-    return grid_tables(genotype, physics.control_steps, physics.joints, physics.angle_limit,
-                       time_step(physics), physics.angle_saturation)  # fmt: skip
+    return grid_tables(
+        genotype,
+        physics.control_steps,
+        physics.joints,
+        physics.angle_limit,
+        time_step(physics),
+        physics.angle_saturation,
+    )
 
 
 def time_step(physics: PhysicsConfig) -> float:
@@ -357,8 +363,14 @@ def recorded_trial(
     The segments are indices, checked where they came in (an option, a config)."""
     recording = record_trial(fidelity, pitch, yaw, damaged)
     (result,) = measure(fidelity, pitch[None], yaw[None], damaged)
-    gait = trial_gait(pitch, yaw, recording.trajectory, recording.ground_contacts,
-                      result.direction_deg, result.displacement_m)  # fmt: skip
+    gait = trial_gait(
+        pitch,
+        yaw,
+        recording.trajectory,
+        recording.ground_contacts,
+        result.direction_deg,
+        result.displacement_m,
+    )
     return RecordedTrial(recording, result, gait)
 
 

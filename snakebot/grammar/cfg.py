@@ -379,9 +379,12 @@ def _expand_ids(spec: str, count: int, where: str) -> list[str]:
     head, _, lo = first.rpartition(".")
     head2, _, hi = last.rpartition(".")
     if (
-        not head or head != head2 or not _RULE_ID.match(head)
-        or not lo.isdigit() or not hi.isdigit()
-    ):  # fmt: skip
+        not head
+        or head != head2
+        or not _RULE_ID.match(head)
+        or not lo.isdigit()
+        or not hi.isdigit()
+    ):
         raise ConfigError(f"{where}: bad rule ids ({spec}); write e.g. (2.1-2.5)")
     if max(len(lo), len(hi)) > 9:  # checked before int(): 5000 digits are an error, not a hang
         raise ConfigError(f"{where}: rule ids ({spec[:40]}) number beyond 999999999")

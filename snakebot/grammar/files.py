@@ -50,7 +50,7 @@ def to_dict(grammar: LearnedGrammar) -> dict[str, Any]:
                 "vertical": p.vertical,
             }
             for p in grammar.programs
-        ],  # fmt: skip
+        ],
         "entries": [
             {
                 "expression": e.expression,
@@ -62,7 +62,7 @@ def to_dict(grammar: LearnedGrammar) -> dict[str, Any]:
                 "pd": round(e.pd, 6),
             }
             for e in grammar.entries()
-        ],  # fmt: skip
+        ],
     }
 
 
@@ -78,9 +78,16 @@ def to_csv(grammar: LearnedGrammar) -> str:
     writer.writerow(CSV_COLUMNS)
     for e in grammar.entries():
         writer.writerow(
-            [e.expression, " ".join(e.context), e.lhs, e.rule_id, " ".join(e.rhs),
-             _number(e.arv), f"{e.pd:.6f}"]
-        )  # fmt: skip
+            [
+                e.expression,
+                " ".join(e.context),
+                e.lhs,
+                e.rule_id,
+                " ".join(e.rhs),
+                _number(e.arv),
+                f"{e.pd:.6f}",
+            ]
+        )
     return buffer.getvalue()
 
 
@@ -152,14 +159,18 @@ def from_dict(data: Any, rules: RuleSet | None = None, label: str = "grammar") -
                 float(p["fitness"]),
                 p.get("run"),
                 p.get("file"),
-            )  # fmt: skip
+            )
             for p in raw_programs
         ]
         return LearnedGrammar(
-            arv, context_depth=depth, reward=reward, smoothing=smoothing,
-            rules=rules, source=data.get("source"),
+            arv,
+            context_depth=depth,
+            reward=reward,
+            smoothing=smoothing,
+            rules=rules,
+            source=data.get("source"),
             programs=programs,
-        )  # fmt: skip
+        )
     except (KeyError, TypeError, ValueError) as exc:
         if isinstance(exc, SnakegpError):
             raise ConfigError(f"{label}: {exc}") from None

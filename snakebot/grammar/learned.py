@@ -294,10 +294,15 @@ class LearnedGrammar:
             for alt in self.rules.alternatives(lhs, expression):
                 out.append(
                     Entry(
-                        expression, context, lhs, alt.rule_id, alt.rhs, row[alt.rule_id],
+                        expression,
+                        context,
+                        lhs,
+                        alt.rule_id,
+                        alt.rhs,
+                        row[alt.rule_id],
                         pd[alt.rule_id],
                     )
-                )  # fmt: skip
+                )
         return out
 
     # -- choosing ------------------------------------------------------------------

@@ -59,10 +59,14 @@ class OnlineGrammar(LearnedGrammar):
         if programs < 1:
             raise ValueError(f"the online grammar learns from 1 or more programs, got {programs}")
         super().__init__(
-            start.table(), context_depth=start.context_depth, reward=start.reward,
-            smoothing=start.smoothing, rules=start.rules, source=start.source,
+            start.table(),
+            context_depth=start.context_depth,
+            reward=start.reward,
+            smoothing=start.smoothing,
+            rules=start.rules,
+            source=start.source,
             programs=start.programs,
-        )  # fmt: skip
+        )
         self.start = start
         self.learning_programs = programs
         self.rate = float(rate)
@@ -79,9 +83,12 @@ class OnlineGrammar(LearnedGrammar):
         rows: list[list[Any]] = []
         if chosen and self.rate > 0:
             generation = LearnedGrammar.learn(
-                chosen, context_depth=self.context_depth, reward=self.reward,
-                smoothing=self.smoothing, rules=self.rules,
-            )  # fmt: skip
+                chosen,
+                context_depth=self.context_depth,
+                reward=self.reward,
+                smoothing=self.smoothing,
+                rules=self.rules,
+            )
             for key in generation.keys():
                 target = generation.distribution(*key)
                 if target is None:  # no mass (the fitness reward of programs at 0)
@@ -163,8 +170,17 @@ class OnlineGrammar(LearnedGrammar):
             arv = self.start.arv(expression, context, lhs) or {}
             pd = self.distribution(expression, context, lhs) or {}
             for alt in self.rules.alternatives(lhs, expression):
-                out.append(Entry(expression, context, lhs, alt.rule_id, alt.rhs,
-                                 arv.get(alt.rule_id, 0.0), pd.get(alt.rule_id, 0.0)))  # fmt: skip
+                out.append(
+                    Entry(
+                        expression,
+                        context,
+                        lhs,
+                        alt.rule_id,
+                        alt.rhs,
+                        arv.get(alt.rule_id, 0.0),
+                        pd.get(alt.rule_id, 0.0),
+                    )
+                )
         return out
 
     def drift(self) -> dict[str, float | int]:

@@ -263,10 +263,21 @@ def arm_stats(arm: str, curves: np.ndarray, rng: np.random.Generator) -> ArmStat
     reach_100 = [first_reaching(c, 1.0) for c in curves]
     reach_90 = [first_reaching(c, 0.9) for c in curves]
     return ArmStats(
-        arm, int(curves.shape[0]), mean.tolist(), low.tolist(), high.tolist(),
-        final.tolist(), final_mean, (final_low, final_high), auc.tolist(), float(auc.mean()),
-        reach_100, reach_90, censored_median(reach_100), censored_median(reach_90),
-    )  # fmt: skip
+        arm,
+        int(curves.shape[0]),
+        mean.tolist(),
+        low.tolist(),
+        high.tolist(),
+        final.tolist(),
+        final_mean,
+        (final_low, final_high),
+        auc.tolist(),
+        float(auc.mean()),
+        reach_100,
+        reach_90,
+        censored_median(reach_100),
+        censored_median(reach_90),
+    )
 
 
 def level_stats(
@@ -299,9 +310,17 @@ def level_stats(
         compare_arms(stats[a], stats[b], by_run[a], by_run[b]) for a, b in extension_pairs(present)
     ]
     return LevelStats(
-        damage, segments, length - 1, stats, p_final, a12_final, p_auc, a12_auc,
-        paired_stats(by_run.get("G", {}), by_run.get("G*", {})), extension,
-    )  # fmt: skip
+        damage,
+        segments,
+        length - 1,
+        stats,
+        p_final,
+        a12_final,
+        p_auc,
+        a12_auc,
+        paired_stats(by_run.get("G", {}), by_run.get("G*", {})),
+        extension,
+    )
 
 
 def extension_pairs(arms: Sequence[str]) -> list[tuple[str, str]]:
@@ -347,11 +366,14 @@ def compare_arms(
     """Arm ``a`` against arm ``b`` (beyond the paper): unpaired and, over the runs k
     both finished (they share their random streams), paired."""
     return ArmComparison(
-        a.arm, b.arm,
-        mann_whitney(a.final, b.final), vargha_delaney_a12(a.final, b.final),
-        mann_whitney(a.auc, b.auc), vargha_delaney_a12(a.auc, b.auc),
+        a.arm,
+        b.arm,
+        mann_whitney(a.final, b.final),
+        vargha_delaney_a12(a.final, b.final),
+        mann_whitney(a.auc, b.auc),
+        vargha_delaney_a12(a.auc, b.auc),
         paired_stats(b_runs, a_runs),
-    )  # fmt: skip
+    )
 
 
 def run_index(run: RunRecord) -> int:
@@ -394,28 +416,44 @@ def recovery_table(levels: list[LevelStats], fh: float) -> Table:
     levels of a sweep with both of them)."""
     table = Table(
         f"Recovery Fd/Fh (Fh = {fh:.2f}): ours beside the paper's",
-        [Column("damage", "damage"), Column("segments", "segments"),
-         Column("n G / G*", "runs"),
-         Column("G final [95% CI]", "g_final"), Column("G* final [95% CI]", "gstar_final"),
-         Column("G AUC", "g_auc"), Column("G* AUC", "gstar_auc"),
-         Column("G gens to 100% (reached)", "g_reach_100"),
-         Column("G* gens to 100% (reached)", "gstar_reach_100"),
-         Column("p final", "p_final", 3), Column("A12 final", "a12_final"),
-         Column("paper G final", "paper_g_final"), Column("paper G* final", "paper_gstar_final"),
-         Column("paper G gens", "paper_g_gens"), Column("paper G* gens", "paper_gstar_gens")],
-    )  # fmt: skip
+        [
+            Column("damage", "damage"),
+            Column("segments", "segments"),
+            Column("n G / G*", "runs"),
+            Column("G final [95% CI]", "g_final"),
+            Column("G* final [95% CI]", "gstar_final"),
+            Column("G AUC", "g_auc"),
+            Column("G* AUC", "gstar_auc"),
+            Column("G gens to 100% (reached)", "g_reach_100"),
+            Column("G* gens to 100% (reached)", "gstar_reach_100"),
+            Column("p final", "p_final", 3),
+            Column("A12 final", "a12_final"),
+            Column("paper G final", "paper_g_final"),
+            Column("paper G* final", "paper_gstar_final"),
+            Column("paper G gens", "paper_g_gens"),
+            Column("paper G* gens", "paper_gstar_gens"),
+        ],
+    )
     for lv in paper_levels(levels):
         g, gs = lv.arms["G"], lv.arms["G*"]
         paper = PAPER_RECOVERY.get(lv.damage, {})
         table.add(
-            lv.damage, " ".join(map(str, lv.segments)) or "none", f"{g.runs} / {gs.runs}",
-            _interval(g), _interval(gs), g.auc_mean, gs.auc_mean,
+            lv.damage,
+            " ".join(map(str, lv.segments)) or "none",
+            f"{g.runs} / {gs.runs}",
+            _interval(g),
+            _interval(gs),
+            g.auc_mean,
+            gs.auc_mean,
             _reach(g.median_reach_100, g.share_reach_100),
             _reach(gs.median_reach_100, gs.share_reach_100),
-            lv.p_final, lv.a12_final,
-            paper["G"].final if paper else None, paper["G*"].final if paper else None,
-            _paper_gens(paper.get("G")), _paper_gens(paper.get("G*")),
-        )  # fmt: skip
+            lv.p_final,
+            lv.a12_final,
+            paper["G"].final if paper else None,
+            paper["G*"].final if paper else None,
+            _paper_gens(paper.get("G")),
+            _paper_gens(paper.get("G*")),
+        )
     table.notes = [lv.sentence() for lv in levels]
     return table
 
@@ -431,23 +469,37 @@ def paired_table(levels: list[LevelStats]) -> Table:
     mdd = [Column(f"MDD final, {n} pairs", f"mdd_final_{n}", 3) for n in MDD_PAIRS]
     table = Table(
         "G* against G: paired and unpaired tests, and the power of a paired test",
-        [Column("damage", "damage"), Column("pairs", "pairs"),
-         Column("final G* - G (mean)", "mean_diff_final", 3),
-         Column("Wilcoxon p final", "wilcoxon_p_final", 3),
-         Column("Mann-Whitney p final", "mann_whitney_p_final", 3),
-         Column("A12 final", "a12_final"),
-         Column("AUC G* - G (mean)", "mean_diff_auc", 3),
-         Column("Wilcoxon p AUC", "wilcoxon_p_auc", 3),
-         Column("Mann-Whitney p AUC", "mann_whitney_p_auc", 3), Column("A12 AUC", "a12_auc"),
-         Column("SD of pair differences (final)", "sd_diff_final", 3), *mdd],
-    )  # fmt: skip
+        [
+            Column("damage", "damage"),
+            Column("pairs", "pairs"),
+            Column("final G* - G (mean)", "mean_diff_final", 3),
+            Column("Wilcoxon p final", "wilcoxon_p_final", 3),
+            Column("Mann-Whitney p final", "mann_whitney_p_final", 3),
+            Column("A12 final", "a12_final"),
+            Column("AUC G* - G (mean)", "mean_diff_auc", 3),
+            Column("Wilcoxon p AUC", "wilcoxon_p_auc", 3),
+            Column("Mann-Whitney p AUC", "mann_whitney_p_auc", 3),
+            Column("A12 AUC", "a12_auc"),
+            Column("SD of pair differences (final)", "sd_diff_final", 3),
+            *mdd,
+        ],
+    )
     for lv in paper_levels(levels):
         pr = lv.paired
         table.add(
-            lv.damage, pr.pairs, pr.mean_diff_final, pr.p_final, lv.p_final, lv.a12_final,
-            pr.mean_diff_auc, pr.p_auc, lv.p_auc, lv.a12_auc, pr.sd_diff_final,
+            lv.damage,
+            pr.pairs,
+            pr.mean_diff_final,
+            pr.p_final,
+            lv.p_final,
+            lv.a12_final,
+            pr.mean_diff_auc,
+            pr.p_auc,
+            lv.p_auc,
+            lv.a12_auc,
+            pr.sd_diff_final,
             *(pr.mdd_final[n] for n in MDD_PAIRS),
-        )  # fmt: skip
+        )
     table.notes = [
         "Run k of G and run k of G* share their random streams and champions: a pair. MDD: the "
         f"smallest true mean difference of final Fd/Fh a two-sided paired t test at alpha "
@@ -466,34 +518,64 @@ def extension_table(levels: list[LevelStats]) -> Table | None:
     names = ", ".join(arm_label(arm) for arm in beyond)
     table = Table(
         f"Beyond the paper: {names} against G* and G",
-        [Column("damage", "damage"), Column("comparison", "comparison"),
-         Column("n", "runs"), Column("final [95% CI]", "final"),
-         Column("other's final [95% CI]", "other_final"), Column("AUC", "auc"),
-         Column("other's AUC", "other_auc"), Column("gens to 100% (reached)", "reach_100"),
-         Column("Mann-Whitney p final", "mann_whitney_p_final", 3),
-         Column("A12 final", "a12_final"), Column("Mann-Whitney p AUC", "mann_whitney_p_auc", 3),
-         Column("A12 AUC", "a12_auc"), Column("pairs", "pairs"),
-         Column("final difference (mean)", "mean_diff_final", 3),
-         Column("Wilcoxon p final", "wilcoxon_p_final", 3),
-         Column("AUC difference (mean)", "mean_diff_auc", 3),
-         Column("Wilcoxon p AUC", "wilcoxon_p_auc", 3)],
-    )  # fmt: skip
+        [
+            Column("damage", "damage"),
+            Column("comparison", "comparison"),
+            Column("n", "runs"),
+            Column("final [95% CI]", "final"),
+            Column("other's final [95% CI]", "other_final"),
+            Column("AUC", "auc"),
+            Column("other's AUC", "other_auc"),
+            Column("gens to 100% (reached)", "reach_100"),
+            Column("Mann-Whitney p final", "mann_whitney_p_final", 3),
+            Column("A12 final", "a12_final"),
+            Column("Mann-Whitney p AUC", "mann_whitney_p_auc", 3),
+            Column("A12 AUC", "a12_auc"),
+            Column("pairs", "pairs"),
+            Column("final difference (mean)", "mean_diff_final", 3),
+            Column("Wilcoxon p final", "wilcoxon_p_final", 3),
+            Column("AUC difference (mean)", "mean_diff_auc", 3),
+            Column("Wilcoxon p AUC", "wilcoxon_p_auc", 3),
+        ],
+    )
     for lv in levels:
         for arm in (a for a in beyond if a in lv.arms):
             ours = lv.arms[arm]
             final, reach = _interval(ours), _reach(ours.median_reach_100, ours.share_reach_100)
             comparisons = [c for c in lv.extension if c.arm == arm]
             if not comparisons:
-                table.add(lv.damage, f"{arm} alone", f"{ours.runs}", final, None, ours.auc_mean,
-                          None, reach, *([None] * 9))  # fmt: skip
+                table.add(
+                    lv.damage,
+                    f"{arm} alone",
+                    f"{ours.runs}",
+                    final,
+                    None,
+                    ours.auc_mean,
+                    None,
+                    reach,
+                    *([None] * 9),
+                )
             for c in comparisons:
                 other, pr = lv.arms[c.against], c.paired
                 table.add(
-                    lv.damage, f"{c.arm} vs {c.against}", f"{ours.runs} / {other.runs}",
-                    final, _interval(other), ours.auc_mean, other.auc_mean, reach, c.p_final,
-                    c.a12_final, c.p_auc, c.a12_auc, pr.pairs, pr.mean_diff_final, pr.p_final,
-                    pr.mean_diff_auc, pr.p_auc,
-                )  # fmt: skip
+                    lv.damage,
+                    f"{c.arm} vs {c.against}",
+                    f"{ours.runs} / {other.runs}",
+                    final,
+                    _interval(other),
+                    ours.auc_mean,
+                    other.auc_mean,
+                    reach,
+                    c.p_final,
+                    c.a12_final,
+                    c.p_auc,
+                    c.a12_auc,
+                    pr.pairs,
+                    pr.mean_diff_final,
+                    pr.p_final,
+                    pr.mean_diff_auc,
+                    pr.p_auc,
+                )
     if not table.rows:
         return None
     table.notes = [
@@ -518,41 +600,65 @@ def extension_tables(
 def recovery_rows(levels: list[LevelStats]) -> Table:
     """Tidy: one row per damage level and arm, every number in a column of its own
     (empty where there is none), for recovery.csv."""
-    table = Table("recovery", [
-        Column("damage", "damage"), Column("segments", "segments"), Column("arm", "arm"),
-        Column("runs", "runs"), Column("final mean", "final_mean"),
-        Column("final low", "final_low"), Column("final high", "final_high"),
-        Column("AUC mean", "auc_mean"),
-        Column("median generations to 100%", "median_generations_to_100"),
-        Column("share reaching 100%", "share_reaching_100"),
-        Column("median generations to 90%", "median_generations_to_90"),
-        Column("share reaching 90%", "share_reaching_90"),
-        Column("p final (G* vs G)", "mann_whitney_p_final"),
-        Column("A12 final (G* vs G)", "a12_final"),
-        Column("p AUC (G* vs G)", "mann_whitney_p_auc"), Column("A12 AUC", "a12_auc"),
-        Column("pairs", "pairs"),
-        Column("Wilcoxon p final (G* vs G)", "wilcoxon_p_final"),
-        Column("Wilcoxon p AUC (G* vs G)", "wilcoxon_p_auc"),
-        Column("mean pair difference final", "mean_diff_final"),
-        Column("SD of pair differences final", "sd_diff_final"),
-        *(Column(f"MDD final {n} pairs", f"mdd_final_{n}") for n in MDD_PAIRS),
-        *(Column(f"MDD AUC {n} pairs", f"mdd_auc_{n}") for n in MDD_PAIRS),
-        Column("paper final", "paper_final"),
-        Column("paper generations to 100%", "paper_generations_to_100"),
-    ])  # fmt: skip
+    table = Table(
+        "recovery",
+        [
+            Column("damage", "damage"),
+            Column("segments", "segments"),
+            Column("arm", "arm"),
+            Column("runs", "runs"),
+            Column("final mean", "final_mean"),
+            Column("final low", "final_low"),
+            Column("final high", "final_high"),
+            Column("AUC mean", "auc_mean"),
+            Column("median generations to 100%", "median_generations_to_100"),
+            Column("share reaching 100%", "share_reaching_100"),
+            Column("median generations to 90%", "median_generations_to_90"),
+            Column("share reaching 90%", "share_reaching_90"),
+            Column("p final (G* vs G)", "mann_whitney_p_final"),
+            Column("A12 final (G* vs G)", "a12_final"),
+            Column("p AUC (G* vs G)", "mann_whitney_p_auc"),
+            Column("A12 AUC", "a12_auc"),
+            Column("pairs", "pairs"),
+            Column("Wilcoxon p final (G* vs G)", "wilcoxon_p_final"),
+            Column("Wilcoxon p AUC (G* vs G)", "wilcoxon_p_auc"),
+            Column("mean pair difference final", "mean_diff_final"),
+            Column("SD of pair differences final", "sd_diff_final"),
+            *(Column(f"MDD final {n} pairs", f"mdd_final_{n}") for n in MDD_PAIRS),
+            *(Column(f"MDD AUC {n} pairs", f"mdd_auc_{n}") for n in MDD_PAIRS),
+            Column("paper final", "paper_final"),
+            Column("paper generations to 100%", "paper_generations_to_100"),
+        ],
+    )
     for lv in levels:
         for arm, a in lv.arms.items():
             paper = PAPER_RECOVERY.get(lv.damage, {}).get(arm)
             table.add(
-                lv.damage, ";".join(map(str, lv.segments)), arm, a.runs, a.final_mean,
-                *a.final_ci95, a.auc_mean, a.median_reach_100, a.share_reach_100,
-                a.median_reach_90, a.share_reach_90, lv.p_final, lv.a12_final, lv.p_auc,
-                lv.a12_auc, lv.paired.pairs, lv.paired.p_final, lv.paired.p_auc,
-                lv.paired.mean_diff_final, lv.paired.sd_diff_final,
+                lv.damage,
+                ";".join(map(str, lv.segments)),
+                arm,
+                a.runs,
+                a.final_mean,
+                *a.final_ci95,
+                a.auc_mean,
+                a.median_reach_100,
+                a.share_reach_100,
+                a.median_reach_90,
+                a.share_reach_90,
+                lv.p_final,
+                lv.a12_final,
+                lv.p_auc,
+                lv.a12_auc,
+                lv.paired.pairs,
+                lv.paired.p_final,
+                lv.paired.p_auc,
+                lv.paired.mean_diff_final,
+                lv.paired.sd_diff_final,
                 *(lv.paired.mdd_final[n] for n in MDD_PAIRS),
                 *(lv.paired.mdd_auc[n] for n in MDD_PAIRS),
-                paper.final if paper else None, paper.generations if paper else None,
-            )  # fmt: skip
+                paper.final if paper else None,
+                paper.generations if paper else None,
+            )
     return table
 
 
@@ -577,8 +683,11 @@ def build_adapt_report(exp: ExperimentDir, stats: SweepStats | None = None) -> d
         figures = [
             exp.relative(p) for p in adaptation_figure(panels, exp.path / "figures" / "adaptation")
         ]
-        more = [paired_table(levels), *extension_tables(levels, diagnostics),
-                mechanism_table(diagnostics)]  # fmt: skip
+        more = [
+            paired_table(levels),
+            *extension_tables(levels, diagnostics),
+            mechanism_table(diagnostics),
+        ]
         text = to_markdown(recovery_table(levels, fh))
         text += "".join(f"\n## {t.title}\n\n{to_markdown(t)}" for t in more)
         exp.write_text("recovery.md", banner(exp) + text)

@@ -24,25 +24,39 @@ def runs_table(exp: ExperimentDir) -> Table:
     gaits = run_gaits(exp)
     table = Table(
         f"{exp.config().name}: best of each run",
-        [Column("run", "run"), Column("key", "key"), Column("seed", "seed"),
-         Column("spawn key", "spawn_key"),
-         Column("best fitness", "best_fitness"), Column("generations", "generations"),
-         Column("termination", "termination"), Column("gait", "gait"),
-         Column("direction (deg)", "direction_deg", 1)],
-    )  # fmt: skip
+        [
+            Column("run", "run"),
+            Column("key", "key"),
+            Column("seed", "seed"),
+            Column("spawn key", "spawn_key"),
+            Column("best fitness", "best_fitness"),
+            Column("generations", "generations"),
+            Column("termination", "termination"),
+            Column("gait", "gait"),
+            Column("direction (deg)", "direction_deg", 1),
+        ],
+    )
     for run in exp.store.runs():
         # the run's generator: SeedSequence(seed, spawn_key), as the export writes them
         seed = str(run.spec.get("seed"))
         spawn = ";".join(map(str, run.spec.get("spawn_key", [])))
         if not run.finished:
             generations = len(exp.store.generations(run.key)) - 1
-            table.add(run.ordinal, run.key, seed, spawn, None, generations, "unfinished", None,
-                      None)  # fmt: skip
+            table.add(
+                run.ordinal, run.key, seed, spawn, None, generations, "unfinished", None, None
+            )
             continue
         table.add(
-            run.ordinal, run.key, seed, spawn, run.best_fitness, run.last_generation,
-            run.termination, gaits.get(run.key), run.result.get("direction_deg"),
-        )  # fmt: skip
+            run.ordinal,
+            run.key,
+            seed,
+            spawn,
+            run.best_fitness,
+            run.last_generation,
+            run.termination,
+            gaits.get(run.key),
+            run.result.get("direction_deg"),
+        )
     return table
 
 
@@ -52,17 +66,25 @@ def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> 
     schema 3), best fitness, generations, termination, gait, direction and best-of-run
     files (only its key and progress if unfinished)."""
     if not run.finished:
-        return {"run": run.ordinal, "key": run.key, "status": "unfinished",
-                "generations": len(exp.store.generations(run.key)) - 1}  # fmt: skip
+        return {
+            "run": run.ordinal,
+            "key": run.key,
+            "status": "unfinished",
+            "generations": len(exp.store.generations(run.key)) - 1,
+        }
     result = run.result
     return {
-        "run": run.ordinal, "key": run.key,
+        "run": run.ordinal,
+        "key": run.key,
         "random_stream": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
-        "best_fitness": run.best_fitness, "generations": run.last_generation,
-        "termination": run.termination, "gait": gait or result["gait"],
-        "direction_deg": result["direction_deg"], "best_xml": result["best_xml"],
+        "best_fitness": run.best_fitness,
+        "generations": run.last_generation,
+        "termination": run.termination,
+        "gait": gait or result["gait"],
+        "direction_deg": result["direction_deg"],
+        "best_xml": result["best_xml"],
         "best_sexp": result["best_sexp"],
-    }  # fmt: skip
+    }
 
 
 def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
@@ -79,30 +101,38 @@ def build_evolve_report(exp: ExperimentDir) -> dict[str, Any]:
         recording = saved_recording(exp, run, config.physics) if run.finished else None
         if recording is not None:
             paths = gait_top_view(
-                recording["trajectory"], config.physics.radius,
+                recording["trajectory"],
+                config.physics.radius,
                 exp.path / "figures" / f"gait-{run.key}",
-                every=10, damaged=tuple(int(d) for d in recording["damaged"]),
+                every=10,
+                damaged=tuple(int(d) for d in recording["damaged"]),
                 title=f"{run.key}: fitness {run.best_fitness:.1f}, {gaits[run.key]}",
-            )  # fmt: skip
+            )
             figures += [exp.relative(p) for p in paths]
     if curves:
         paths = convergence_figure(
-            curves, exp.path / "figures" / "convergence",
+            curves,
+            exp.path / "figures" / "convergence",
             title=f"Fitness convergence of {len(curves)} runs",
             target=config.evolution.target_fitness,
-        )  # fmt: skip
+        )
         figures = [exp.relative(p) for p in paths] + figures
     summary_runs = [summary_run(exp, run, gaits.get(run.key)) for run in runs]
     finished = [r for r in summary_runs if "gait" in r]
     sidewinding = sum(r["gait"] == "sidewinding" for r in finished)
     requested, simulated = exp.store.counts()
     summary = {
-        "kind": "evolve", "experiment": config.name, "seed": config.seed,
-        "runs": summary_runs, "sidewinding_runs": sidewinding, "finished_runs": len(finished),
+        "kind": "evolve",
+        "experiment": config.name,
+        "seed": config.seed,
+        "runs": summary_runs,
+        "sidewinding_runs": sidewinding,
+        "finished_runs": len(finished),
         "summary": f"sidewinding emerged in {sidewinding} of {len(finished)} runs",
         "gaits": {c: sum(r["gait"] == c for r in finished) for c in GAIT_CLASSES},
-        "evaluations_requested": requested, "evaluations_simulated": simulated,
+        "evaluations_requested": requested,
+        "evaluations_simulated": simulated,
         "figures": figures,
-    }  # fmt: skip
+    }
     exp.write_summary(summary)
     return summary

@@ -33,11 +33,14 @@ def origin(grammar: LearnedGrammar) -> str:
 def describe_data(grammar: LearnedGrammar) -> dict[str, Any]:
     """What :func:`describe` says, as data."""
     return {
-        "source": grammar.source, "context_depth": grammar.context_depth,
-        "reward": grammar.reward, "smoothing": grammar.smoothing,
-        "programs": len(grammar.programs), "contexts": len(grammar.keys()),
+        "source": grammar.source,
+        "context_depth": grammar.context_depth,
+        "reward": grammar.reward,
+        "smoothing": grammar.smoothing,
+        "programs": len(grammar.programs),
+        "contexts": len(grammar.keys()),
         "grammar": {"name": grammar.rules.name, "sha256": grammar.rules.digest},
-    }  # fmt: skip
+    }
 
 
 def grammar_table(
@@ -48,9 +51,15 @@ def grammar_table(
 ) -> Table:
     """The probability distribution table: one row per alternative of each context
     (expression, context, LHS, rule, RHS, ARV, PD, and the distance from uniform TV)."""
-    columns = [Column("Expression", "expression"), Column("Context", "context"),
-               Column("LHS", "lhs"), Column("Rule", "rule"), Column("RHS", "rhs"),
-               Column("ARV", "arv", 3), Column("PD", "pd")]  # fmt: skip
+    columns = [
+        Column("Expression", "expression"),
+        Column("Context", "context"),
+        Column("LHS", "lhs"),
+        Column("Rule", "rule"),
+        Column("RHS", "rhs"),
+        Column("ARV", "arv", 3),
+        Column("PD", "pd"),
+    ]
     if distances is not None:
         columns.append(Column("TV", "tv"))
     table = Table(title or describe(grammar), columns)
@@ -59,8 +68,15 @@ def grammar_table(
     if order is not None:
         entries.sort(key=lambda e: order[_key(e)])
     for e in entries:
-        cells: list[Any] = [e.expression, context_text(e.context), e.lhs, e.rule_id,
-                            " ".join(e.rhs), _arv(e.arv), e.pd]  # fmt: skip
+        cells: list[Any] = [
+            e.expression,
+            context_text(e.context),
+            e.lhs,
+            e.rule_id,
+            " ".join(e.rhs),
+            _arv(e.arv),
+            e.pd,
+        ]
         if distances is not None:
             cells.append(distances[_key(e)])
         table.add(*cells)
@@ -71,21 +87,40 @@ def comparison_table(
     first: LearnedGrammar, rows: Sequence[Comparison], names: tuple[str, str], title: str
 ) -> Table:
     """Two grammars per context: both PDs, their difference and the context's distance."""
-    table = Table(title, [
-        Column("Expression", "expression"), Column("Context", "context"), Column("LHS", "lhs"),
-        Column("Rule", "rule"), Column("RHS", "rhs"), Column(names[0], "pd_first"),
-        Column("from", "first_level"), Column(names[1], "pd_second"),
-        Column("from", "second_level"), Column("Δ", "delta"), Column("TV", "tv"),
-    ])  # fmt: skip
+    table = Table(
+        title,
+        [
+            Column("Expression", "expression"),
+            Column("Context", "context"),
+            Column("LHS", "lhs"),
+            Column("Rule", "rule"),
+            Column("RHS", "rhs"),
+            Column(names[0], "pd_first"),
+            Column("from", "first_level"),
+            Column(names[1], "pd_second"),
+            Column("from", "second_level"),
+            Column("Δ", "delta"),
+            Column("TV", "tv"),
+        ],
+    )
     for row in rows:
         expression, context, lhs = row.key
         for alt in first.rules.alternatives(lhs, expression):
             p = row.first.get(alt.rule_id, 0.0)
             q = row.second.get(alt.rule_id, 0.0)
             table.add(
-                expression, context_text(context), lhs, alt.rule_id, " ".join(alt.rhs), p,
-                row.first_level, q, row.second_level, q - p, row.distance,
-            )  # fmt: skip
+                expression,
+                context_text(context),
+                lhs,
+                alt.rule_id,
+                " ".join(alt.rhs),
+                p,
+                row.first_level,
+                q,
+                row.second_level,
+                q - p,
+                row.distance,
+            )
     return table
 
 

@@ -156,9 +156,21 @@ def html_report(
 def _manifest_section(exp: ExperimentDir, seed: int) -> list[str]:
     manifest = exp.manifest()
     rows = [("seed", manifest.get("seed", seed))]
-    for key in ("snakegp_version", "git_commit", "ode_version", "python", "numpy", "host",
-                "platform", "started_at", "finished_at", "healthy", "fh", "damage",
-                "gstar"):  # fmt: skip
+    for key in (
+        "snakegp_version",
+        "git_commit",
+        "ode_version",
+        "python",
+        "numpy",
+        "host",
+        "platform",
+        "started_at",
+        "finished_at",
+        "healthy",
+        "fh",
+        "damage",
+        "gstar",
+    ):
         if key in manifest:
             value = manifest[key]
             rows.append((key, json.dumps(value) if isinstance(value, dict | list) else value))
@@ -231,9 +243,10 @@ def _gait_analysis(directory: Path) -> list[str]:
         return []
     runs = analysis["runs"]
     columns = ["run"] + [
-        k for k, v in runs[0].items()
+        k
+        for k, v in runs[0].items()
         if k not in ("run", "figures") and not isinstance(v, list | dict)
-    ]  # fmt: skip
+    ]
     rows = [tuple(r.get(c) for c in columns) for r in runs]
     return [
         "<h2>Gait analysis</h2>",
@@ -257,8 +270,10 @@ def _runs_section(
     legend = LEGEND.format(last_step=grid.steps - 1, last_joint=grid.joints - 1)
     out.append(f'<p class="note">{_inline_code(legend)}</p>')
     for program in programs:
-        out.append(f'<section class="run"><h3 id="{escape(program.key)}">'
-                   f"{escape(program.key)}: {escape(run_caption(program))}</h3>")  # fmt: skip
+        out.append(
+            f'<section class="run"><h3 id="{escape(program.key)}">'
+            f"{escape(program.key)}: {escape(run_caption(program))}</h3>"
+        )
         for form in program.forms.expressions():
             label = "simplified" if form.simplified_ok else "as built"
             rows = [("S-expression", form.sexpr), ("infix", form.infix), (label, form.simplified)]

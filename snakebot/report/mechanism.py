@@ -272,12 +272,19 @@ def generation0_best_origin(population: Sequence[IndividualRecord], best: float)
 
 def _empty() -> dict[str, Any]:
     return {
-        "runs": 0, "fidelity": set(), "ratios": {"init": [], "mutation": []},
-        "gen0": {"seed": [], "init": []}, "gen0_best": Counter(), "ancestry": [],
+        "runs": 0,
+        "fidelity": set(),
+        "ratios": {"init": [], "mutation": []},
+        "gen0": {"seed": [], "init": []},
+        "gen0_best": Counter(),
+        "ancestry": [],
         "first": Counter(),
-        "new_best": Counter(), "diversity": [], "line_mutations": [],
-        "usage": {"generation 0": {}, "mutations": {}}, "drift": [],
-    }  # fmt: skip
+        "new_best": Counter(),
+        "diversity": [],
+        "line_mutations": [],
+        "usage": {"generation 0": {}, "mutations": {}},
+        "drift": [],
+    }
 
 
 def _finish(a: Mapping[str, Any]) -> dict[str, Any]:
@@ -300,7 +307,7 @@ def _finish(a: Mapping[str, Any]) -> dict[str, Any]:
             ),
             "fidelity": ", ".join(sorted(a["fidelity"])),
             "best_made_by": dict(sorted(a["gen0_best"].items())),
-        },  # fmt: skip
+        },
         "ancestry": {
             "mean_share": {
                 o: float(np.mean(v)) if v else math.nan
@@ -311,7 +318,7 @@ def _finish(a: Mapping[str, Any]) -> dict[str, Any]:
             "final_best_made_by": dict(sorted(a["first"].items())),
             "mutations_on_main_line": list(a["line_mutations"]),
             "new_best_made_by": dict(sorted(a["new_best"].items())),
-        },  # fmt: skip
+        },
         "diversity": diversity,
         "usage": a["usage"],
     }
@@ -337,12 +344,18 @@ def drift_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> T
     every generation."""
     table = Table(
         "Beyond the paper: how far the grammars learned online moved (G*+: from G*)",
-        [Column("damage", "damage"), Column("arm", "arm"), Column("runs", "runs"),
-         Column("contexts", "contexts"), Column("moved at the end", "moved"),
-         Column("mean TV after generation 0", "mean_tv_first"),
-         Column("mean TV halfway", "mean_tv_half"), Column("mean TV at the end", "mean_tv_last"),
-         Column("largest TV at the end", "max_tv_last")],
-    )  # fmt: skip
+        [
+            Column("damage", "damage"),
+            Column("arm", "arm"),
+            Column("runs", "runs"),
+            Column("contexts", "contexts"),
+            Column("moved at the end", "moved"),
+            Column("mean TV after generation 0", "mean_tv_first"),
+            Column("mean TV halfway", "mean_tv_half"),
+            Column("mean TV at the end", "mean_tv_last"),
+            Column("largest TV at the end", "max_tv_last"),
+        ],
+    )
     for level, arms in diagnostics.items():
         for arm, d in arms.items():
             curve = (d.get("online") or {}).get("drift")
@@ -350,10 +363,16 @@ def drift_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> T
                 continue
             first, half, last = curve[0], curve[len(curve) // 2], curve[-1]
             table.add(
-                level, arm, d["runs"], last.get("contexts"), last.get("moved"),
-                first.get("mean_tv"), half.get("mean_tv"), last.get("mean_tv"),
+                level,
+                arm,
+                d["runs"],
+                last.get("contexts"),
+                last.get("moved"),
+                first.get("mean_tv"),
+                half.get("mean_tv"),
+                last.get("mean_tv"),
                 last.get("max_tv"),
-            )  # fmt: skip
+            )
     if not table.rows:
         return None
     table.notes = [
@@ -369,49 +388,67 @@ def _spread(values: Sequence[float]) -> dict[str, float | int]:
     if not values:
         return {"n": 0, "mean": math.nan, "median": math.nan, "max": math.nan}
     arr = np.asarray(values, dtype=np.float64)
-    return {"n": int(arr.size), "mean": float(arr.mean()), "median": float(np.median(arr)),
-            "max": float(arr.max())}  # fmt: skip
+    return {
+        "n": int(arr.size),
+        "mean": float(arr.mean()),
+        "median": float(np.median(arr)),
+        "max": float(arr.max()),
+    }
 
 
 def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) -> Table:
     """One row per damage level and arm: (a)-(d) in a line each (summary.json has all)."""
     table = Table(
         "How the grammar was used (diagnostics (a)-(d); summary.json: mechanism)",
-        [Column("damage", "damage"), Column("arm", "arm"), Column("runs", "runs"),
-         Column("LLR gen 0 mean", "llr_init_mean"),
-         Column("LLR gen 0 > log 2", "llr_init_above_log2"),
-         Column("gen 0 forbidden by G*", "llr_init_forbidden"),
-         Column("LLR mutations mean", "llr_mutation_mean"),
-         Column("LLR mutations > log 2", "llr_mutation_above_log2"),
-         Column("mutations forbidden by G*", "llr_mutation_forbidden"),
-         Column("gen 0 champions best Fd/Fh", "gen0_seed_max"),
-         Column("gen 0 grammar-made mean / best Fd/Fh", "gen0_init"),
-         Column("grammar-made beating the best champion", "gen0_init_beating"),
-         Column("gen 0 best made by (runs)", "gen0_best_made_by"),
-         Column("final best's pedigree from champions", "ancestry_seed"),
-         Column("final best made by", "final_best_made_by"),
-         Column("mutations on its main line (mean)", "mutations_on_main_line"),
-         Column("new bests made by", "new_best_made_by"),
-         Column("diversity gen 0 / last", "diversity"),
-         Column("G* fallbacks / choices", "fallbacks")],
-    )  # fmt: skip
+        [
+            Column("damage", "damage"),
+            Column("arm", "arm"),
+            Column("runs", "runs"),
+            Column("LLR gen 0 mean", "llr_init_mean"),
+            Column("LLR gen 0 > log 2", "llr_init_above_log2"),
+            Column("gen 0 forbidden by G*", "llr_init_forbidden"),
+            Column("LLR mutations mean", "llr_mutation_mean"),
+            Column("LLR mutations > log 2", "llr_mutation_above_log2"),
+            Column("mutations forbidden by G*", "llr_mutation_forbidden"),
+            Column("gen 0 champions best Fd/Fh", "gen0_seed_max"),
+            Column("gen 0 grammar-made mean / best Fd/Fh", "gen0_init"),
+            Column("grammar-made beating the best champion", "gen0_init_beating"),
+            Column("gen 0 best made by (runs)", "gen0_best_made_by"),
+            Column("final best's pedigree from champions", "ancestry_seed"),
+            Column("final best made by", "final_best_made_by"),
+            Column("mutations on its main line (mean)", "mutations_on_main_line"),
+            Column("new bests made by", "new_best_made_by"),
+            Column("diversity gen 0 / last", "diversity"),
+            Column("G* fallbacks / choices", "fallbacks"),
+        ],
+    )
     for level, arms in diagnostics.items():
         for arm, d in arms.items():
             lik, gen0, anc = d["likelihood"], d["generation0"], d["ancestry"]
             div = d["diversity"]
             table.add(
-                level, arm, d["runs"], lik["init"]["mean"], lik["init"]["share_above_log2"],
-                lik["init"]["share_forbidden"], lik["mutation"]["mean"],
-                lik["mutation"]["share_above_log2"], lik["mutation"]["share_forbidden"],
-                gen0["seed"]["max"], f"{_num(gen0['init']['mean'])} / {_num(gen0['init']['max'])}",
-                gen0["share_init_beating_best_seed"], _counts(gen0["best_made_by"]),
+                level,
+                arm,
+                d["runs"],
+                lik["init"]["mean"],
+                lik["init"]["share_above_log2"],
+                lik["init"]["share_forbidden"],
+                lik["mutation"]["mean"],
+                lik["mutation"]["share_above_log2"],
+                lik["mutation"]["share_forbidden"],
+                gen0["seed"]["max"],
+                f"{_num(gen0['init']['mean'])} / {_num(gen0['init']['max'])}",
+                gen0["share_init_beating_best_seed"],
+                _counts(gen0["best_made_by"]),
                 anc["mean_share"].get("seed"),
                 _counts(anc["final_best_made_by"]),
-                float(np.mean(anc["mutations_on_main_line"])) if anc["mutations_on_main_line"]
+                float(np.mean(anc["mutations_on_main_line"]))
+                if anc["mutations_on_main_line"]
                 else None,
                 _counts(anc["new_best_made_by"]),
-                f"{_num(div[0])} / {_num(div[-1])}" if div else None, _fallbacks(d["usage"]),
-            )  # fmt: skip
+                f"{_num(div[0])} / {_num(div[-1])}" if div else None,
+                _fallbacks(d["usage"]),
+            )
     table.notes = [
         "LLR: log P_G*(choice) - log P_G(choice) of the rule choices the grammar made in "
         "generation 0 and in mutations (mean over the choices G* allows; > log 2: G* at "

@@ -37,10 +37,14 @@ def ensure_media(exp: ExperimentDir, echo: Callable[[str], None] = lambda _line:
         best = load_best_of_run(exp, key, physics)
         out_dir.mkdir(exist_ok=True)
         info = render_animation(
-            best.trajectory, dt=physics.control_dt, radius=physics.radius, path=path,
-            damaged=best.damaged, ground_contacts=best.ground_contacts,
+            best.trajectory,
+            dt=physics.control_dt,
+            radius=physics.radius,
+            path=path,
+            damaged=best.damaged,
+            ground_contacts=best.ground_contacts,
             title=f"{key}: fitness {best.fitness:.1f}, {best.gait}",
-        )  # fmt: skip
+        )
         echo(f"animation: {info.path} ({info.frames} frames)")
     if not (exp.path / ANALYSIS_NAME).exists():
         analyze_experiment(exp)

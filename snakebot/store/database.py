@@ -276,8 +276,7 @@ class Store:
             try:
                 self.path = move()
             finally:
-                self._db = sqlite3.connect(self.path, isolation_level=None,
-                                           check_same_thread=False)  # fmt: skip
+                self._db = sqlite3.connect(self.path, isolation_level=None, check_same_thread=False)
                 self._db.execute("PRAGMA journal_mode=WAL")
                 self._db.execute("PRAGMA synchronous=FULL")
 
@@ -346,7 +345,7 @@ class Store:
                 best_index=r["best_index"],
                 last_generation=r["generations"],
                 result=json.loads(r["result"]) if r["result"] else {},
-            )  # fmt: skip
+            )
             for r in rows
         ]
 
@@ -366,14 +365,23 @@ class Store:
         atomically."""
         sizes = record.sizes or {}
         gen_row = {
-            "run_key": run_key, "generation": record.generation, "best": record.best,
-            "mean": record.mean, "median": record.median, "worst": record.worst,
-            "diversity": record.diversity, "requested": record.requested,
-            "simulated": record.simulated, "invalid": record.invalid, "wall_s": record.wall_s,
+            "run_key": run_key,
+            "generation": record.generation,
+            "best": record.best,
+            "mean": record.mean,
+            "median": record.median,
+            "worst": record.worst,
+            "diversity": record.diversity,
+            "requested": record.requested,
+            "simulated": record.simulated,
+            "invalid": record.invalid,
+            "wall_s": record.wall_s,
             "rng_state": json.dumps(record.rng_state, sort_keys=True),
-            "extra": json.dumps(record.extra, sort_keys=True), "std": record.std,
-            "cpu_s": record.cpu_s, **{k: sizes.get(k) for k in SIZE_COLUMNS},
-        }  # fmt: skip
+            "extra": json.dumps(record.extra, sort_keys=True),
+            "std": record.std,
+            "cpu_s": record.cpu_s,
+            **{k: sizes.get(k) for k in SIZE_COLUMNS},
+        }
         ind_rows = [_individual_row(run_key, record.generation, i) for i in individuals]
         with self._transaction():
             _insert(self._db, "generations", [gen_row])
@@ -403,7 +411,7 @@ class Store:
                 std=r.get("std"),
                 cpu_s=r.get("cpu_s") or 0.0,
                 sizes={k: r[k] for k in SIZE_COLUMNS if r.get(k) is not None} or None,
-            )  # fmt: skip
+            )
             for r in rows
         ]
 
@@ -440,7 +448,7 @@ class Store:
                 cpu_s=r["cpu_s"],
                 dx=r.get("dx"),
                 dy=r.get("dy"),
-            )  # fmt: skip
+            )
             for r in rows
         ]
 
@@ -527,21 +535,24 @@ def _connect_readonly(path: Path) -> sqlite3.Connection:
     uri = path.resolve().as_uri()
     if os.access(path, os.W_OK) and os.access(path.parent, os.W_OK):
         try:
-            db = sqlite3.connect(f"{uri}?mode=rw", uri=True, isolation_level=None,
-                                 check_same_thread=False)  # fmt: skip
+            db = sqlite3.connect(
+                f"{uri}?mode=rw", uri=True, isolation_level=None, check_same_thread=False
+            )
             db.execute("PRAGMA query_only=ON")
             db.execute("SELECT count(*) FROM sqlite_master").fetchall()
             return db
         except sqlite3.OperationalError:
             pass  # locked in a way that refuses a writer's open: read as before
     try:
-        db = sqlite3.connect(f"{uri}?mode=ro", uri=True, isolation_level=None,
-                             check_same_thread=False)  # fmt: skip
+        db = sqlite3.connect(
+            f"{uri}?mode=ro", uri=True, isolation_level=None, check_same_thread=False
+        )
         db.execute("SELECT count(*) FROM sqlite_master").fetchall()
         return db
     except sqlite3.OperationalError:
-        db = sqlite3.connect(f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None,
-                             check_same_thread=False)  # fmt: skip
+        db = sqlite3.connect(
+            f"{uri}?mode=ro&immutable=1", uri=True, isolation_level=None, check_same_thread=False
+        )
         db.execute("SELECT count(*) FROM sqlite_master").fetchall()
         return db
 
@@ -593,16 +604,27 @@ def _individual_row(run_key: str, generation: int, i: IndividualRecord) -> dict[
     shape = i.shape
     parents = list(i.parents) + [None, None]
     return {
-        "run_key": run_key, "generation": generation, "idx": i.idx, "origin": i.origin,
-        "genotype_xml": i.genotype_xml, "tables_hash": i.tables_hash, "fitness": i.fitness,
-        "valid": int(i.valid), "reason": i.reason, "direction_deg": i.direction_deg,
-        "displacement_m": i.displacement_m, "fidelity": i.fidelity,
-        "parent_a": parents[0], "parent_b": parents[1],
+        "run_key": run_key,
+        "generation": generation,
+        "idx": i.idx,
+        "origin": i.origin,
+        "genotype_xml": i.genotype_xml,
+        "tables_hash": i.tables_hash,
+        "fitness": i.fitness,
+        "valid": int(i.valid),
+        "reason": i.reason,
+        "direction_deg": i.direction_deg,
+        "displacement_m": i.displacement_m,
+        "fidelity": i.fidelity,
+        "parent_a": parents[0],
+        "parent_b": parents[1],
         "mutated_expression": i.mutated[0] if i.mutated else None,
         "mutated_node": i.mutated[1] if i.mutated else None,
-        "size_h": shape.size_h if shape else None, "depth_h": shape.depth_h if shape else None,
-        "size_v": shape.size_v if shape else None, "depth_v": shape.depth_v if shape else None,
-    }  # fmt: skip
+        "size_h": shape.size_h if shape else None,
+        "depth_h": shape.depth_h if shape else None,
+        "size_v": shape.size_v if shape else None,
+        "depth_v": shape.depth_v if shape else None,
+    }
 
 
 def _individual(r: dict[str, Any]) -> IndividualRecord:
@@ -610,14 +632,21 @@ def _individual(r: dict[str, Any]) -> IndividualRecord:
     if r.get("size_h") is not None:
         shape = TreeShape(r["size_h"], r["depth_h"], r["size_v"], r["depth_v"])
     return IndividualRecord(
-        idx=r["idx"], origin=r["origin"], genotype_xml=r["genotype_xml"],
-        tables_hash=r["tables_hash"], fitness=r["fitness"], valid=bool(r["valid"]),
-        reason=r["reason"], displacement_m=r["displacement_m"],
-        direction_deg=r["direction_deg"], fidelity=r.get("fidelity") or SCHEMA_1_FIDELITY,
+        idx=r["idx"],
+        origin=r["origin"],
+        genotype_xml=r["genotype_xml"],
+        tables_hash=r["tables_hash"],
+        fitness=r["fitness"],
+        valid=bool(r["valid"]),
+        reason=r["reason"],
+        displacement_m=r["displacement_m"],
+        direction_deg=r["direction_deg"],
+        fidelity=r.get("fidelity") or SCHEMA_1_FIDELITY,
         parents=tuple(p for p in (r.get("parent_a"), r.get("parent_b")) if p is not None),
         shape=shape,
         mutated=(
             (r["mutated_expression"], r["mutated_node"])
-            if r.get("mutated_expression") is not None else None
+            if r.get("mutated_expression") is not None
+            else None
         ),
-    )  # fmt: skip
+    )

@@ -75,10 +75,18 @@ OPERATORS_DIR = "operators"
 #: The store while it is created (renamed to store.sqlite once it holds its meta).
 NEW_DB_NAME = f".{DB_NAME}.new"
 #: What a creation killed before its store existed can leave (a rerun removes it).
-HALF_CREATED = frozenset({
-    CONFIG_NAME, f".{CONFIG_NAME}.tmp", GRAMMAR_NAME, f".{GRAMMAR_NAME}.tmp", NEW_DB_NAME,
-    f"{NEW_DB_NAME}-wal", f"{NEW_DB_NAME}-shm", f"{NEW_DB_NAME}-journal",
-})  # fmt: skip
+HALF_CREATED = frozenset(
+    {
+        CONFIG_NAME,
+        f".{CONFIG_NAME}.tmp",
+        GRAMMAR_NAME,
+        f".{GRAMMAR_NAME}.tmp",
+        NEW_DB_NAME,
+        f"{NEW_DB_NAME}-wal",
+        f"{NEW_DB_NAME}-shm",
+        f"{NEW_DB_NAME}-journal",
+    }
+)
 
 
 def default_out(command: str) -> Path:
@@ -114,12 +122,31 @@ def now() -> str:
 
 
 #: What snakegp writes into an experiment directory; --force removes nothing else.
-OWN_NAMES = frozenset({
-    CONFIG_NAME, MANIFEST_NAME, SUMMARY_NAME, DB_NAME, f"{DB_NAME}-wal", f"{DB_NAME}-shm",
-    f"{DB_NAME}-journal", LOCK_NAME, "best", "figures", "animations", "grammar.json",
-    "grammar.csv", "recovery.csv", "recovery.md", "programs.md", "report.html",
-    "gait-analysis.json", "export", OPERATORS_DIR, *HALF_CREATED,
-})  # fmt: skip
+OWN_NAMES = frozenset(
+    {
+        CONFIG_NAME,
+        MANIFEST_NAME,
+        SUMMARY_NAME,
+        DB_NAME,
+        f"{DB_NAME}-wal",
+        f"{DB_NAME}-shm",
+        f"{DB_NAME}-journal",
+        LOCK_NAME,
+        "best",
+        "figures",
+        "animations",
+        "grammar.json",
+        "grammar.csv",
+        "recovery.csv",
+        "recovery.md",
+        "programs.md",
+        "report.html",
+        "gait-analysis.json",
+        "export",
+        OPERATORS_DIR,
+        *HALF_CREATED,
+    }
+)
 
 
 def check_apart(source: Path, out: Path, source_option: str) -> None:
@@ -180,11 +207,16 @@ class ExperimentDir:
 
     @classmethod
     def create(
-        cls, path: Path, kind: str, config_yaml: str, resume: bool, force: bool,
+        cls,
+        path: Path,
+        kind: str,
+        config_yaml: str,
+        resume: bool,
+        force: bool,
         grammar: GrammarCopy | None = None,
         operators: dict[str, dict[str, Any]] | None = None,
         interruption: Interruption | None = None,
-    ) -> ExperimentDir:  # fmt: skip
+    ) -> ExperimentDir:
         """A new experiment in ``path`` (with ``force``, in place of the one there), or
         with ``resume`` the one there, after checking it is the same experiment (its
         config and, with ``grammar``, the digest of its grammar file; None: the
@@ -233,9 +265,13 @@ class ExperimentDir:
 
     @classmethod
     def _fill(
-        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
+        cls,
+        path: Path,
+        kind: str,
+        config_yaml: str,
+        grammar: GrammarCopy | None = None,
         operators: dict[str, dict[str, Any]] | None = None,
-    ) -> ExperimentDir:  # fmt: skip
+    ) -> ExperimentDir:
         """Write the config (and the grammar's copy) and the store; the store is built
         under another name and renamed, so a kill leaves a whole store (with its kind,
         config and grammar) or none."""
@@ -243,8 +279,9 @@ class ExperimentDir:
         kept: dict[str, str] = {}
         if grammar is not None:
             write_atomic(path / GRAMMAR_NAME, grammar.text)
-            kept = dict(zip(GRAMMAR_META, (grammar.text, grammar.name, grammar.digest),
-                            strict=True))  # fmt: skip
+            kept = dict(
+                zip(GRAMMAR_META, (grammar.text, grammar.name, grammar.digest), strict=True)
+            )
         if operators:
             kept[OPERATORS_META] = json.dumps(operators, sort_keys=True)
         building = path / NEW_DB_NAME
@@ -252,8 +289,9 @@ class ExperimentDir:
             Path(f"{building}{suffix}").unlink(missing_ok=True)
         store = Store(building)
         try:
-            store.set_meta({"kind": kind, "schema_version": str(SCHEMA_VERSION),
-                            "config": config_yaml, **kept})  # fmt: skip
+            store.set_meta(
+                {"kind": kind, "schema_version": str(SCHEMA_VERSION), "config": config_yaml, **kept}
+            )
         finally:
             store.close()
         try:
@@ -265,9 +303,13 @@ class ExperimentDir:
 
     @classmethod
     def _resume(
-        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
+        cls,
+        path: Path,
+        kind: str,
+        config_yaml: str,
+        grammar: GrammarCopy | None = None,
         operators: dict[str, dict[str, Any]] | None = None,
-    ) -> ExperimentDir:  # fmt: skip
+    ) -> ExperimentDir:
         lock = DirectoryLock.take(path)
         store = Store.open(path, check=True)
         stored_kind = store.meta("kind")
@@ -311,10 +353,14 @@ class ExperimentDir:
 
     @classmethod
     def _replace(
-        cls, path: Path, kind: str, config_yaml: str, grammar: GrammarCopy | None = None,
+        cls,
+        path: Path,
+        kind: str,
+        config_yaml: str,
+        grammar: GrammarCopy | None = None,
         operators: dict[str, dict[str, Any]] | None = None,
         interruption: Interruption | None = None,
-    ) -> ExperimentDir:  # fmt: skip
+    ) -> ExperimentDir:
         lock = DirectoryLock.take(path)
         foreign = sorted(p.name for p in path.iterdir() if not own_name(p.name))
         if foreign:

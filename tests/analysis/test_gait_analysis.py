@@ -33,13 +33,20 @@ def circling(turns: float, steps: int, radius: float, segments: int = 15) -> np.
 def analyze_trial(recording, tables, *, physics, out_dir, name):
     """Fig. 3 of one heading-0 trial, classified by the rule every command uses."""
     r = recording.result
-    gait = trial_gait(*tables, recording.trajectory, recording.ground_contacts,
-                      r.direction_deg, r.displacement_m)  # fmt: skip
+    gait = trial_gait(
+        *tables, recording.trajectory, recording.ground_contacts, r.direction_deg, r.displacement_m
+    )
     return analyze_recording(
-        recording.trajectory, recording.ground_contacts, physics=physics, fitness=r.fitness,
-        displacement_m=r.displacement_m, direction_deg=r.direction_deg, gait=gait,
-        out_dir=out_dir, name=name,
-    )  # fmt: skip
+        recording.trajectory,
+        recording.ground_contacts,
+        physics=physics,
+        fitness=r.fitness,
+        displacement_m=r.displacement_m,
+        direction_deg=r.direction_deg,
+        gait=gait,
+        out_dir=out_dir,
+        name=name,
+    )
 
 
 def test_a_circle_around_the_centre_of_mass_is_a_closed_loop():
@@ -67,8 +74,9 @@ def test_a_still_body_has_no_loop():
 def test_reference_sidewinding_loops_and_lays_diagonal_tracks(
     tmp_path, reference_recording, reference_tables, physics
 ):
-    metrics = analyze_trial(reference_recording, reference_tables, physics=physics,
-                            out_dir=tmp_path, name="ref")  # fmt: skip
+    metrics = analyze_trial(
+        reference_recording, reference_tables, physics=physics, out_dir=tmp_path, name="ref"
+    )
     assert metrics["gait"] == "sidewinding"
     assert metrics["fitness"] == reference_recording.result.fitness
     # Fig. 3b: several parallel tracks laid by the whole body, diagonal to the travel
@@ -93,8 +101,9 @@ def test_reference_sidewinding_loops_and_lays_diagonal_tracks(
 
 def test_zero_gait_is_stationary_without_tracks(tmp_path, zero_recording, physics):
     zeros = np.zeros((physics.control_steps, physics.joints))
-    metrics = analyze_trial(zero_recording, (zeros, zeros), physics=physics, out_dir=tmp_path,
-                            name="zero")  # fmt: skip
+    metrics = analyze_trial(
+        zero_recording, (zeros, zeros), physics=physics, out_dir=tmp_path, name="zero"
+    )
     assert metrics["gait"] == "stationary"
     assert metrics["tracks"] == 0 and metrics["full_body_tracks"] == 0
     assert metrics["track_angle_deg"] is None and metrics["track_length_m"] is None

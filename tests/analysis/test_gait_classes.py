@@ -16,8 +16,13 @@ PHYSICS = PhysicsConfig()
 def gait(pitch, yaw, physics: PhysicsConfig = PHYSICS) -> tuple[str, str]:
     rec = record(pitch, yaw, physics)
     r = rec.result
-    cls = classify_gait(rec.trajectory, rec.ground_contacts, r.direction_deg, r.displacement_m,
-                        time_varying(pitch, yaw))  # fmt: skip
+    cls = classify_gait(
+        rec.trajectory,
+        rec.ground_contacts,
+        r.direction_deg,
+        r.displacement_m,
+        time_varying(pitch, yaw),
+    )
     assert cls in GAIT_CLASSES
     return cls, r.direction_class
 

@@ -53,14 +53,43 @@ def test_simulate_replay_analyze_and_the_store_agree(tmp_path, smoke_experiment,
     }
     for key, best in stored.items():
         program = copy / "best" / f"{key}.sexp"
-        simulated = json.loads(run("simulate", "--program", program, "--config", config,
-                                   "--json").output)  # fmt: skip
-        analysed = json.loads(run("analyze", "--program", program, "--config", config,
-                                  "--out", tmp_path / key, "--json").output)  # fmt: skip
-        run("replay", "--program", program, "--config", config, "--frames", 2,
-            "--out", tmp_path / f"{key}.gif")  # fmt: skip
-        run("replay", "--from", copy, "--run", key, "--frames", 2,
-            "--out", tmp_path / f"{key}-from.gif")  # fmt: skip
+        simulated = json.loads(
+            run("simulate", "--program", program, "--config", config, "--json").output
+        )
+        analysed = json.loads(
+            run(
+                "analyze",
+                "--program",
+                program,
+                "--config",
+                config,
+                "--out",
+                tmp_path / key,
+                "--json",
+            ).output
+        )
+        run(
+            "replay",
+            "--program",
+            program,
+            "--config",
+            config,
+            "--frames",
+            2,
+            "--out",
+            tmp_path / f"{key}.gif",
+        )
+        run(
+            "replay",
+            "--from",
+            copy,
+            "--run",
+            key,
+            "--frames",
+            2,
+            "--out",
+            tmp_path / f"{key}-from.gif",
+        )
         of_program, of_run = rendered[-2:]
 
         assert best.gait == result_of[key]["gait"] and not best.re_recorded

@@ -104,7 +104,8 @@ def test_paired_comparison_reports_a_against_b_pair_by_pair():
     assert (low, high) == pytest.approx((d.mean() - half, d.mean() + half))
     assert out["wilcoxon_p"] == pytest.approx(stats.wilcoxon(d).pvalue)
     assert out["mann_whitney_p"] == pytest.approx(
-        stats.mannwhitneyu(a, b, alternative="two-sided").pvalue)  # fmt: skip
+        stats.mannwhitneyu(a, b, alternative="two-sided").pvalue
+    )
     assert out["a12"] > 0.5 and out["mdd_power_0.8"] > 0
     swapped = paired_comparison(b, a)  # the other way round: signs and shares flip
     assert swapped["mean_difference"] == pytest.approx(-out["mean_difference"])

@@ -22,8 +22,16 @@ def smoke_adapt(smoke_evolve, tmp_path_factory) -> Path:
     assert learned.exit_code == 0, learned.output
     out = tmp_path_factory.mktemp("adapt") / "smoke"
     result = invoke(
-        "adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out, "--workers", "2",
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "2",
         "--quiet",
-    )  # fmt: skip
+    )
     assert result.exit_code == 0, result.output
     return out

@@ -28,8 +28,12 @@ def test_even_damage_rule():
 
 def test_level_damage_spreads_every_level_evenly():
     config = load_config(ExperimentConfig, None, {"adaptation": {"damage_levels": [1, 2, 4, 8]}})
-    assert level_damage(config) == {1: (7,), 2: (3, 10), 4: (1, 5, 8, 12),
-                                    8: (0, 2, 4, 6, 7, 9, 11, 13)}  # fmt: skip
+    assert level_damage(config) == {
+        1: (7,),
+        2: (3, 10),
+        4: (1, 5, 8, 12),
+        8: (0, 2, 4, 6, 7, 9, 11, 13),
+    }
 
 
 def test_damage_level_0_is_the_healthy_body_evolved_on(smoke_evolve, smoke_adapt, tmp_path):
@@ -38,8 +42,20 @@ def test_damage_level_0_is_the_healthy_body_evolved_on(smoke_evolve, smoke_adapt
     # same way), unless a program drawn from the grammar beats them all. smoke_adapt
     # has learned G* from smoke_evolve.
     out = tmp_path / "control"
-    result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--damaged", "0,2",
-                    "--out", out, "--workers", "2", "--quiet")  # fmt: skip
+    result = invoke(
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--config",
+        SMOKE,
+        "--damaged",
+        "0,2",
+        "--out",
+        out,
+        "--workers",
+        "2",
+        "--quiet",
+    )
     assert result.exit_code == 0, result.output
     summary = json.loads((out / "summary.json").read_text())
     control, damaged = summary["levels"]
@@ -220,8 +236,10 @@ def test_first_run_makes_the_later_runs_of_a_sweep_alone(smoke_evolve, smoke_ada
     assert result.exit_code == 0, result.output
     keys = [k for (k,) in rows(out, "SELECT run_key FROM runs ORDER BY ordinal")]
     assert keys == ["d2-G-run-01", "d2-Gstar-run-01"]
-    query = ("SELECT generation, idx, genotype_xml, fitness FROM individuals "
-             "WHERE run_key = ? ORDER BY generation, idx")  # fmt: skip
+    query = (
+        "SELECT generation, idx, genotype_xml, fitness FROM individuals "
+        "WHERE run_key = ? ORDER BY generation, idx"
+    )
     for key in keys:
         assert rows(out, query, key) == rows(smoke_adapt, query, key)
 
@@ -241,8 +259,18 @@ def test_a_sweep_of_g_alone_needs_no_learned_grammar(tmp_path):
     healthy = tmp_path / "healthy"
     made = invoke("evolve", "--config", SMOKE, "--out", healthy, "--quiet", "--set", "runs=1")
     assert made.exit_code == 0 and not (healthy / "grammar.json").exists()
-    g_only = invoke("adapt", "--from", healthy, "--config", SMOKE, "--grammars", "G",
-                    "--out", tmp_path / "g", "--quiet")  # fmt: skip
+    g_only = invoke(
+        "adapt",
+        "--from",
+        healthy,
+        "--config",
+        SMOKE,
+        "--grammars",
+        "G",
+        "--out",
+        tmp_path / "g",
+        "--quiet",
+    )
     assert g_only.exit_code == 0, g_only.output
     keys = [k for (k,) in rows(tmp_path / "g", "SELECT run_key FROM runs ORDER BY ordinal")]
     assert keys and all("-G-" in k for k in keys)

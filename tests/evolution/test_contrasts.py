@@ -21,8 +21,9 @@ def test_a_contrast_is_reported_beside_the_paper_protocol(
     path = tmp_path / "contrast.yaml"
     path.write_text(yaml.safe_dump(config))
     out = tmp_path / "contrast"
-    result = invoke("adapt", "--from", smoke_evolve, "--config", path, "--out", out,
-                    "--workers", "2", "--quiet")  # fmt: skip
+    result = invoke(
+        "adapt", "--from", smoke_evolve, "--config", path, "--out", out, "--workers", "2", "--quiet"
+    )
     assert result.exit_code == 0, result.output
     contrasts = load_benchmark("contrasts")
     monkeypatch.setattr(contrasts, "LEVELS", (2,))  # the smoke config's level and runs
@@ -46,8 +47,14 @@ def test_a_contrast_is_reported_beside_the_paper_protocol(
     )
 
     report = tmp_path / "contrasts.json"
-    argv = ["contrasts.py", str(out / "summary.json"), "--decisive",
-            str(smoke_adapt / "summary.json"), "--json", str(report)]  # fmt: skip
+    argv = [
+        "contrasts.py",
+        str(out / "summary.json"),
+        "--decisive",
+        str(smoke_adapt / "summary.json"),
+        "--json",
+        str(report),
+    ]
     monkeypatch.setattr(sys, "argv", argv)
     contrasts.main()
     results = json.loads(report.read_text())["results"]
@@ -58,5 +65,7 @@ def test_a_contrast_is_reported_beside_the_paper_protocol(
     assert paper == json.loads(json.dumps(contrasts.level_result(decisive, 2)))
     assert results["no-champions"]["2"] == json.loads(json.dumps(lv))
     seen = decisive["mechanism"]["2"]["G"]
-    assert paper["arms"]["G"]["mechanism"]["generation0_best_made_by"] == (
-        seen["generation0"]["best_made_by"])  # fmt: skip
+    assert (
+        paper["arms"]["G"]["mechanism"]["generation0_best_made_by"]
+        == (seen["generation0"]["best_made_by"])
+    )

@@ -62,8 +62,7 @@ def serpenoid_evolve(tmp_path_factory) -> Path:
     source = root / "serpenoid.bnf"
     shutil.copy(SERPENOID, source)
     out = root / "healthy"
-    run_ok("evolve", "--config", SMOKE, "--bnf", source, "--out", out, "--workers", "2",
-           "--quiet")  # fmt: skip
+    run_ok("evolve", "--config", SMOKE, "--bnf", source, "--out", out, "--workers", "2", "--quiet")
     source.unlink()
     return out
 
@@ -99,8 +98,7 @@ def test_another_grammar_end_to_end(serpenoid_evolve, tmp_path):
     assert json.loads(shown.stdout)["grammar"] == {"name": "serpenoid.bnf", "sha256": rules.digest}
 
     adapted = tmp_path / "adapt"
-    run_ok("adapt", "--from", out, "--config", SMOKE, "--out", adapted, "--workers", "2",
-           "--quiet")  # fmt: skip
+    run_ok("adapt", "--from", out, "--config", SMOKE, "--out", adapted, "--workers", "2", "--quiet")
     with ExperimentDir.open(adapted) as exp:
         assert exp.grammar_copy().digest == rules.digest
         arms = {run.arm for run in exp.store.finished_runs()}
@@ -112,8 +110,11 @@ def test_an_interrupted_run_resumes_on_the_stored_grammar(serpenoid_evolve, tmp_
     source = tmp_path / "serpenoid.bnf"
     shutil.copy(SERPENOID, source)
     out = tmp_path / "killed"
-    kill_after(["evolve", "--config", str(SMOKE), "--bnf", str(source), "--workers", "1",
-                "--quiet"], out, generations=2)  # fmt: skip
+    kill_after(
+        ["evolve", "--config", str(SMOKE), "--bnf", str(source), "--workers", "1", "--quiet"],
+        out,
+        generations=2,
+    )
     source.unlink()  # the file it came from, and the experiment's copy: the store keeps it
     (out / "grammar.bnf").unlink()
     run_ok("evolve", "--out", out, "--resume", "--quiet", "--workers", "2")
@@ -132,15 +133,22 @@ def test_resume_with_another_grammar_is_refused(serpenoid_evolve):
 
 def test_adapt_refuses_another_grammar_than_the_healthy_and_its_table(
     serpenoid_evolve, smoke_adapt, tmp_path
-):  # fmt: skip
+):
     result = invoke("adapt", "--from", serpenoid_evolve, "--bnf", FIG4, "--out", tmp_path / "a")
     one_line_error(result, "is not that of", "serpenoid.bnf", "snakebot.bnf")
     if not (serpenoid_evolve / "grammar.json").is_file():
         run_ok("learn-grammar", "--from", serpenoid_evolve)
     with ExperimentDir.open(smoke_adapt) as exp:  # the Fig. 4 experiment it adapted
         healthy_fig4 = Path(exp.store.meta("healthy") or "")
-    result = invoke("adapt", "--from", healthy_fig4, "--grammar", serpenoid_evolve / "grammar.json",
-                    "--out", tmp_path / "b")  # fmt: skip
+    result = invoke(
+        "adapt",
+        "--from",
+        healthy_fig4,
+        "--grammar",
+        serpenoid_evolve / "grammar.json",
+        "--out",
+        tmp_path / "b",
+    )
     one_line_error(result, "learned over the grammar serpenoid.bnf", "not over snakebot.bnf")
     assert not (tmp_path / "a").exists() and not (tmp_path / "b").exists()
 

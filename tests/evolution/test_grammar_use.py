@@ -110,8 +110,7 @@ def test_the_grammars_choices_and_fallbacks_are_recorded(smoke_evolve, smoke_ada
                     counts = r.extra["usage"]
                     assert counts["choices"] >= 0
                     if run.arm == "G*":
-                        assert set(counts) == {"choices", "unseen_context", "zero_mass",
-                                               "uniform"}  # fmt: skip
+                        assert set(counts) == {"choices", "unseen_context", "zero_mass", "uniform"}
                         falls = counts["unseen_context"] + counts["zero_mass"] + counts["uniform"]
                         assert falls <= counts["choices"]
                     else:
@@ -200,9 +199,19 @@ def test_the_contrasts_run(smoke_evolve, smoke_adapt, tmp_path, contrast):
     config = contrast_config(tmp_path, **contrast)
     out = tmp_path / "contrast"
     result = invoke(
-        "adapt", "--from", smoke_evolve, "--config", config, "--out", out, "--workers", "1",
-        "--quiet", "--grammar", smoke_evolve / "grammar.json",
-    )  # fmt: skip
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--config",
+        config,
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        "--grammar",
+        smoke_evolve / "grammar.json",
+    )
     assert result.exit_code == 0, result.output
     check_origins(out)
     effective = load_config(ExperimentConfig, out / "config.yaml")
@@ -260,17 +269,31 @@ def test_a_config_written_before_the_new_keys_still_resumes_as_it_meant():
         assert config.adaptation.place_champions and config.adaptation.crossover
         assert config_difference(started, dump_yaml(config)) is None
         other = "grammar" if meant == "ramped" else "ramped"
-        changed = dump_yaml(load_config(
-            ExperimentConfig, None,
-            {**data, "config_version": version, "adaptation": {
-                **data["adaptation"], "initialization": other}},
-        ))  # fmt: skip
+        changed = dump_yaml(
+            load_config(
+                ExperimentConfig,
+                None,
+                {
+                    **data,
+                    "config_version": version,
+                    "adaptation": {**data["adaptation"], "initialization": other},
+                },
+            )
+        )
         assert config_difference(started, changed) == "config key 'adaptation.initialization'"
     # the same experiment written in version 3 and in version 4 is the same experiment
     v3 = yaml.safe_dump({**data, "config_version": 3})
-    v4 = dump_yaml(load_config(ExperimentConfig, None, {
-        **data, "config_version": 4, "adaptation": {**data["adaptation"],
-                                                    "initialization": "ramped"}}))  # fmt: skip
+    v4 = dump_yaml(
+        load_config(
+            ExperimentConfig,
+            None,
+            {
+                **data,
+                "config_version": 4,
+                "adaptation": {**data["adaptation"], "initialization": "ramped"},
+            },
+        )
+    )
     assert config_difference(v3, v4) is None
     assert config_difference(v3, yaml.safe_dump({**data, "config_version": 4})) is not None
 
@@ -320,8 +343,10 @@ def test_the_online_rate_configs_change_only_g_star_plus_learning(rate, programs
     assert (ad.online_rate, ad.online_programs) == (rate, programs)
     assert ad.online_rate != base.adaptation.online_rate
     assert (ad.population, ad.max_generations, ad.mutation_probability) == (
-        base.adaptation.population, base.adaptation.max_generations,
-        base.adaptation.mutation_probability)  # fmt: skip
+        base.adaptation.population,
+        base.adaptation.max_generations,
+        base.adaptation.mutation_probability,
+    )
     assert config.physics == base.physics and config.fidelity == base.fidelity
 
 
@@ -335,15 +360,18 @@ def test_where_generation_0_s_best_came_from(smoke_adapt):
 
     summary = json.loads((smoke_adapt / "summary.json").read_text())
     with ExperimentDir.open(smoke_adapt) as exp:
-        for arm, made_by in ((a, d["generation0"]["best_made_by"])
-                             for a, d in summary["mechanism"]["2"].items()):  # fmt: skip
+        for arm, made_by in (
+            (a, d["generation0"]["best_made_by"]) for a, d in summary["mechanism"]["2"].items()
+        ):
             assert sum(made_by.values()) == 2 and set(made_by) <= {"seed", "init"}
             expected: dict[str, int] = {}
             for run in (r for r in exp.store.finished_runs() if r.arm == arm):
                 best = exp.store.generations(run.key)[0].best
                 gen0 = [rec for gen, rec in exp.store.individuals(run.key, 0) if gen == 0]
-                top = min((r for r in gen0 if r.fitness == best and r.fidelity == "full"),
-                          key=lambda r: r.idx)  # fmt: skip
+                top = min(
+                    (r for r in gen0 if r.fitness == best and r.fidelity == "full"),
+                    key=lambda r: r.idx,
+                )
                 expected[top.origin] = expected.get(top.origin, 0) + 1
             assert made_by == dict(sorted(expected.items()))
         run = exp.store.finished_runs()[0]

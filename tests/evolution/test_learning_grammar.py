@@ -72,8 +72,9 @@ def test_a_grammar_of_ones_own_learns_after_every_generation_and_resumes_exactly
         )
 
     whole, memory = FavouriteFirst(), RunMemory()
-    outcome = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec),
-                            operators(whole, 4), [memory])  # fmt: skip
+    outcome = run_evolution(
+        spec, run_evaluator(config, InlineExecutor(), spec), operators(whole, 4), [memory]
+    )
     records = memory.generations(spec.key)
     assert len(whole.learned) == len(records) == outcome.last_generation + 1
     assert [r.extra["favourite_first"]["boost"] for r in records] == whole.learned
@@ -81,11 +82,17 @@ def test_a_grammar_of_ones_own_learns_after_every_generation_and_resumes_exactly
 
     # the same run stopped after generation 1 and resumed with a fresh grammar
     first, resumed = FavouriteFirst(), RunMemory()
-    run_evolution(spec, run_evaluator(config, InlineExecutor(), spec), operators(first, 1),
-                  [resumed])  # fmt: skip
+    run_evolution(
+        spec, run_evaluator(config, InlineExecutor(), spec), operators(first, 1), [resumed]
+    )
     again = FavouriteFirst()
-    finished = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec),
-                             operators(again, 4), [resumed], history=resumed)  # fmt: skip
+    finished = run_evolution(
+        spec,
+        run_evaluator(config, InlineExecutor(), spec),
+        operators(again, 4),
+        [resumed],
+        history=resumed,
+    )
     assert again.learned == whole.learned
     assert finished.best_xml == outcome.best_xml
     assert resumed.individuals(spec.key) == memory.individuals(spec.key)
@@ -127,8 +134,11 @@ def test_a_new_arm_gets_its_diagnostics_without_any_report_code(smoke_adapt, tmp
     from snakebot.report.mechanism import drift_table, mechanism, mechanism_table
     from snakebot.store.directory import ExperimentDir
 
-    monkeypatch.setitem(adapt.ARM_KINDS, "G*fav", adapt.ArmKind(
-        lambda rules, _gstar, _adaptation: FavouriteArm(rules)))  # fmt: skip
+    monkeypatch.setitem(
+        adapt.ARM_KINDS,
+        "G*fav",
+        adapt.ArmKind(lambda rules, _gstar, _adaptation: FavouriteArm(rules)),
+    )
     copy = tmp_path / "adapt"
     shutil.copytree(smoke_adapt, copy)
     damage = adapt.started_damage(copy)
@@ -142,14 +152,18 @@ def test_a_new_arm_gets_its_diagnostics_without_any_report_code(smoke_adapt, tmp
         assert snapshot is not None
         rules = snapshot.grammar().rules
         first = adapt.adapt_specs(config, {level: damage[level]}, snapshot)[0]
-        spec = dataclasses.replace(first, key=f"d{level}-{adapt.arm_key('G*fav')}-run-00",
-                                   arm="G*fav", ordinal=len(exp.store.runs()))  # fmt: skip
+        spec = dataclasses.replace(
+            first,
+            key=f"d{level}-{adapt.arm_key('G*fav')}-run-00",
+            arm="G*fav",
+            ordinal=len(exp.store.runs()),
+        )
 
         def operators_for(spec):
-            grammar = adapt.arm_grammar(spec.arm, rules, snapshot.grammar(rules),
-                                        config.adaptation)  # fmt: skip
-            return Operators.chosen(grammar, adapt.adaptation_settings(config), config.gp,
-                                    adapt.INITIALIZATION_KEY)  # fmt: skip
+            grammar = adapt.arm_grammar(spec.arm, rules, snapshot.grammar(rules), config.adaptation)
+            return Operators.chosen(
+                grammar, adapt.adaptation_settings(config), config.gp, adapt.INITIALIZATION_KEY
+            )
 
         run_experiment(exp, config, [spec], InlineExecutor(), operators_for)
         boosts = [r.extra["favourite_first"]["boost"] for r in exp.store.generations(spec.key)]

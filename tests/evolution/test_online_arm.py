@@ -22,9 +22,19 @@ RATE = ["--set", "adaptation.online_rate=0.5"]
 
 def adapt(healthy: Path, out: Path, *extra: str):
     result = invoke(
-        "adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "2",
-        "--quiet", *RATE, *extra,
-    )  # fmt: skip
+        "adapt",
+        "--from",
+        healthy,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "2",
+        "--quiet",
+        *RATE,
+        *extra,
+    )
     assert result.exit_code == 0, result.output
     return out
 
@@ -76,12 +86,14 @@ def test_the_stored_updates_are_the_table_learned_from_the_stored_populations(th
         records = exp.store.generations("d2-Gstarplus-run-00")
         grammar = online_grammar(gstar, config.adaptation.online_programs, 0.5)
         for record in records:
-            population = [r for _, r in exp.store.individuals("d2-Gstarplus-run-00",
-                                                              record.generation)]  # fmt: skip
+            population = [
+                r for _, r in exp.store.individuals("d2-Gstarplus-run-00", record.generation)
+            ]
             # The top one is confirmed at full fidelity (what G*+ learns from, 1 program).
             ranked = sorted(population, key=lambda r: (r.fidelity != "full", -r.fitness, r.idx))
-            learned = grammar.learn_generation([(Genotype.from_xml(r.genotype_xml), r.fitness)
-                                     for r in ranked])  # fmt: skip
+            learned = grammar.learn_generation(
+                [(Genotype.from_xml(r.genotype_xml), r.fitness) for r in ranked]
+            )
             assert json.loads(json.dumps(learned)) == record.extra[RECORD_KEY]
         assert grammar.drift()["moved"] > 0
 
@@ -98,8 +110,21 @@ def test_an_arm_subset_gives_the_same_gstarplus_runs(three_arms, smoke_evolve, t
 
 def test_a_gstarplus_run_killed_mid_way_resumes_bit_identical(three_arms, smoke_evolve, tmp_path):
     out = tmp_path / "killed"
-    args = ["adapt", "--from", str(smoke_evolve), "--config", str(SMOKE), "--workers", "1",
-            "--parallel-runs", "1", "--quiet", "--grammars", "G*+", *RATE]  # fmt: skip
+    args = [
+        "adapt",
+        "--from",
+        str(smoke_evolve),
+        "--config",
+        str(SMOKE),
+        "--workers",
+        "1",
+        "--parallel-runs",
+        "1",
+        "--quiet",
+        "--grammars",
+        "G*+",
+        *RATE,
+    ]
     kill_after(args, out, 1)
     with ExperimentDir.open(out) as exp:
         committed = {r.key: len(exp.store.generations(r.key)) for r in exp.store.runs()}
@@ -127,8 +152,9 @@ def test_a_gstarplus_run_killed_mid_way_resumes_bit_identical(three_arms, smoke_
 )
 def test_bad_arms_and_online_settings_are_one_line_errors(smoke_evolve, tmp_path, extra, names):
     out = tmp_path / "x"
-    result = invoke("adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out, "--quiet",
-                    *extra)  # fmt: skip
+    result = invoke(
+        "adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out, "--quiet", *extra
+    )
     assert result.exit_code == 2, result.output
     lines = result.output.strip().splitlines()
     assert len(lines) == 1 and names in lines[0] and "Traceback" not in result.output
@@ -139,8 +165,9 @@ def test_resuming_with_other_arms_is_refused_and_harms_nothing(three_arms, smoke
     copy = tmp_path / "copy"
     shutil.copytree(three_arms, copy)
     before = store_rows(copy)
-    result = invoke("adapt", "--from", smoke_evolve, "--out", copy, "--resume", "--quiet",
-                    "--grammars", "G,G*")  # fmt: skip
+    result = invoke(
+        "adapt", "--from", smoke_evolve, "--out", copy, "--resume", "--quiet", "--grammars", "G,G*"
+    )
     assert result.exit_code == 2 and "adaptation.arms" in result.output
     assert store_rows(copy) == before
 
@@ -150,9 +177,7 @@ def test_the_reports_show_every_arm_and_the_extension_apart(three_arms):
     (level,) = summary["levels"]
     assert list(level["arms"]) == ["G", "G*", "G*+"]
     assert 0 <= level["p_final"] <= 1 and level["paired"]["pairs"] == 2  # the paper's: G* vs G
-    assert [(c["arm"], c["against"]) for c in level["extension"]] == [
-        ("G*+", "G*"), ("G*+", "G")
-    ]  # fmt: skip
+    assert [(c["arm"], c["against"]) for c in level["extension"]] == [("G*+", "G*"), ("G*+", "G")]
     mechanism = summary["mechanism"]["2"]
     assert set(mechanism) == {"G", "G*", "G*+"}
     drift = mechanism["G*+"]["online"]["drift"]
@@ -186,10 +211,23 @@ def test_the_learned_table_is_what_mutation_uses(smoke_adapt, smoke_evolve, tmp_
     generation; at rate 1 they leave them after generation 0 (drawn before learning)."""
     out = tmp_path / "rates"  # smoke_adapt learned G* into smoke_evolve
     result = invoke(
-        "adapt", "--from", smoke_evolve, "--config", SMOKE, "--out", out, "--workers", "2",
-        "--quiet", "--grammars", "G*,G*+", "--set", f"adaptation.online_rate={rate}",
-        "--set", "adaptation.mutation_probability=1",
-    )  # fmt: skip
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "2",
+        "--quiet",
+        "--grammars",
+        "G*,G*+",
+        "--set",
+        f"adaptation.online_rate={rate}",
+        "--set",
+        "adaptation.mutation_probability=1",
+    )
     assert result.exit_code == 0, result.output
     with ExperimentDir.open(out) as exp:
         for k in range(2):
@@ -218,8 +256,15 @@ def test_a_gstarplus_run_stepped_by_hand_learns_as_the_sweep_did(three_arms):
         individuals = exp.store.individuals(run.key)
         gstar = from_dict(json.loads(exp.store.meta("gstar")), label="G*")
         seeds = tuple(json.loads(exp.store.meta("healthy_champions")))
-    spec = RunSpec(run.key, run.ordinal, run.spec["seed"], tuple(run.spec["spawn_key"]),
-                   tuple(run.damaged), "G*+", seeds)  # fmt: skip
+    spec = RunSpec(
+        run.key,
+        run.ordinal,
+        run.spec["seed"],
+        tuple(run.spec["spawn_key"]),
+        tuple(run.damaged),
+        "G*+",
+        seeds,
+    )
     online = OnlineGrammar(gstar, programs=config.adaptation.online_programs, rate=0.5)
     ops = Operators.chosen(online, adaptation_settings(config), config.gp)
     evaluator = run_evaluator(config, InlineExecutor(), spec)
@@ -249,6 +294,11 @@ def test_a_config_written_before_the_arms_existed_resumes_as_the_papers_two_arms
     config = load_config(ExperimentConfig, None, yaml.safe_load(started))
     assert config.adaptation.arms == ("G", "G*")
     assert config_difference(started, dump_yaml(config)) is None
-    three = dump_yaml(load_config(ExperimentConfig, None, {
-        **data, "adaptation": {**data["adaptation"], "arms": ["G", "G*", "G*+"]}}))  # fmt: skip
+    three = dump_yaml(
+        load_config(
+            ExperimentConfig,
+            None,
+            {**data, "adaptation": {**data["adaptation"], "arms": ["G", "G*", "G*+"]}},
+        )
+    )
     assert config_difference(started, three) == "config key 'adaptation.arms'"

@@ -16,9 +16,21 @@ def test_a_g_star_plus_sweep_pairs_with_the_decisive_runs(
 ):
     out = tmp_path / "online"
     result = invoke(
-        "adapt", "--from", smoke_evolve, "--config", SMOKE, "--arms", "G*+",
-        "--set", "adaptation.online_rate=0.3", "--out", out, "--workers", "2", "--quiet",
-    )  # fmt: skip
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--config",
+        SMOKE,
+        "--arms",
+        "G*+",
+        "--set",
+        "adaptation.online_rate=0.3",
+        "--out",
+        out,
+        "--workers",
+        "2",
+        "--quiet",
+    )
     assert result.exit_code == 0, result.output
     rates = load_benchmark("online_rates")
     monkeypatch.setattr(rates, "LEVELS", (2,))  # the smoke config's one level and 2 runs
@@ -42,8 +54,14 @@ def test_a_g_star_plus_sweep_pairs_with_the_decisive_runs(
     assert test["mean_a"] == sum(plus_level["arms"]["G*+"]["final"]) / 2
 
     path = tmp_path / "rates.json"
-    argv = ["online_rates.py", str(out / "summary.json"), "--decisive",
-            str(smoke_adapt / "summary.json"), "--json", str(path)]  # fmt: skip
+    argv = [
+        "online_rates.py",
+        str(out / "summary.json"),
+        "--decisive",
+        str(smoke_adapt / "summary.json"),
+        "--json",
+        str(path),
+    ]
     monkeypatch.setattr(sys, "argv", argv)
     rates.main()
     (sweep,) = json.loads(path.read_text())["sweeps"]

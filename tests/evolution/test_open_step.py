@@ -105,10 +105,19 @@ def test_a_run_made_in_memory_is_the_run_evolve_records(smoke_evolve):
         outcome = run_evolution(spec, evaluator, ops, [memory, logbook, fame])
         generations, individuals, trials, run = stored(smoke_evolve, spec.key)
         assert in_memory(memory, spec.key) == (generations, individuals, trials)
-        assert (outcome.termination, outcome.best_fitness, outcome.best_generation,
-                outcome.best_index, outcome.last_generation) == (
-                run.termination, run.best_fitness, run.best_generation, run.best_index,
-                run.last_generation)  # fmt: skip
+        assert (
+            outcome.termination,
+            outcome.best_fitness,
+            outcome.best_generation,
+            outcome.best_index,
+            outcome.last_generation,
+        ) == (
+            run.termination,
+            run.best_fitness,
+            run.best_generation,
+            run.best_index,
+            run.last_generation,
+        )
         assert logbook.column(spec.key, "best") == [r.best for r in generations]
     # the hall of fame: the fittest distinct full-fidelity genotypes of both runs, each
     # where it first reached its best fitness
@@ -154,8 +163,9 @@ def test_an_in_memory_history_resumes_a_run_exactly(smoke_evolve):
     first = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec), short, [memory])
     assert first.last_generation == 1
     # a fresh evaluator: its caches come back from the history
-    outcome = run_evolution(spec, run_evaluator(config, InlineExecutor(), spec), ops, [memory],
-                            history=memory)  # fmt: skip
+    outcome = run_evolution(
+        spec, run_evaluator(config, InlineExecutor(), spec), ops, [memory], history=memory
+    )
     generations, individuals, trials, run = stored(smoke_evolve, spec.key)
     assert in_memory(memory, spec.key) == (generations, individuals, trials)
     assert (outcome.best_fitness, outcome.last_generation) == (
@@ -177,13 +187,18 @@ def test_a_config_without_the_operator_keys_means_todays_operators():
     config = load_config(ExperimentConfig, SMOKE)  # smoke.yaml names no operator
     ops = Operators.chosen(context_free_grammar(), config.evolution, config.gp)
     assert (ops.initialize, ops.select, ops.crossover, ops.mutate) == (
-        ramped_population, tournament_selection, crossover, mutate_at)  # fmt: skip
+        ramped_population,
+        tournament_selection,
+        crossover,
+        mutate_at,
+    )
     # the adaptation's own keys choose its initialization and whether it crosses over
     evo = adaptation_settings(config)
     adapted = Operators.chosen(context_free_grammar(), evo, config.gp)
     assert (adapted.initialize, adapted.crossover) == (grammar_population, crossover)
-    contrast = load_config(ExperimentConfig, SMOKE, {"adaptation": {
-        "crossover": False, "initialization": "ramped"}})  # fmt: skip
+    contrast = load_config(
+        ExperimentConfig, SMOKE, {"adaptation": {"crossover": False, "initialization": "ramped"}}
+    )
     evo = adaptation_settings(contrast)
     assert (evo.crossover, evo.initialization) == ("none", "ramped")
     assert Operators.chosen(context_free_grammar(), evo, config.gp).crossover is None
@@ -262,7 +277,8 @@ def test_a_researchers_mutation_named_in_the_config_is_the_one_evolve_uses(tmp_p
     assert invoke("evolve", "--config", SMOKE, "--out", default, *settings).exit_code == 0
     # the experiment records the name, so a resume mutates with the same operator
     assert load_experiment_config(ours / "config.yaml").evolution.mutation == (
-        "test_open_step:vertical_mutation")  # fmt: skip
+        "test_open_step:vertical_mutation"
+    )
     points = {}
     for directory in (ours, default):
         with ExperimentDir.open(directory) as exp:

@@ -62,8 +62,11 @@ def fingerprint(directory: Path) -> dict[str, object]:
         ]
     finally:
         db.close()
-    return {"individuals": individuals.hexdigest(), "generations": generations.hexdigest(),
-            "runs": runs}  # fmt: skip
+    return {
+        "individuals": individuals.hexdigest(),
+        "generations": generations.hexdigest(),
+        "runs": runs,
+    }
 
 
 #: config_version 2 (the default until the confirmation study): taken with the code of

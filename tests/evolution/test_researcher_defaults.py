@@ -63,11 +63,16 @@ def test_evolve_without_config_is_refused_before_anything_is_written(tmp_path, m
 
 @pytest.mark.parametrize(
     "setting, named",
-    [("evolution.population=abc", "evolution.population"),
-     ("evolution.popul=3", "evolution.popul"), ("evolution", "SECTION.KEY=VALUE"),
-     ("physics.solver=rk4", "physics.solver"), ("runs=[1", "runs"),
-     ("physics=3", "physics"), ("seed=", "seed")],
-)  # fmt: skip
+    [
+        ("evolution.population=abc", "evolution.population"),
+        ("evolution.popul=3", "evolution.popul"),
+        ("evolution", "SECTION.KEY=VALUE"),
+        ("physics.solver=rk4", "physics.solver"),
+        ("runs=[1", "runs"),
+        ("physics=3", "physics"),
+        ("seed=", "seed"),
+    ],
+)
 def test_bad_set_is_one_line_naming_the_key(tmp_path, setting, named):
     out = tmp_path / "out"
     one_line_error(run("evolve", "--config", SMOKE, "--set", setting, "--out", out), named)
@@ -91,8 +96,9 @@ def test_set_means_what_the_same_key_in_the_yaml_file_means(tmp_path):
     edited.write_text(yaml.safe_dump(data))
     gait = ["simulate", "--serpenoid", "0.6,0.3,2,0.5,1.57", "--json"]
     by_file = run(*gait, "--config", edited)
-    by_set = run(*gait, "--config", SMOKE, "--set", "physics.control_steps=20",
-                 "--set", "fidelity.trials=2")  # fmt: skip
+    by_set = run(
+        *gait, "--config", SMOKE, "--set", "physics.control_steps=20", "--set", "fidelity.trials=2"
+    )
     plain = run(*gait, "--config", SMOKE)
     assert by_file.exit_code == by_set.exit_code == 0
     assert json.loads(by_set.stdout) == json.loads(by_file.stdout)
@@ -104,8 +110,18 @@ def test_set_means_what_the_same_key_in_the_yaml_file_means(tmp_path):
 
 def test_adapt_without_config_takes_the_healthy_experiments_settings(healthy, tmp_path):
     out = tmp_path / "adapt"
-    result = run("adapt", "--from", healthy, "--out", out, "--workers", "1", "--quiet",
-                 "--set", "adaptation.max_generations=0")  # fmt: skip
+    result = run(
+        "adapt",
+        "--from",
+        healthy,
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        "--set",
+        "adaptation.max_generations=0",
+    )
     assert result.exit_code == 0, result.output
     assert f"settings from {healthy / 'config.yaml'}" in result.stdout
     ours, theirs = load_experiment_config(out / "config.yaml"), ExperimentDir.open(healthy)
@@ -129,9 +145,21 @@ def test_adapt_under_another_physics_is_an_error_unless_asked_for(healthy, tmp_p
     with ExperimentDir.open(healthy) as exp:
         assert load_experiment_config(out / "config.yaml").physics == exp.config().physics
     other = tmp_path / "other"
-    asked = run("adapt", "--from", healthy, "--out", other, "--set", "physics.substeps=10",
-                "--set", "adaptation.runs=1", "--set", "adaptation.max_generations=0",
-                "--other-physics", "--quiet")  # fmt: skip
+    asked = run(
+        "adapt",
+        "--from",
+        healthy,
+        "--out",
+        other,
+        "--set",
+        "physics.substeps=10",
+        "--set",
+        "adaptation.runs=1",
+        "--set",
+        "adaptation.max_generations=0",
+        "--other-physics",
+        "--quiet",
+    )
     assert asked.exit_code == 0, asked.output
     assert load_experiment_config(other / "config.yaml").physics.substeps == 10
 
@@ -167,8 +195,18 @@ def test_ctrl_c_after_a_commit_keeps_it_and_says_how_to_continue(tmp_path, monke
 
     monkeypatch.setattr(Store, "commit_generation", commit_then_interrupt)
     out = tmp_path / "out"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet",
-                 "--parallel-runs", "1")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        "--parallel-runs",
+        "1",
+    )
     assert result.exit_code == 130
     assert "--resume" in result.stderr and (out / "store.sqlite").is_file()
 
@@ -183,10 +221,14 @@ def test_a_runs_gait_class_is_one_value_everywhere(smoke_evolve, tmp_path):
     db = sqlite3.connect(copy / "store.sqlite")
     view = {k: (g, d) for k, g, d in db.execute("SELECT run_key, gait, direction_deg FROM v_runs")}
     db.close()
-    summary = {r["key"]: (r["gait"], r["direction_deg"])
-               for r in json.loads((copy / "summary.json").read_text())["runs"]}  # fmt: skip
-    analysis = {r["run"]: (r["gait"], r["direction_deg"])
-                for r in json.loads((copy / "gait-analysis.json").read_text())["runs"]}  # fmt: skip
+    summary = {
+        r["key"]: (r["gait"], r["direction_deg"])
+        for r in json.loads((copy / "summary.json").read_text())["runs"]
+    }
+    analysis = {
+        r["run"]: (r["gait"], r["direction_deg"])
+        for r in json.loads((copy / "gait-analysis.json").read_text())["runs"]
+    }
     exported = {r["run_key"]: (r["gait"], r["direction_deg"]) for r in tables(copy)["runs"]}
     with ExperimentDir.open(copy) as exp:
         table = runs_table(exp)
@@ -202,9 +244,13 @@ def test_a_runs_gait_class_is_one_value_everywhere(smoke_evolve, tmp_path):
             saved = exp.load_recording(run_record.key)
             assert saved is not None
             assert view[run_record.key][0] == gait_of(
-                genotype, saved["trajectory"], saved["ground_contacts"].astype(bool),
-                measured.direction_deg, measured.displacement_m, config.physics,
-            )  # fmt: skip
+                genotype,
+                saved["trajectory"],
+                saved["ground_contacts"].astype(bool),
+                measured.direction_deg,
+                measured.displacement_m,
+                config.physics,
+            )
     assert view == summary == analysis == exported == shown
 
 
@@ -271,8 +317,16 @@ def test_seeds_are_shown_as_the_seed_and_the_spawn_key(smoke_evolve):
 
 def test_learn_grammar_warns_when_alternatives_become_impossible(smoke_evolve, tmp_path):
     bare = run("learn-grammar", "--from", smoke_evolve, "--out", tmp_path / "g0", "--quiet")
-    smooth = run("learn-grammar", "--from", smoke_evolve, "--out", tmp_path / "g1", "--quiet",
-                 "--smoothing", "1")  # fmt: skip
+    smooth = run(
+        "learn-grammar",
+        "--from",
+        smoke_evolve,
+        "--out",
+        tmp_path / "g1",
+        "--quiet",
+        "--smoothing",
+        "1",
+    )
     assert bare.exit_code == smooth.exit_code == 0
     never, total = load_learned_grammar(tmp_path / "g0.json").impossible()
     assert 0 < never < total
@@ -283,14 +337,16 @@ def test_learn_grammar_warns_when_alternatives_become_impossible(smoke_evolve, t
 
 @pytest.mark.parametrize(
     "command",
-    [["simulate", "--serpenoid", "0.6,0.3,2,0.5,1.57"],
-     ["replay", "--horizontal", "time", "--vertical", "time", "--out", "{tmp}/a.gif"],
-     ["analyze", "--horizontal", "time", "--vertical", "time", "--out", "{tmp}/an"],
-     ["bench", "--out", "{tmp}/bench.json"],
-     ["reproduce", "--config", str(SMOKE), "--out", "{tmp}/pipeline"],
-     ["evolve", "--config", str(SMOKE), "--out", "{tmp}/evolve"]],
+    [
+        ["simulate", "--serpenoid", "0.6,0.3,2,0.5,1.57"],
+        ["replay", "--horizontal", "time", "--vertical", "time", "--out", "{tmp}/a.gif"],
+        ["analyze", "--horizontal", "time", "--vertical", "time", "--out", "{tmp}/an"],
+        ["bench", "--out", "{tmp}/bench.json"],
+        ["reproduce", "--config", str(SMOKE), "--out", "{tmp}/pipeline"],
+        ["evolve", "--config", str(SMOKE), "--out", "{tmp}/evolve"],
+    ],
     ids=lambda c: c[0],
-)  # fmt: skip
+)
 def test_every_command_with_a_config_takes_set_and_checks_it(command, tmp_path):
     args = [a.replace("{tmp}", str(tmp_path)) for a in command]
     one_line_error(run(*args, "--set", "physics.substeps=many"), "physics.substeps")

@@ -76,13 +76,17 @@ def written_before_the_rename(source: Path, out: Path) -> Path:
         with db:
             for key, spec in db.execute("SELECT run_key, spec FROM runs").fetchall():
                 older = _older(json.loads(spec), "spec")
-                db.execute("UPDATE runs SET spec = ? WHERE run_key = ?",
-                           (json.dumps(older, sort_keys=True), key))  # fmt: skip
+                db.execute(
+                    "UPDATE runs SET spec = ? WHERE run_key = ?",
+                    (json.dumps(older, sort_keys=True), key),
+                )
             rows = db.execute("SELECT run_key, generation, extra FROM generations").fetchall()
             for key, generation, extra in rows:
                 older = _older(json.loads(extra), "extra")
-                db.execute("UPDATE generations SET extra = ? WHERE run_key = ? AND generation = ?",
-                           (json.dumps(older, sort_keys=True), key, generation))  # fmt: skip
+                db.execute(
+                    "UPDATE generations SET extra = ? WHERE run_key = ? AND generation = ?",
+                    (json.dumps(older, sort_keys=True), key, generation),
+                )
             for new, old in OLDER["meta"].items():
                 db.execute("UPDATE meta SET key = ? WHERE key = ?", (old, new))
             (config,) = db.execute("SELECT value FROM meta WHERE key = 'config'").fetchone()
@@ -122,8 +126,10 @@ def test_a_new_experiment_writes_the_new_names(smoke_evolve, smoke_adapt, tmp_pa
         assert "seeds" not in manifest and "grammar" not in manifest
         view = _db(directory).execute("SELECT * FROM v_runs")
         assert [d[0] for d in view.description] == list(COLUMNS["runs"])
-    assert {s["champions"] for (s,) in ((json.loads(x),) for (x,) in
-            _rows(smoke_adapt, "SELECT spec FROM runs"))} == {2}  # fmt: skip
+    assert {
+        s["champions"]
+        for (s,) in ((json.loads(x),) for (x,) in _rows(smoke_adapt, "SELECT spec FROM runs"))
+    } == {2}
     meta = dict(_rows(smoke_adapt, "SELECT key, value FROM meta"))
     assert {"gstar", "healthy_champions"} <= set(meta)
     assert not {"grammar", "healthy_seeds"} & set(meta)
@@ -191,8 +197,17 @@ def test_the_older_names_resume_bit_for_bit(smoke_evolve, smoke_adapt, older_ada
         db.execute("DELETE FROM trials WHERE generation > 0")
         db.execute("UPDATE runs SET status = 'running'")
     db.close()
-    resumed = invoke("adapt", "--from", smoke_evolve, "--out", older_adapt, "--resume",
-                     "--quiet", "--workers", "2")  # fmt: skip
+    resumed = invoke(
+        "adapt",
+        "--from",
+        smoke_evolve,
+        "--out",
+        older_adapt,
+        "--resume",
+        "--quiet",
+        "--workers",
+        "2",
+    )
     assert resumed.exit_code == 0, resumed.output
     assert "note:" not in resumed.output  # its own config.yaml: nothing to say
     old, new = store_rows(older_adapt), store_rows(smoke_adapt)
@@ -206,8 +221,9 @@ def test_the_older_names_resume_bit_for_bit(smoke_evolve, smoke_adapt, older_ada
     assert [current_names(e, "extra") for e in kept] == [
         json.loads(r[extra]) for r in new["generations"]
     ]
-    assert all(("grammar" in e) == (r[1] == 0) for e, r in zip(kept, old["generations"],
-                                                                 strict=True))  # fmt: skip
+    assert all(
+        ("grammar" in e) == (r[1] == 0) for e, r in zip(kept, old["generations"], strict=True)
+    )
     meta = dict(_rows(older_adapt, "SELECT key, value FROM meta"))
     assert meta["migrated_from"] == "2" and meta["schema_version"] == "3"
     assert "healthy_seeds" in meta and "grammar" in meta  # read as they are, not rewritten
@@ -258,9 +274,13 @@ def test_the_older_config_key_means_the_new_one(tmp_path):
     assert list(RENAMED_CONFIG_KEYS) == ["adaptation.seed_champions"]
     for value in (True, False):
         new = {**data, "adaptation": {**data["adaptation"], "place_champions": value}}
-        old = {**data, "adaptation": {
-            ("seed_champions" if k == "place_champions" else k): v
-            for k, v in new["adaptation"].items()}}  # fmt: skip
+        old = {
+            **data,
+            "adaptation": {
+                ("seed_champions" if k == "place_champions" else k): v
+                for k, v in new["adaptation"].items()
+            },
+        }
         assert old_spellings(old) == [("adaptation.seed_champions", "adaptation.place_champions")]
         assert old_spellings(new) == []
         assert current_spellings(old) == new
@@ -294,8 +314,10 @@ def test_the_older_config_key_on_the_command_line_is_noted(tmp_path):
     data["adaptation"]["seed_champions"] = False
     path = tmp_path / "old.yaml"
     path.write_text(yaml.safe_dump(data))
-    for args in (["--config", path], ["--config", SMOKE, "--set",
-                                      "adaptation.seed_champions=false"]):  # fmt: skip
+    for args in (
+        ["--config", path],
+        ["--config", SMOKE, "--set", "adaptation.seed_champions=false"],
+    ):
         shown = invoke("config", *args)
         assert shown.exit_code == 0, shown.output
         assert "place_champions: false" in shown.stdout and "seed_champions" not in shown.stdout
@@ -310,7 +332,11 @@ def test_the_older_config_key_on_the_command_line_is_noted(tmp_path):
     # both spellings in one place: which would win is not obvious
     data["adaptation"]["place_champions"] = True
     path.write_text(yaml.safe_dump(data))
-    for args in (["--config", path], ["--set", "adaptation.seed_champions=false",
-                                      "--set", "adaptation.place_champions=true"]):  # fmt: skip
-        one_line_error(invoke("config", *args), "'adaptation.seed_champions' is the old "
-                       "spelling of 'adaptation.place_champions'")  # fmt: skip
+    for args in (
+        ["--config", path],
+        ["--set", "adaptation.seed_champions=false", "--set", "adaptation.place_champions=true"],
+    ):
+        one_line_error(
+            invoke("config", *args),
+            "'adaptation.seed_champions' is the old spelling of 'adaptation.place_champions'",
+        )

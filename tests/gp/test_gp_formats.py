@@ -22,9 +22,23 @@ from snakebot.gp import (
 
 FIG6 = "(- (sqrt (+ 1.5708 time)) segment_id)"
 FIG6_DERIVATION = [
-    "1", "2.2", "5", "6.2", "2.1", "3", "4.6", "2.2", "5", "6.1",
-    "2.5", "9.2", "2.3", "7.1", "2.3", "7.2",
-]  # fmt: skip
+    "1",
+    "2.2",
+    "5",
+    "6.2",
+    "2.1",
+    "3",
+    "4.6",
+    "2.2",
+    "5",
+    "6.1",
+    "2.5",
+    "9.2",
+    "2.3",
+    "7.1",
+    "2.3",
+    "7.2",
+]
 
 
 def test_fig6_derivation_size_depth():
@@ -139,18 +153,32 @@ def test_xml_round_trip_and_form():
     [
         ("<genotype><horizontal>", "malformed XML at line 1"),
         ("<gen/>", "root element must be <genotype>"),
-        ('<genotype><horizontal><GP rule="1"><STM rule="2.3"><VAR rule="7.3">ADF</VAR></STM>'
-         "</GP></horizontal></genotype>", "not allowed in the horizontal expression"),
-        ('<genotype><horizontal><GP rule="1"><STM rule="2.9"/></GP></horizontal></genotype>',
-         "rule '2.9', which is not a rule of STM (expected 2.1-2.5)"),
-        ('<genotype><horizontal><GP rule="1"><STM rule="2.4"><CONST_x10 rule="8" k="30"/>'
-         "</STM></GP></horizontal></genotype>", "k=30 is not in 0..20"),
-        ('<genotype><horizontal><GP rule="1"><STM rule="2.3"><VAR rule="7.1">cos</VAR></STM>'
-         "</GP></horizontal></genotype>", "holds 'cos', expected 'time'"),
-        ('<genotype><horizontal><GP rule="1"><STM rule="2.3"><VAR rule="7.1"/></STM></GP>'
-         "</horizontal></genotype>", "<vertical> is missing"),
+        (
+            '<genotype><horizontal><GP rule="1"><STM rule="2.3"><VAR rule="7.3">ADF</VAR></STM>'
+            "</GP></horizontal></genotype>",
+            "not allowed in the horizontal expression",
+        ),
+        (
+            '<genotype><horizontal><GP rule="1"><STM rule="2.9"/></GP></horizontal></genotype>',
+            "rule '2.9', which is not a rule of STM (expected 2.1-2.5)",
+        ),
+        (
+            '<genotype><horizontal><GP rule="1"><STM rule="2.4"><CONST_x10 rule="8" k="30"/>'
+            "</STM></GP></horizontal></genotype>",
+            "k=30 is not in 0..20",
+        ),
+        (
+            '<genotype><horizontal><GP rule="1"><STM rule="2.3"><VAR rule="7.1">cos</VAR></STM>'
+            "</GP></horizontal></genotype>",
+            "holds 'cos', expected 'time'",
+        ),
+        (
+            '<genotype><horizontal><GP rule="1"><STM rule="2.3"><VAR rule="7.1"/></STM></GP>'
+            "</horizontal></genotype>",
+            "<vertical> is missing",
+        ),
     ],
-)  # fmt: skip
+)
 def test_xml_errors(xml, expected):
     with pytest.raises(GenotypeError, match=re.escape(expected)):
         Genotype.from_xml(xml)

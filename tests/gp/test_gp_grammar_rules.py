@@ -25,12 +25,21 @@ def test_rule_ids_match_fig4():
     assert ids("GP", "horizontal") == ["1"]
     assert ids("STM", "horizontal") == ["2.1", "2.2", "2.3", "2.4", "2.5"]
     assert [a.rhs for a in r.alternatives("STM", "vertical")] == [
-        ("STM1",), ("STM2",), ("VAR",), ("CONST_x10",), ("CONST_PI",)
-    ]  # fmt: skip
+        ("STM1",),
+        ("STM2",),
+        ("VAR",),
+        ("CONST_x10",),
+        ("CONST_PI",),
+    ]
     assert r.rule("3").rhs == ("OP1", "STM")
     assert [a.rhs[0] for a in r.alternatives("OP1", "horizontal")] == [
-        "sin", "cos", "nop", "-", "sqr", "sqrt"
-    ]  # fmt: skip
+        "sin",
+        "cos",
+        "nop",
+        "-",
+        "sqr",
+        "sqrt",
+    ]
     assert ids("OP1", "horizontal") == ["4.1", "4.2", "4.3", "4.4", "4.5", "4.6"]
     assert r.rule("5").rhs == ("OP2", "STM", "STM")
     assert [a.rhs[0] for a in r.alternatives("OP2", "vertical")] == ["+", "-", "*", "/"]

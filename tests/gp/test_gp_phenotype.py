@@ -126,9 +126,13 @@ def reference_value(text: str, adf: np.ndarray | None = None) -> np.ndarray:
         if len(args) == 1:
             (x,) = args
             result = {
-                "sin": np.sin, "cos": np.cos, "nop": lambda a: a, "-": np.negative,
-                "sqr": lambda a: clip(a * a), "sqrt": lambda a: np.sqrt(np.abs(a)),
-            }[op](x)  # fmt: skip
+                "sin": np.sin,
+                "cos": np.cos,
+                "nop": lambda a: a,
+                "-": np.negative,
+                "sqr": lambda a: clip(a * a),
+                "sqrt": lambda a: np.sqrt(np.abs(a)),
+            }[op](x)
         else:
             x, y = args
             if op == "/":

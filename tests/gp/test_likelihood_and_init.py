@@ -43,8 +43,9 @@ def test_a_hand_built_pair_gives_the_known_ratio():
     # derivation 1, 2.1, 3, 4.1, 2.3, 7.1: choices 2.1 (STM, 5 alternatives), 4.1 (OP1,
     # uniform in both), 2.3 (STM), 7.1 (VAR, uniform in both)
     ratios = choice_log_ratios(tree, "horizontal", gstar, G)
-    assert np.allclose(ratios, [math.log(0.25 / 0.2), 0.0, math.log(0.75 / 0.2), 0.0],
-                       rtol=0, atol=1e-12)  # fmt: skip
+    assert np.allclose(
+        ratios, [math.log(0.25 / 0.2), 0.0, math.log(0.75 / 0.2), 0.0], rtol=0, atol=1e-12
+    )
     assert math.isclose(sum(ratios), math.log(1.25) + math.log(3.75), abs_tol=1e-12)
     # the subtree at preorder node 4 (STM -> VAR): its choices alone, with its context
     assert np.allclose(choice_log_ratios(tree, "horizontal", gstar, G, 4), [math.log(3.75), 0.0])

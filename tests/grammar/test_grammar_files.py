@@ -69,8 +69,10 @@ def test_the_example_grammar_is_fig4_reduced():
     rules = load_grammar_file(SERPENOID)
     assert [a.rhs[0] for a in rules.alternatives("OP2", "horizontal")] == ["+", "-", "*"]
     assert [a.rhs[0] for a in rules.alternatives("CONST_PI", "vertical")] == [
-        "3.1416", "1.5708", "0.7854"
-    ]  # fmt: skip
+        "3.1416",
+        "1.5708",
+        "0.7854",
+    ]
     genotype = genotype_from_sexprs("(* 0.7854 (sin time))", "(+ ADF segment_id)", rules)
     h, _v = raw_values(genotype, steps=2, joints=1)
     assert h[1, 0] == pytest.approx(0.7854 * 0.8414709848078965)
@@ -98,7 +100,7 @@ BAD = {
         replaced("(9)        CONST     ::= 0.5", "(9.1-9.2) CONST ::= 0.5 | .5"),
         6,
         "defined twice",
-    ),  # fmt: skip
+    ),
 }
 
 

@@ -23,8 +23,9 @@ from snakebot.grammar.learned import LearnedGrammar, context_key, distance_from_
 # In context "9.1" (just after the constant 3.1416) the STM alternatives 2.1-2.5
 # are applied 19, 0, 4, 24 and 9 times: Fig. 7's example.
 TAILS = ["(sin time)"] * 19 + ["time"] * 4 + ["0.5"] * 24 + ["1.5708"] * 9
-FIG7 = [(genotype_from_sexprs(f"(+ 3.1416 {tail})", "time"), 10.0 + i) for i, tail in
-        enumerate(TAILS)]  # fmt: skip
+FIG7 = [
+    (genotype_from_sexprs(f"(+ 3.1416 {tail})", "time"), 10.0 + i) for i, tail in enumerate(TAILS)
+]
 
 
 def stm_row(grammar: LearnedGrammar, context: tuple[str, ...]) -> list[float]:
@@ -39,8 +40,12 @@ def test_fig7_arv_and_pd():
     assert stm_row(g, ("9.1",)) == [19, 0, 4, 24, 9]
     pd = g.distribution("horizontal", ("9.1",), "STM")
     assert [round(pd[r], 2) for r in ("2.1", "2.2", "2.3", "2.4", "2.5")] == [
-        0.34, 0.00, 0.07, 0.43, 0.16
-    ]  # fmt: skip
+        0.34,
+        0.00,
+        0.07,
+        0.43,
+        0.16,
+    ]
     assert sum(pd.values()) == pytest.approx(1.0)
     # the other contexts of these derivations
     assert stm_row(g, ("1",)) == [0, 56, 0, 0, 0]
@@ -58,9 +63,12 @@ def test_entries_only_for_rules_with_alternatives_and_list_zeros():
     assert {e.lhs for e in entries} == {"STM", "OP1", "OP2", "VAR", "CONST_PI"}
     nine_one = [e for e in entries if e.context == ("9.1",) and e.lhs == "STM"]
     assert [(e.rule_id, e.rhs, e.arv) for e in nine_one] == [
-        ("2.1", ("STM1",), 19), ("2.2", ("STM2",), 0), ("2.3", ("VAR",), 4),
-        ("2.4", ("CONST_x10",), 24), ("2.5", ("CONST_PI",), 9),
-    ]  # fmt: skip
+        ("2.1", ("STM1",), 19),
+        ("2.2", ("STM2",), 0),
+        ("2.3", ("VAR",), 4),
+        ("2.4", ("CONST_x10",), 24),
+        ("2.5", ("CONST_PI",), 9),
+    ]
     # every learned (expression, context, LHS) lists all of its alternatives
     for expression, context, lhs in g.keys():
         n = len(default_rules().alternatives(lhs, expression))
@@ -86,8 +94,10 @@ def test_context_depths_and_padding():
 
 
 def test_fitness_reward_and_smoothing():
-    programs = [(genotype_from_sexprs("time", "time"), 3.0),
-                (genotype_from_sexprs("segment_id", "time"), 1.5)]  # fmt: skip
+    programs = [
+        (genotype_from_sexprs("time", "time"), 3.0),
+        (genotype_from_sexprs("segment_id", "time"), 1.5),
+    ]
     g = LearnedGrammar.learn(programs, reward="fitness")
     assert g.arv("horizontal", ("2.3",), "VAR") == {"7.1": 3.0, "7.2": 1.5}
     assert g.distribution("horizontal", ("2.3",), "VAR") == {"7.1": 2 / 3, "7.2": 1 / 3}
@@ -98,8 +108,12 @@ def test_fitness_reward_and_smoothing():
     )
     with pytest.raises(ConfigError, match="fitness reward needs finite fitness values >= 0"):
         LearnedGrammar.learn([(genotype_from_sexprs("time", "time"), -1.0)], reward="fitness")
-    for bad in (dict(context_depth=-1), dict(context_depth=99), dict(reward="x"),
-                dict(smoothing=-0.5)):  # fmt: skip
+    for bad in (
+        dict(context_depth=-1),
+        dict(context_depth=99),
+        dict(reward="x"),
+        dict(smoothing=-0.5),
+    ):
         with pytest.raises(ConfigError):
             LearnedGrammar.learn(programs, **bad)
     with pytest.raises(ConfigError, match="no programs"):
@@ -139,8 +153,9 @@ def test_fallbacks_are_counted():
     assert picks == {"2.3", "2.4", "2.5"} and g.fallbacks["zero_mass"] == 200
     # vertical CONST_PI never learned at all: uniform
     assert g.effective_distribution("vertical", ("2.5",), "CONST_PI") == (
-        {"9.1": 0.5, "9.2": 0.5}, "uniform"
-    )  # fmt: skip
+        {"9.1": 0.5, "9.2": 0.5},
+        "uniform",
+    )
     g.choose("CONST_PI", ("2.5",), "vertical", rng)
     assert g.fallbacks["uniform"] == 1 and g.fallbacks["unseen_context"] == 301
     # restricted to an alternative with no mass anywhere: uniform over the allowed
@@ -237,16 +252,24 @@ def test_save_load_reproducible(tmp_path):
     assert data["programs"][0]["horizontal"] == "(+ 3.1416 (sin time))"
     row = next(e for e in data["entries"] if e["context"] == ["9.1"] and e["rule"] == "2.2")
     # fitness reward: the 56 programs' fitness values 10..65 add up to 2100
-    assert row == {"expression": "horizontal", "context": ["9.1"], "lhs": "STM", "rule": "2.2",
-                   "rhs": "STM2", "arv": 0, "pd": round(0.5 / (2100 + 5 * 0.5), 6)}  # fmt: skip
+    assert row == {
+        "expression": "horizontal",
+        "context": ["9.1"],
+        "lhs": "STM",
+        "rule": "2.2",
+        "rhs": "STM2",
+        "arv": 0,
+        "pd": round(0.5 / (2100 + 5 * 0.5), 6),
+    }
     stm1 = next(e for e in data["entries"] if e["context"] == ["9.1"] and e["rule"] == "2.1")
     assert stm1["arv"] == sum(range(10, 29))  # the 19 (sin time) programs: fitness 10..28
     csv_lines = (tmp_path / "g.csv").read_text().splitlines()
     assert csv_lines[0] == "expression,context,lhs,rule,rhs,arv,pd"
     r1 = np.random.default_rng(3)
     r2 = np.random.default_rng(3)
-    assert [random_genotype(a, r1) for _ in range(5)] == [random_genotype(loaded, r2)
-                                                          for _ in range(5)]  # fmt: skip
+    assert [random_genotype(a, r1) for _ in range(5)] == [
+        random_genotype(loaded, r2) for _ in range(5)
+    ]
 
 
 def test_load_errors(tmp_path):

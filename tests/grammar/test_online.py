@@ -17,9 +17,11 @@ from snakebot.grammar.online import OnlineGrammar, online_grammar
 # G* learned from two programs: after the constant 3.1416 (context 9.1) STM was
 # (sin time) once and 0.5 once.
 GSTAR = LearnedGrammar.learn(
-    [(genotype_from_sexprs("(+ 3.1416 (sin time))", "time"), 10.0),
-     (genotype_from_sexprs("(+ 3.1416 0.5)", "time"), 20.0)]
-)  # fmt: skip
+    [
+        (genotype_from_sexprs("(+ 3.1416 (sin time))", "time"), 10.0),
+        (genotype_from_sexprs("(+ 3.1416 0.5)", "time"), 20.0),
+    ]
+)
 STM = ("2.1", "2.2", "2.3", "2.4", "2.5")
 BEST = genotype_from_sexprs("(+ 3.1416 time)", "time")  # 2.3 after 9.1
 OTHER = genotype_from_sexprs("(* time 0.5)", "time")  # never after 9.1; STM after 6.3 (*)

@@ -24,8 +24,19 @@ def config_file(path, text: str):
 
 
 def _adapt(healthy, out, *extra):
-    return run("adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "1",
-               "--quiet", *extra)  # fmt: skip
+    return run(
+        "adapt",
+        "--from",
+        healthy,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        *extra,
+    )
 
 
 # -- damaged stores and disks ------------------------------------------------------------
@@ -43,8 +54,11 @@ def test_damaged_stores_are_one_line_errors(healthy):
         store.write_bytes(data)
         for wal in ("store.sqlite-wal", "store.sqlite-shm"):
             (healthy / wal).unlink(missing_ok=True)
-        for command in (["report", healthy], ["evolve", "--out", healthy, "--resume"],
-                        ["learn-grammar", "--from", healthy, "-q"]):  # fmt: skip
+        for command in (
+            ["report", healthy],
+            ["evolve", "--out", healthy, "--resume"],
+            ["learn-grammar", "--from", healthy, "-q"],
+        ):
             line = one_line_error(run(*command), str(store))
             assert "damaged" in line or "not a snakegp results store" in line, (what, line)
         assert store.read_bytes() == data  # reading it changed nothing
@@ -115,21 +129,39 @@ def test_deeply_nested_xml_is_refused(tmp_path):
     tree = f'<GP rule="1">{level * 900}{leaf}{close * 900}</GP>'
     other = f'<GP rule="1">{leaf}</GP>'
     xml = tmp_path / "deep.xml"
-    xml.write_text(f'<genotype version="1"><horizontal>{tree}</horizontal>'
-                   f"<vertical>{other}</vertical></genotype>")  # fmt: skip
+    xml.write_text(
+        f'<genotype version="1"><horizontal>{tree}</horizontal>'
+        f"<vertical>{other}</vertical></genotype>"
+    )
     one_line_error(run("simulate", "--program", xml), "nested more than")
 
 
 def test_unbounded_grammar_numbers_are_refused(healthy, tmp_path):
-    one_line_error(run("learn-grammar", "--from", healthy, "--smoothing", "1e308", "-q"),
-                   "--smoothing")  # fmt: skip
+    one_line_error(
+        run("learn-grammar", "--from", healthy, "--smoothing", "1e308", "-q"), "--smoothing"
+    )
     grammar = json.loads((healthy / "grammar.json").read_text())
     grammar["entries"][0]["arv"] = 1e308
     bad = tmp_path / "bad-grammar.json"
     bad.write_text(json.dumps(grammar))
     out = tmp_path / "a"
-    one_line_error(run("adapt", "--damaged", "2", "--from", healthy, "--grammar", bad,
-                       "--config", SMOKE, "--out", out, "--quiet"), "reward values")  # fmt: skip
+    one_line_error(
+        run(
+            "adapt",
+            "--damaged",
+            "2",
+            "--from",
+            healthy,
+            "--grammar",
+            bad,
+            "--config",
+            SMOKE,
+            "--out",
+            out,
+            "--quiet",
+        ),
+        "reward values",
+    )
     assert not out.exists()
 
 
@@ -140,17 +172,24 @@ def test_duplicate_grammar_entries_and_empty_segment_lists_are_refused(healthy, 
     bad.write_text(json.dumps(data))
     one_line_error(run("show-grammar", bad), "appears twice")
     one_line_error(_adapt(healthy, tmp_path / "a", "--grammar", bad), "appears twice")
-    one_line_error(run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", ""),
-                   "--segments is empty")  # fmt: skip
-    one_line_error(run("adapt", "--from", healthy, "--config", SMOKE, "--out", tmp_path / "a",
-                       "--damaged", " "), "--damaged is empty")  # fmt: skip
+    one_line_error(
+        run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", ""),
+        "--segments is empty",
+    )
+    one_line_error(
+        run(
+            "adapt", "--from", healthy, "--config", SMOKE, "--out", tmp_path / "a", "--damaged", " "
+        ),
+        "--damaged is empty",
+    )
     assert not (tmp_path / "a").exists()
 
 
 def test_a_number_in_exponent_form_is_a_number(tmp_path):
     good = config_file(tmp_path / "c.yaml", "physics:\n  max_torque: 1e9\n  control_steps: 5\n")
-    result = run("simulate", "--serpenoid", "0.5,0.25,0.31416,0.7,1.5708", "--config", good,
-                 "--json")  # fmt: skip
+    result = run(
+        "simulate", "--serpenoid", "0.5,0.25,0.31416,0.7,1.5708", "--config", good, "--json"
+    )
     assert result.exit_code == 0, result.output
     assert json.loads(result.stdout)["physics"]["max_torque"] == 1e9
 
@@ -165,8 +204,10 @@ def test_workers_and_sizes_beyond_the_machine_are_refused(tmp_path):
     ):
         one_line_error(run(*command, "--workers", limit + 1), f"at most {limit} local worker")
         assert not out.exists()
-    one_line_error(run("bench", "--workers", f"1,{limit + 1}", "--dask", "none"),
-                   f"at most {limit} local worker")  # fmt: skip
+    one_line_error(
+        run("bench", "--workers", f"1,{limit + 1}", "--dask", "none"),
+        f"at most {limit} local worker",
+    )
     one_line_error(run("bench", "--workers", "100000", "--dask", "none"), "local worker")
     one_line_error(run("bench", "--programs", "99999999999"), "--programs must be in 1..")
     one_line_error(run("bench", "--evolve-population", "1"), "--evolve-population")
@@ -195,25 +236,29 @@ def test_an_alias_bomb_is_refused_without_expanding_it(tmp_path):
         refs = ",".join(f"*{chr(96 + i)}" for _ in range(9))
         levels.append(f"&{chr(97 + i)} [{refs}]")
     bomb = config_file(tmp_path / "bomb.yaml", "seed: [" + ", ".join(levels) + "]\n")
-    line = one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--config", bomb),
-                          "aliases")  # fmt: skip
+    line = one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--config", bomb), "aliases")
     assert len(line) < 300
 
 
 def test_duplicate_yaml_keys_are_refused(tmp_path):
     twice = config_file(tmp_path / "twice.yaml", "seed: 1\nruns: 2\nseed: 3\n")
-    one_line_error(run("evolve", "--config", twice, "--out", tmp_path / "x", "--quiet"),
-                   "'seed' twice", "line 3")  # fmt: skip
+    one_line_error(
+        run("evolve", "--config", twice, "--out", tmp_path / "x", "--quiet"),
+        "'seed' twice",
+        "line 3",
+    )
 
 
 @pytest.mark.parametrize("text", ["? [a, b]\n: 1\n", "notes:\n  ? {x: 1}\n  : 2\n"])
 def test_a_complex_yaml_key_is_one_line(tmp_path, text):
     config = tmp_path / "c.yaml"
     config.write_text(SMOKE.read_text() + text)
-    one_line_error(run("evolve", "--config", config, "--out", tmp_path / "e", "--quiet"),
-                   "not a name")  # fmt: skip
-    one_line_error(run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--config", config),
-                   "not a name")  # fmt: skip
+    one_line_error(
+        run("evolve", "--config", config, "--out", tmp_path / "e", "--quiet"), "not a name"
+    )
+    one_line_error(
+        run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--config", config), "not a name"
+    )
     assert not (tmp_path / "e").exists()
 
 
@@ -229,8 +274,7 @@ def test_reproduce_refuses_a_pipeline_config_that_is_not_yaml(tmp_path):
     out = tmp_path / "p"
     out.mkdir()
     (out / "config.yaml").write_text("{{{")
-    one_line_error(run("reproduce", "--config", SMOKE, "--out", out, "--quiet"),
-                   "not valid YAML")  # fmt: skip
+    one_line_error(run("reproduce", "--config", SMOKE, "--out", out, "--quiet"), "not valid YAML")
     assert sorted(p.name for p in out.iterdir()) == ["config.yaml"]
 
 
@@ -258,8 +302,11 @@ def test_a_resume_needs_no_source_and_a_summary_names_unfinished_runs(healthy, t
 
 
 def test_repeated_damaged_segments_are_refused(tmp_path):
-    one_line_error(run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", "3,3"),
-                   "--segments", "twice")  # fmt: skip
+    one_line_error(
+        run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", "3,3"),
+        "--segments",
+        "twice",
+    )
 
 
 HORIZONTAL, VERTICAL = "(sin time)", "(* 0.5 segment_id)"
@@ -273,8 +320,11 @@ def test_damaged_names_a_count_only_in_adapt(tmp_path, command, extra):
     """--damaged is adapt's count of damaged segments; segment indices are --segments."""
     extra = [str(tmp_path / e) if e in ("gait.gif", "analysis") else e for e in extra]
     given = ["--horizontal", HORIZONTAL, "--vertical", VERTICAL, "--config", SMOKE, *extra]
-    line = one_line_error(run(command, *given, "--damaged", "3,7"),
-                          f"{command}: --damaged is a count", "--segments 3,7")  # fmt: skip
+    line = one_line_error(
+        run(command, *given, "--damaged", "3,7"),
+        f"{command}: --damaged is a count",
+        "--segments 3,7",
+    )
     assert "adapt" in line
     assert list(tmp_path.iterdir()) == []  # refused before anything was simulated or written
     assert run(command, *given, "--segments", "3,7").exit_code == 0
@@ -282,9 +332,14 @@ def test_damaged_names_a_count_only_in_adapt(tmp_path, command, extra):
 
 @pytest.mark.parametrize(
     "args",
-    [["evolve", "--bogus"], ["nosuch"], ["simulate", "--fps"], ["adapt", "--out", "x"],
-     ["evolve", "--runs", "three"]],
-)  # fmt: skip
+    [
+        ["evolve", "--bogus"],
+        ["nosuch"],
+        ["simulate", "--fps"],
+        ["adapt", "--out", "x"],
+        ["evolve", "--runs", "three"],
+    ],
+)
 def test_usage_errors_are_one_line(args):
     one_line_error(run(*args))
 
@@ -296,15 +351,28 @@ def test_no_arguments_prints_the_help():
 
 
 def test_bench_checks_its_out_before_timing(tmp_path):
-    one_line_error(run("bench", "--out", tmp_path / "none" / "b.json", "--programs", "1",
-                       "--dask", "none", "--workers", "1"), "no directory")  # fmt: skip
+    one_line_error(
+        run(
+            "bench",
+            "--out",
+            tmp_path / "none" / "b.json",
+            "--programs",
+            "1",
+            "--dask",
+            "none",
+            "--workers",
+            "1",
+        ),
+        "no directory",
+    )
 
 
 def test_force_refuses_to_delete_a_users_files(healthy):
     (healthy / "my-notes.txt").write_text("mine")
     before = tree_snapshot(healthy)
-    one_line_error(run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet"),
-                   "my-notes.txt")  # fmt: skip
+    one_line_error(
+        run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet"), "my-notes.txt"
+    )
     assert tree_snapshot(healthy) == before
 
 
@@ -356,12 +424,24 @@ def _default_sigint() -> None:
 
 def test_ctrl_c_says_how_to_resume(tmp_path):
     out = tmp_path / "x"
-    cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
-           "--out", str(out), "--workers", "1", "--quiet"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakegp.main",
+        "evolve",
+        "--config",
+        str(_long_config(tmp_path)),
+        "--out",
+        str(out),
+        "--workers",
+        "1",
+        "--quiet",
+    ]
     # A shell without job control starts background jobs with SIGINT ignored, and
     # the child would inherit that: give it the default disposition, as a terminal does.
-    proc = subprocess.Popen(cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
-                            preexec_fn=_default_sigint)  # fmt: skip
+    proc = subprocess.Popen(
+        cmd, stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True, preexec_fn=_default_sigint
+    )
     assert _wait_for(lambda: committed_generations(out) >= 1)
     proc.send_signal(signal.SIGINT)
     _stdout, stderr = proc.communicate(timeout=120)
@@ -372,15 +452,27 @@ def test_ctrl_c_says_how_to_resume(tmp_path):
 
 def test_workers_end_with_a_killed_driver(tmp_path):
     out = tmp_path / "x"
-    cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(_long_config(tmp_path)),
-           "--out", str(out), "--workers", "2", "--quiet"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakegp.main",
+        "evolve",
+        "--config",
+        str(_long_config(tmp_path)),
+        "--out",
+        str(out),
+        "--workers",
+        "2",
+        "--quiet",
+    ]
     proc = subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL)
     assert _wait_for(lambda: len(_children(proc.pid)) >= 2 and committed_generations(out) >= 1)
     workers = _children(proc.pid)
     proc.kill()
     proc.wait()
-    assert _wait_for(lambda: not any(os.path.exists(f"/proc/{w}") and _alive(w) for w in workers),
-                     30), "worker processes outlived their driver"  # fmt: skip
+    assert _wait_for(
+        lambda: not any(os.path.exists(f"/proc/{w}") and _alive(w) for w in workers), 30
+    ), "worker processes outlived their driver"
 
 
 def _alive(pid: int) -> bool:

@@ -28,14 +28,38 @@ def write_config(path, **changes):
 def test_force_with_a_bad_config_keeps_the_old_experiment(healthy, tmp_path):
     before = tree_snapshot(healthy)
     bad = write_config(tmp_path / "bad.yaml", **{"physics.control_dt": 1.0e6})
-    one_line_error(run("evolve", "--config", bad, "--out", healthy, "--force", "--quiet"),
-                   "physics.control_dt")  # fmt: skip
-    one_line_error(run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet",
-                       "--first-run", "99999999999999999999"), "first_run")  # fmt: skip
+    one_line_error(
+        run("evolve", "--config", bad, "--out", healthy, "--force", "--quiet"), "physics.control_dt"
+    )
+    one_line_error(
+        run(
+            "evolve",
+            "--config",
+            SMOKE,
+            "--out",
+            healthy,
+            "--force",
+            "--quiet",
+            "--first-run",
+            "99999999999999999999",
+        ),
+        "first_run",
+    )
     assert tree_snapshot(healthy) == before
     # A good --force replaces it, and leaves nothing aside.
-    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet",
-                 "--runs", "1", "--workers", "1")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        healthy,
+        "--force",
+        "--quiet",
+        "--runs",
+        "1",
+        "--workers",
+        "1",
+    )
     assert result.exit_code == 0, result.output
     assert json.loads((healthy / "summary.json").read_text())["finished_runs"] == 1
     assert sorted(p.name for p in healthy.parent.iterdir() if p.name.startswith(".")) == []
@@ -43,26 +67,70 @@ def test_force_with_a_bad_config_keeps_the_old_experiment(healthy, tmp_path):
 
 def test_adapt_refuses_a_segment_or_damage_level_given_twice(healthy, tmp_path):
     for segments in ("3,3", "5,5"):
-        one_line_error(run("adapt", "--damaged", "2", "--segments", segments, "--from", healthy,
-                           "--config", SMOKE, "--out", tmp_path / "a", "--quiet"),
-                       "twice")  # fmt: skip
+        one_line_error(
+            run(
+                "adapt",
+                "--damaged",
+                "2",
+                "--segments",
+                segments,
+                "--from",
+                healthy,
+                "--config",
+                SMOKE,
+                "--out",
+                tmp_path / "a",
+                "--quiet",
+            ),
+            "twice",
+        )
         assert not (tmp_path / "a").exists()
-    one_line_error(run("adapt", "--damaged", "2,2", "--from", healthy, "--config", SMOKE,
-                       "--out", tmp_path / "a", "--quiet"), "twice")  # fmt: skip
+    one_line_error(
+        run(
+            "adapt",
+            "--damaged",
+            "2,2",
+            "--from",
+            healthy,
+            "--config",
+            SMOKE,
+            "--out",
+            tmp_path / "a",
+            "--quiet",
+        ),
+        "twice",
+    )
 
 
 def _adapt_cmd(healthy, out, *extra):
-    return [sys.executable, "-m", "snakegp.main", "adapt", "--damaged", "2", "--from",
-            str(healthy), "--config", str(SMOKE), "--out", str(out), "--quiet", *extra]  # fmt: skip
+    return [
+        sys.executable,
+        "-m",
+        "snakegp.main",
+        "adapt",
+        "--damaged",
+        "2",
+        "--from",
+        str(healthy),
+        "--config",
+        str(SMOKE),
+        "--out",
+        str(out),
+        "--quiet",
+        *extra,
+    ]
 
 
 def test_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
     reference = tmp_path / "reference"
     assert run(*_adapt_cmd(healthy, reference, "--workers", "1")[3:]).exit_code == 0
     killed = tmp_path / "killed"
-    proc = subprocess.Popen(_adapt_cmd(healthy, killed, "--workers", "1"),
-                            stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL,
-                            start_new_session=True)  # fmt: skip
+    proc = subprocess.Popen(
+        _adapt_cmd(healthy, killed, "--workers", "1"),
+        stdout=subprocess.DEVNULL,
+        stderr=subprocess.DEVNULL,
+        start_new_session=True,
+    )
     deadline = time.monotonic() + 120
     while time.monotonic() < deadline and proc.poll() is None and committed_generations(killed) < 2:
         time.sleep(0.02)
@@ -70,12 +138,24 @@ def test_resume_uses_the_inputs_the_sweep_started_with(healthy, tmp_path):
     os.killpg(proc.pid, signal.SIGKILL)
     proc.wait()
     # Between the kill and the resume, the healthy experiment and G* are made again.
-    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--seed", "99",
-                 "--workers", "1", "--quiet")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        healthy,
+        "--force",
+        "--seed",
+        "99",
+        "--workers",
+        "1",
+        "--quiet",
+    )
     assert result.exit_code == 0, result.output
     assert run("learn-grammar", "--from", healthy, "--smoothing", "1", "-q").exit_code == 0
-    result = run("adapt", "--from", healthy, "--out", killed, "--resume", "--workers", "1",
-                 "--quiet")  # fmt: skip
+    result = run(
+        "adapt", "--from", healthy, "--out", killed, "--resume", "--workers", "1", "--quiet"
+    )
     assert result.exit_code == 0, result.output
     same = ("individuals", "generations", "runs")
     assert {k: store_rows(killed)[k] for k in same} == {k: store_rows(reference)[k] for k in same}
@@ -87,31 +167,72 @@ def test_an_old_sweep_without_a_snapshot_refuses_changed_sources(healthy, tmp_pa
     with ExperimentDir.open(out, readonly=False) as exp:  # make it a sweep of the first kind
         exp.store._db.execute("DELETE FROM meta WHERE key IN ('healthy_champions', 'gstar')")
     assert run("learn-grammar", "--from", healthy, "--smoothing", "2", "-q").exit_code == 0
-    one_line_error(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet"),
-                   "changed since")  # fmt: skip
+    one_line_error(
+        run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet"), "changed since"
+    )
 
 
 def test_outputs_do_not_overwrite_experiment_files(healthy, tmp_path):
     before = tree_snapshot(healthy)
     for name in ("manifest", "summary"):
-        one_line_error(run("learn-grammar", "--from", healthy, "--out", healthy / name, "-q"),
-                       f"{name}.json exists and is not a learned grammar")  # fmt: skip
-    one_line_error(run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config",
-                       SMOKE, "--out", healthy), "is an experiment directory")  # fmt: skip
-    one_line_error(run("bench", "--out", healthy / "summary.json", "--programs", "1"),
-                   "summary.json exists and is not a bench result")  # fmt: skip
+        one_line_error(
+            run("learn-grammar", "--from", healthy, "--out", healthy / name, "-q"),
+            f"{name}.json exists and is not a learned grammar",
+        )
+    one_line_error(
+        run(
+            "analyze",
+            "--program",
+            healthy / "best" / "run-00.sexp",
+            "--config",
+            SMOKE,
+            "--out",
+            healthy,
+        ),
+        "is an experiment directory",
+    )
+    one_line_error(
+        run("bench", "--out", healthy / "summary.json", "--programs", "1"),
+        "summary.json exists and is not a bench result",
+    )
     assert tree_snapshot(healthy) == before
     # A command's own earlier output is replaced without --force.
     mine = tmp_path / "analysis"
     for _ in range(2):
-        result = run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config",
-                     SMOKE, "--out", mine, "--json")  # fmt: skip
+        result = run(
+            "analyze",
+            "--program",
+            healthy / "best" / "run-00.sexp",
+            "--config",
+            SMOKE,
+            "--out",
+            mine,
+            "--json",
+        )
         assert result.exit_code == 0, result.output
     (mine / "gait-analysis.json").write_text('{"kind": "evolve", "runs": []}')
-    one_line_error(run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config",
-                       SMOKE, "--out", mine), "is not the gait analysis of a genotype")  # fmt: skip
-    result = run("analyze", "--program", healthy / "best" / "run-00.sexp", "--config", SMOKE,
-                 "--out", mine, "--force")  # fmt: skip
+    one_line_error(
+        run(
+            "analyze",
+            "--program",
+            healthy / "best" / "run-00.sexp",
+            "--config",
+            SMOKE,
+            "--out",
+            mine,
+        ),
+        "is not the gait analysis of a genotype",
+    )
+    result = run(
+        "analyze",
+        "--program",
+        healthy / "best" / "run-00.sexp",
+        "--config",
+        SMOKE,
+        "--out",
+        mine,
+        "--force",
+    )
     assert result.exit_code == 0, result.output
 
 
@@ -119,26 +240,31 @@ def test_an_edited_config_is_refused_on_resume(healthy):
     config = healthy / "config.yaml"
     text = config.read_text()
     config.write_text(text.replace("substeps: 5", "substeps: 7", 1))
-    one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"),
-                   "config key 'physics.substeps'")  # fmt: skip
+    one_line_error(
+        run("evolve", "--out", healthy, "--resume", "--quiet"), "config key 'physics.substeps'"
+    )
     config.write_text(text)
     assert run("evolve", "--out", healthy, "--resume", "--quiet").exit_code == 0
 
 
 def test_one_experiment_one_writer(healthy):
     with ExperimentDir.open(healthy, readonly=False):  # another snakegp is writing it
-        one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"),
-                       "is in use by snakegp (pid ")  # fmt: skip
-        one_line_error(run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet"),
-                       "is in use by snakegp")  # fmt: skip
+        one_line_error(
+            run("evolve", "--out", healthy, "--resume", "--quiet"), "is in use by snakegp (pid "
+        )
+        one_line_error(
+            run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--quiet"),
+            "is in use by snakegp",
+        )
     assert run("evolve", "--out", healthy, "--resume", "--quiet").exit_code == 0
 
 
 def test_learn_grammar_into_an_experiment_takes_its_lock(healthy):
     grammar = (healthy / "grammar.json").read_bytes()
     with ExperimentDir.open(healthy, readonly=False):  # an evolve or reproduce writing it
-        one_line_error(run("learn-grammar", "--from", healthy, "-q", "--smoothing", "1"),
-                       "in use by snakegp")  # fmt: skip
+        one_line_error(
+            run("learn-grammar", "--from", healthy, "-q", "--smoothing", "1"), "in use by snakegp"
+        )
     assert (healthy / "grammar.json").read_bytes() == grammar
 
 
@@ -158,8 +284,9 @@ def test_a_worker_outliving_its_killed_driver_does_not_keep_the_lock(tmp_path):
         "print(worker, flush=True)\n"
         "os._exit(0)\n"
     )
-    done = subprocess.run([sys.executable, "-c", script, str(tmp_path)], capture_output=True,
-                          text=True, check=True)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-c", script, str(tmp_path)], capture_output=True, text=True, check=True
+    )
     worker = int(done.stdout)
     try:
         os.kill(worker, 0)  # still alive, still holding what it inherited

@@ -20,8 +20,11 @@ def snakegp(*args: object, timeout: float = TIMEOUT) -> subprocess.CompletedProc
     """A real snakegp process: a blocked read would hang it, and the timeout says so."""
     return subprocess.run(
         [sys.executable, "-m", "snakegp.main", *map(str, args)],
-        capture_output=True, text=True, timeout=timeout, stdin=subprocess.DEVNULL,
-    )  # fmt: skip
+        capture_output=True,
+        text=True,
+        timeout=timeout,
+        stdin=subprocess.DEVNULL,
+    )
 
 
 def one_line(done: subprocess.CompletedProcess[str], *fragments: str) -> str:
@@ -94,8 +97,7 @@ def test_a_config_that_is_a_link_to_a_device_is_refused(tmp_path):
 
 def test_a_config_that_never_ends_is_refused(tmp_path):
     # /dev/zero is a path like any other: reading it whole would never end
-    one_line_error(run("evolve", "--config", "/dev/zero", "--out", tmp_path / "e"),
-                   "is a device")  # fmt: skip
+    one_line_error(run("evolve", "--config", "/dev/zero", "--out", tmp_path / "e"), "is a device")
     assert not (tmp_path / "e").exists()
 
 

@@ -48,8 +48,9 @@ def mounted(healthy, tmp_path):
     one needs privileges: skipped without them)."""
     mount = tmp_path / "fs"
     mount.mkdir()
-    tmpfs = subprocess.run(["mount", "-t", "tmpfs", "-o", "size=20m", "tmpfs", str(mount)],
-                           capture_output=True)  # fmt: skip
+    tmpfs = subprocess.run(
+        ["mount", "-t", "tmpfs", "-o", "size=20m", "tmpfs", str(mount)], capture_output=True
+    )
     if tmpfs.returncode != 0:
         pytest.skip("mounting a file system needs privileges this test run lacks")
     try:
@@ -87,8 +88,9 @@ def test_a_full_disk_during_force_says_so(mounted):
         with fill.open("wb") as fh:
             fh.truncate(0)
             fh.write(b"\0" * max(0, free - keep_kib * 1024))
-        result = run("evolve", "--config", SMOKE, "--out", mounted, "--force", "--quiet",
-                     "--workers", "1")  # fmt: skip
+        result = run(
+            "evolve", "--config", SMOKE, "--out", mounted, "--force", "--quiet", "--workers", "1"
+        )
         one_line_error(result, "no space left on")
         assert tree_snapshot(mounted) == before
         assert sorted(p.name for p in mounted.parent.iterdir()) == ["fill", "h"]

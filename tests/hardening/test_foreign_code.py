@@ -63,13 +63,15 @@ def test_an_edited_config_naming_code_is_refused_without_running_it(healthy, mar
     before = files(healthy)
     line = one_line_error(run("report", healthy), "evolution.mutation")
     assert "config_version" not in line  # the key that differs, not the version
-    one_line_error(run("learn-grammar", "--from", healthy, "--out", tmp_path / "g"),
-                   "evolution.mutation")  # fmt: skip
+    one_line_error(
+        run("learn-grammar", "--from", healthy, "--out", tmp_path / "g"), "evolution.mutation"
+    )
     one_line_error(run("analyze", "--from", healthy), "evolution.mutation")
     replay = run("replay", "--from", healthy, "--run", "run-00", "--out", tmp_path / "r.gif")
     one_line_error(replay, "evolution.mutation")
-    one_line_error(run("adapt", "--from", healthy, "--out", tmp_path / "ad", *TINY),
-                   "evolution.mutation")  # fmt: skip
+    one_line_error(
+        run("adapt", "--from", healthy, "--out", tmp_path / "ad", *TINY), "evolution.mutation"
+    )
     one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"), "evolution.mutation")
     assert not mark.exists()  # nothing of the module ran
     assert files(healthy) == before
@@ -89,8 +91,16 @@ def made_with_operator(marking, tmp_path):
     """An experiment made with a researcher's mutation (the module's mark removed after)."""
     name, mark, file = marking
     out = tmp_path / "ours"
-    done = run("evolve", "--config", SMOKE, "--out", out, *TINY,
-               "--set", f"evolution.mutation={name}:mutate")  # fmt: skip
+    done = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        *TINY,
+        "--set",
+        f"evolution.mutation={name}:mutate",
+    )
     assert done.exit_code == 0, done.output
     assert mark.exists()
     mark.unlink()
@@ -137,8 +147,9 @@ def test_the_operators_code_is_recorded_and_a_resume_with_other_code_refused(
 @pytest.mark.parametrize("value", ["builtins:len", "os:system"])
 def test_a_builtin_is_no_operator(tmp_path, value):
     out = tmp_path / "out"
-    result = run("evolve", "--config", SMOKE, "--out", out, *TINY,
-                 "--set", f"evolution.selection={value}")  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, *TINY, "--set", f"evolution.selection={value}"
+    )
     one_line_error(result, "evolution.selection", "Python function")
     assert not out.exists()
 
@@ -150,8 +161,9 @@ def test_a_module_raising_keyboard_interrupt_on_import_is_its_failure(tmp_path, 
     (folder / f"{name}.py").write_text("raise KeyboardInterrupt\n")
     monkeypatch.syspath_prepend(str(folder))
     out = tmp_path / "out"
-    result = run("evolve", "--config", SMOKE, "--out", out, *TINY,
-                 "--set", f"evolution.mutation={name}:f")  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, *TINY, "--set", f"evolution.mutation={name}:f"
+    )
     line = one_line_error(result, "evolution.mutation", "KeyboardInterrupt")
     assert "committed" not in line
     assert not out.exists()

@@ -22,8 +22,19 @@ def _ok(result):
 
 
 def _adapt(healthy, out, *extra):
-    return run("adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "1",
-               "--quiet", *extra)  # fmt: skip
+    return run(
+        "adapt",
+        "--from",
+        healthy,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        *extra,
+    )
 
 
 # -- kills while an experiment is created or replaced ------------------------------------
@@ -43,15 +54,29 @@ def test_a_creation_killed_before_its_store_existed_is_finished_by_a_rerun(tmp_p
 def test_sigkill_at_every_moment_of_creation_leaves_a_state_the_command_accepts(tmp_path):
     """Kill `evolve` at increasing delays after it starts; whatever it left, the same
     command (or --resume once a store exists) finishes the experiment."""
-    cmd = [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(SMOKE), "--workers",
-           "1", "--quiet", "--runs", "1", "--generations", "1"]  # fmt: skip
+    cmd = [
+        sys.executable,
+        "-m",
+        "snakegp.main",
+        "evolve",
+        "--config",
+        str(SMOKE),
+        "--workers",
+        "1",
+        "--quiet",
+        "--runs",
+        "1",
+        "--generations",
+        "1",
+    ]
     reference = tmp_path / "reference"
     _ok(run(*cmd[3:], "--out", reference))
     seen = set()
     for k in range(6):
         out = tmp_path / f"k{k}"
-        proc = subprocess.Popen([*cmd, "--out", str(out)], stdout=subprocess.DEVNULL,
-                                stderr=subprocess.DEVNULL)  # fmt: skip
+        proc = subprocess.Popen(
+            [*cmd, "--out", str(out)], stdout=subprocess.DEVNULL, stderr=subprocess.DEVNULL
+        )
         deadline = time.monotonic() + 60
         while not out.exists() and proc.poll() is None and time.monotonic() < deadline:
             time.sleep(0.001)
@@ -96,8 +121,9 @@ def _interrupt(directory: Path, run_key: str) -> None:
 def test_an_unfinished_healthy_experiment_needs_allow_partial(healthy, tmp_path):
     _interrupt(healthy, "run-01")
     grammar = (healthy / "grammar.json").read_bytes()
-    one_line_error(run("learn-grammar", "--from", healthy, "-q"), "1 of 2 runs", "run-01",
-                   "--allow-partial")  # fmt: skip
+    one_line_error(
+        run("learn-grammar", "--from", healthy, "-q"), "1 of 2 runs", "run-01", "--allow-partial"
+    )
     one_line_error(_adapt(healthy, tmp_path / "a"), "1 of 2 runs", "--allow-partial")
     assert (healthy / "grammar.json").read_bytes() == grammar
     assert not (tmp_path / "a").exists()
@@ -126,9 +152,15 @@ def test_ctrl_c_during_start_up_is_one_line():
 
     def start():
         # The default SIGINT disposition (a job of a shell without job control ignores it).
-        return subprocess.Popen(cmd, stdout=subprocess.DEVNULL, stderr=subprocess.PIPE,
-                                text=True, preexec_fn=lambda: signal.signal(  # noqa: PLW1509
-                                    signal.SIGINT, signal.SIG_DFL))  # fmt: skip
+        return subprocess.Popen(
+            cmd,
+            stdout=subprocess.DEVNULL,
+            stderr=subprocess.PIPE,
+            text=True,
+            preexec_fn=lambda: signal.signal(  # noqa: PLW1509
+                signal.SIGINT, signal.SIG_DFL
+            ),
+        )
 
     t0 = time.monotonic()
     proc = start()

@@ -22,8 +22,11 @@ def _ok(result):
 
 def test_an_integer_of_5000_digits_in_set_or_yaml_is_one_line(tmp_path):
     out = tmp_path / "out"
-    one_line_error(run("evolve", "--config", SMOKE, "--out", out, "--set", f"seed={NINES}"),
-                   "--set seed", "5000 digits")  # fmt: skip
+    one_line_error(
+        run("evolve", "--config", SMOKE, "--out", out, "--set", f"seed={NINES}"),
+        "--set seed",
+        "5000 digits",
+    )
     config = tmp_path / "c.yaml"
     config.write_text(SMOKE.read_text().replace("seed: 3", f"seed: {NINES}"))
     one_line_error(run("evolve", "--config", config, "--out", out), "5000 digits")
@@ -47,8 +50,9 @@ def test_a_grammar_file_with_huge_or_infinite_numbers_is_refused(tmp_path, old, 
     assert old in text
     bnf.write_text(text.replace(old, new))
     out = tmp_path / "out"
-    one_line_error(run("evolve", "--config", SMOKE, "--bnf", bnf, "--out", out, *TINY),
-                   str(bnf), fragment)  # fmt: skip
+    one_line_error(
+        run("evolve", "--config", SMOKE, "--bnf", bnf, "--out", out, *TINY), str(bnf), fragment
+    )
     assert not out.exists()
 
 
@@ -60,21 +64,38 @@ def test_a_grammar_file_with_a_byte_order_mark_is_read(tmp_path):
 
 
 def test_set_null_says_it_is_no_value():
-    one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.mass=null"),
-                   "null is no value")  # fmt: skip
-    one_line_error(run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.mass="),
-                   "no value after")  # fmt: skip
+    one_line_error(
+        run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.mass=null"),
+        "null is no value",
+    )
+    one_line_error(
+        run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.mass="), "no value after"
+    )
 
 
 def test_an_ascii_console_and_a_non_ascii_out(healthy, tmp_path):
     out = tmp_path / "gramm\u00e4tik" / "g"
     env = {**os.environ, "PYTHONIOENCODING": "ascii"}
     done = subprocess.run(
-        [sys.executable, "-m", "snakegp.main", "learn-grammar", "--from", str(healthy), "--out",
-         str(out), "-q"],
-        capture_output=True, text=True, timeout=300, env=env, stdin=subprocess.DEVNULL,
-        encoding="utf-8", errors="replace",
-    )  # fmt: skip
+        [
+            sys.executable,
+            "-m",
+            "snakegp.main",
+            "learn-grammar",
+            "--from",
+            str(healthy),
+            "--out",
+            str(out),
+            "-q",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        stdin=subprocess.DEVNULL,
+        encoding="utf-8",
+        errors="replace",
+    )
     assert done.returncode == 0, done.stderr[-2000:]
     assert "Traceback" not in done.stderr
     assert out.with_suffix(".json").is_file()
@@ -92,8 +113,22 @@ def test_learn_grammar_on_a_half_done_run_names_what_is_missing(healthy):
 
 
 def test_grammar_dev_null_says_what_it_is(healthy, tmp_path):
-    result = run("adapt", "--from", healthy, "--out", tmp_path / "ad", "--grammar", "/dev/null",
-                 "--runs", "1", "--generations", "1", "--workers", "1", "--quiet")  # fmt: skip
+    result = run(
+        "adapt",
+        "--from",
+        healthy,
+        "--out",
+        tmp_path / "ad",
+        "--grammar",
+        "/dev/null",
+        "--runs",
+        "1",
+        "--generations",
+        "1",
+        "--workers",
+        "1",
+        "--quiet",
+    )
     line = one_line_error(result, "/dev/null", "a device")
     assert "no learned grammar" not in line
 
@@ -120,8 +155,16 @@ def test_a_short_body_names_its_segments_when_damage_levels_do_not_fit():
     short = run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5")
     line = one_line_error(short, "adaptation.damage_levels", "physics.segments is 5")
     assert "damage level 8" in line
-    fits = run("simulate", "--serpenoid", "0,0,0,0,0", "--set", "physics.segments=5",
-               "--set", "adaptation.damage_levels=[1, 2]", "--json")  # fmt: skip
+    fits = run(
+        "simulate",
+        "--serpenoid",
+        "0,0,0,0,0",
+        "--set",
+        "physics.segments=5",
+        "--set",
+        "adaptation.damage_levels=[1, 2]",
+        "--json",
+    )
     assert fits.exit_code == 0, fits.output
 
 

@@ -71,8 +71,9 @@ def ops(tmp_path, monkeypatch):
 def test_a_faulty_operator_is_one_line_naming_it(tmp_path, ops, key, function, fragment):
     out = tmp_path / "out"
     extra = ["--set", "evolution.mutation_probability=1.0"] if "mutation" in key else []
-    result = run("evolve", "--config", SMOKE, "--out", out, *TINY, *extra,
-                 "--set", f"{key}={ops}:{function}")  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, *TINY, *extra, "--set", f"{key}={ops}:{function}"
+    )
     one_line_error(result, key, f"{ops}:{function}", fragment)
     if key == "evolution.initialization" or function == "two_args":
         assert not out.exists()  # nothing committed: nothing left
@@ -83,8 +84,16 @@ def test_a_faulty_operator_is_one_line_naming_it(tmp_path, ops, key, function, f
 
 def test_an_adaptation_initialization_returning_none_is_refused(healthy, tmp_path, ops):
     out = tmp_path / "ad"
-    result = run("adapt", "--from", healthy, "--out", out, *TINY,
-                 "--set", f"adaptation.initialization={ops}:no_init")  # fmt: skip
+    result = run(
+        "adapt",
+        "--from",
+        healthy,
+        "--out",
+        out,
+        *TINY,
+        "--set",
+        f"adaptation.initialization={ops}:no_init",
+    )
     one_line_error(result, "adaptation.initialization", "returned 0 genotypes")
     assert not out.exists()
 
@@ -93,8 +102,17 @@ def test_a_failing_operator_with_force_keeps_the_old_experiment(healthy, tmp_pat
     from hardening_helpers import tree_snapshot
 
     before = {k: v for k, v in tree_snapshot(healthy).items() if not k.endswith(("-wal", "-shm"))}
-    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", *TINY,
-                 "--set", f"evolution.initialization={ops}:short_init")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        healthy,
+        "--force",
+        *TINY,
+        "--set",
+        f"evolution.initialization={ops}:short_init",
+    )
     one_line_error(result, "evolution.initialization")
     after = {k: v for k, v in tree_snapshot(healthy).items() if not k.endswith(("-wal", "-shm"))}
     assert after == before
@@ -105,9 +123,18 @@ def test_an_imported_stdlib_function_of_a_fitting_signature_is_checked_at_its_ca
     # own round: os.path is imported already (found by its file, not "no module named"),
     # join takes (a, *p), so only its first call shows it is no mutation
     out = tmp_path / "out"
-    result = run("evolve", "--config", SMOKE, "--out", out, *TINY,
-                 "--set", "evolution.mutation_probability=1.0",
-                 "--set", "evolution.mutation=os.path:join")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        *TINY,
+        "--set",
+        "evolution.mutation_probability=1.0",
+        "--set",
+        "evolution.mutation=os.path:join",
+    )
     one_line_error(result, "evolution.mutation (os.path:join) raised TypeError")
 
 

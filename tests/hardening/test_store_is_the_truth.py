@@ -22,8 +22,7 @@ def _ok(result):
 @pytest.fixture(scope="module")
 def seed4(tmp_path_factory):
     out = tmp_path_factory.mktemp("seed4") / "h4"
-    _ok(run("evolve", "--config", SMOKE, "--seed", "4", "--out", out, "--workers", "1",
-            "--quiet"))  # fmt: skip
+    _ok(run("evolve", "--config", SMOKE, "--seed", "4", "--out", out, "--workers", "1", "--quiet"))
     return out
 
 
@@ -32,11 +31,12 @@ def test_a_store_copied_into_another_experiment_is_refused(healthy, seed4):
         (healthy / name).unlink(missing_ok=True)
     shutil.copy(seed4 / "store.sqlite", healthy / "store.sqlite")
     summary = (healthy / "summary.json").read_bytes()
-    for command in (("report", healthy), ("learn-grammar", "--from", healthy, "-q"),
-                    ("adapt", "--from", healthy, "--config", SMOKE, "--out",
-                     healthy.parent / "a", "--quiet")):  # fmt: skip
-        one_line_error(run(*command), "is not the config its store was made with",
-                       "'seed'")  # fmt: skip
+    for command in (
+        ("report", healthy),
+        ("learn-grammar", "--from", healthy, "-q"),
+        ("adapt", "--from", healthy, "--config", SMOKE, "--out", healthy.parent / "a", "--quiet"),
+    ):
+        one_line_error(run(*command), "is not the config its store was made with", "'seed'")
     assert (healthy / "summary.json").read_bytes() == summary
     assert not (healthy.parent / "a").exists()
 
@@ -109,8 +109,19 @@ def test_a_damaged_recording_is_simulated_again(healthy, tmp_path):
         _damage_recording(healthy / "best" / "run-01.npz", second)
         _ok(run("report", healthy))
         assert _analysis(healthy) == expected
-    _ok(run("replay", "--from", healthy, "--run", "run-00", "--frames", "2",
-            "--out", tmp_path / "a.gif"))  # fmt: skip
+    _ok(
+        run(
+            "replay",
+            "--from",
+            healthy,
+            "--run",
+            "run-00",
+            "--frames",
+            "2",
+            "--out",
+            tmp_path / "a.gif",
+        )
+    )
     assert (tmp_path / "a.gif").stat().st_size > 0
 
 

@@ -29,8 +29,19 @@ def _ok(result):
 
 
 def _adapt(healthy, out, *extra):
-    return run("adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "1",
-               "--quiet", *extra)  # fmt: skip
+    return run(
+        "adapt",
+        "--from",
+        healthy,
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--workers",
+        "1",
+        "--quiet",
+        *extra,
+    )
 
 
 def test_adapt_never_writes_over_the_experiment_it_reads(healthy):
@@ -52,8 +63,9 @@ def test_adapt_refuses_an_out_that_is_a_symlink_to_its_from(healthy, tmp_path):
 
 def test_learn_grammar_refuses_an_adaptation_directory(healthy, tmp_path):
     sweep = tmp_path / "ad"
-    done = run("adapt", "--from", healthy, "--out", sweep, "--runs", "1", "--generations", "1",
-               *QUIET)  # fmt: skip
+    done = run(
+        "adapt", "--from", healthy, "--out", sweep, "--runs", "1", "--generations", "1", *QUIET
+    )
     assert done.exit_code == 0, done.output
     before = files(sweep)
     one_line_error(run("learn-grammar", "--from", sweep, "-q"), "adapt experiment", "evolve")
@@ -66,10 +78,14 @@ def test_learn_grammar_never_writes_into_another_experiment(healthy, healthy_mas
 
     shutil.copytree(healthy_master, other)
     before = files(other)
-    one_line_error(run("learn-grammar", "--from", healthy, "--out", other / "grammar", "-q"),
-                   "lies in the experiment")  # fmt: skip
-    one_line_error(run("learn-grammar", "--from", healthy, "--out", other / "sub" / "g", "-q"),
-                   "lies in the experiment")  # fmt: skip
+    one_line_error(
+        run("learn-grammar", "--from", healthy, "--out", other / "grammar", "-q"),
+        "lies in the experiment",
+    )
+    one_line_error(
+        run("learn-grammar", "--from", healthy, "--out", other / "sub" / "g", "-q"),
+        "lies in the experiment",
+    )
     assert files(other) == before
     one_line_error(run("learn-grammar", "--from", healthy, "--out", ""), "--out is empty")
 
@@ -109,11 +125,27 @@ def test_ctrl_c_of_force_before_its_first_commit_keeps_the_old_experiment(health
     before = files(healthy)
     env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     done = subprocess.run(
-        [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(SMOKE), "--out",
-         str(healthy), "--force", *QUIET, "--set", f"evolution.initialization={name}:init"],
-        capture_output=True, text=True, timeout=300, env=env, stdin=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "snakegp.main",
+            "evolve",
+            "--config",
+            str(SMOKE),
+            "--out",
+            str(healthy),
+            "--force",
+            *QUIET,
+            "--set",
+            f"evolution.initialization={name}:init",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        stdin=subprocess.DEVNULL,
         preexec_fn=lambda: __import__("signal").signal(2, __import__("signal").SIG_DFL),
-    )  # fmt: skip
+    )
     assert done.returncode == 130, done.stderr[-2000:]
     line = done.stderr.strip().splitlines()[-1]
     assert "kept as it was" in line and "--resume" not in line, line
@@ -143,12 +175,31 @@ def test_ctrl_c_of_force_after_its_first_commit_keeps_the_new_experiment(healthy
     old = files(healthy)
     env = {**os.environ, "PYTHONPATH": f"{tmp_path}{os.pathsep}{os.environ.get('PYTHONPATH', '')}"}
     done = subprocess.run(
-        [sys.executable, "-m", "snakegp.main", "evolve", "--config", str(SMOKE), "--out",
-         str(healthy), "--force", *QUIET, "--set", "runs=1", "--set",
-         "evolution.max_generations=1", "--set", f"evolution.selection={name}:select"],
-        capture_output=True, text=True, timeout=300, env=env, stdin=subprocess.DEVNULL,
+        [
+            sys.executable,
+            "-m",
+            "snakegp.main",
+            "evolve",
+            "--config",
+            str(SMOKE),
+            "--out",
+            str(healthy),
+            "--force",
+            *QUIET,
+            "--set",
+            "runs=1",
+            "--set",
+            "evolution.max_generations=1",
+            "--set",
+            f"evolution.selection={name}:select",
+        ],
+        capture_output=True,
+        text=True,
+        timeout=300,
+        env=env,
+        stdin=subprocess.DEVNULL,
         preexec_fn=lambda: __import__("signal").signal(2, __import__("signal").SIG_DFL),
-    )  # fmt: skip
+    )
     assert done.returncode == 130, done.stderr[-2000:]
     line = done.stderr.strip().splitlines()[-1]
     assert "every committed generation is kept" in line and "--resume" in line, line
@@ -162,12 +213,34 @@ def test_ctrl_c_of_force_after_its_first_commit_keeps_the_new_experiment(healthy
 def test_a_replacement_by_an_earlier_command_is_not_this_ones(healthy, tmp_path, monkeypatch):
     # Two commands in one process (a notebook, a test): what the first replaced is none of
     # the second's business, whose Ctrl-C before its first commit keeps the old experiment.
-    _ok(run("evolve", "--config", SMOKE, "--out", healthy, "--force", *QUIET, "--set",
-            "runs=1", "--set", "evolution.max_generations=0"))  # fmt: skip
+    _ok(
+        run(
+            "evolve",
+            "--config",
+            SMOKE,
+            "--out",
+            healthy,
+            "--force",
+            *QUIET,
+            "--set",
+            "runs=1",
+            "--set",
+            "evolution.max_generations=0",
+        )
+    )
     name = fresh_module(tmp_path, monkeypatch, "ctrl_c", INTERRUPTED_IN_PROCESS)
     before = files(healthy)
-    result = run("evolve", "--config", SMOKE, "--out", healthy, "--force", *QUIET,
-                 "--set", f"evolution.initialization={name}:init")  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        healthy,
+        "--force",
+        *QUIET,
+        "--set",
+        f"evolution.initialization={name}:init",
+    )
     assert result.exit_code == 130, (result.output, result.exception)
     assert "kept as it was" in result.stderr.strip().splitlines()[-1], result.stderr
     assert files(healthy) == before
@@ -184,15 +257,37 @@ def init(grammar, rng, n, limits, /):
 def test_a_failed_exports_leftover_does_not_block_force(healthy, tmp_path):
     (healthy / ".export.new-999999999").mkdir()  # what an export killed on a full disk left
     (healthy / ".summary.json.tmp").write_text("{")
-    done = run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--set", "runs=1",
-               "--set", "evolution.max_generations=0", *QUIET)  # fmt: skip
+    done = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        healthy,
+        "--force",
+        "--set",
+        "runs=1",
+        "--set",
+        "evolution.max_generations=0",
+        *QUIET,
+    )
     assert done.exit_code == 0, done.output
     assert not (healthy / ".export.new-999999999").exists()
 
 
 def test_force_replaces_once_the_new_experiment_committed(healthy, tmp_path):
-    done = run("evolve", "--config", SMOKE, "--out", healthy, "--force", "--set", "runs=1",
-               "--set", "evolution.max_generations=1", *QUIET)  # fmt: skip
+    done = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        healthy,
+        "--force",
+        "--set",
+        "runs=1",
+        "--set",
+        "evolution.max_generations=1",
+        *QUIET,
+    )
     assert done.exit_code == 0, done.output
     from snakebot.store.directory import ExperimentDir
 
@@ -204,8 +299,21 @@ def test_force_replaces_once_the_new_experiment_committed(healthy, tmp_path):
 def test_force_on_a_symlinked_out_replaces_where_it_points(healthy, tmp_path):
     link = tmp_path / "link"
     link.symlink_to(healthy)
-    _ok(run("evolve", "--config", SMOKE, "--out", link, "--force", "--quiet", "--runs", "1",
-            "--workers", "1"))  # fmt: skip
+    _ok(
+        run(
+            "evolve",
+            "--config",
+            SMOKE,
+            "--out",
+            link,
+            "--force",
+            "--quiet",
+            "--runs",
+            "1",
+            "--workers",
+            "1",
+        )
+    )
     assert link.is_symlink() and link.resolve() == healthy.resolve()
     assert json.loads((healthy / "summary.json").read_text())["finished_runs"] == 1
     leftovers = [p.name for p in tmp_path.iterdir() if p.name.startswith(".")]
@@ -214,15 +322,27 @@ def test_force_on_a_symlinked_out_replaces_where_it_points(healthy, tmp_path):
 
 def test_adapt_resume_with_another_grammar_is_refused(healthy, tmp_path):
     sweep = tmp_path / "ad"
-    done = run("adapt", "--from", healthy, "--out", sweep, "--runs", "1", "--generations", "1",
-               *QUIET)  # fmt: skip
+    done = run(
+        "adapt", "--from", healthy, "--out", sweep, "--runs", "1", "--generations", "1", *QUIET
+    )
     assert done.exit_code == 0, done.output
     other = tmp_path / "other"
-    assert run("learn-grammar", "--from", healthy, "--smoothing", "1", "--out", other,
-               "-q").exit_code == 0  # fmt: skip
+    assert (
+        run("learn-grammar", "--from", healthy, "--smoothing", "1", "--out", other, "-q").exit_code
+        == 0
+    )
     before = files(sweep)
-    result = run("adapt", "--from", healthy, "--out", sweep, "--resume", "--grammar",
-                 other.with_suffix(".json"), *QUIET)  # fmt: skip
+    result = run(
+        "adapt",
+        "--from",
+        healthy,
+        "--out",
+        sweep,
+        "--resume",
+        "--grammar",
+        other.with_suffix(".json"),
+        *QUIET,
+    )
     one_line_error(result, "--gstar", "not the G* the sweep started with")
     assert files(sweep) == before
 
@@ -238,13 +358,15 @@ def test_adapt_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path)
         exp.store._db.execute("UPDATE runs SET status = 'running'")
     before = store_rows(out)
     for segments in ("3,10", "1,3"):  # the evenly spread ones, another choice
-        resumed = run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
-                      "--segments", segments)  # fmt: skip
+        resumed = run(
+            "adapt", "--from", healthy, "--out", out, "--resume", "--quiet", "--segments", segments
+        )
         one_line_error(resumed, "started on damage 2: segments 1,2")
     assert store_rows(out) == before
     # Without --segments (as Ctrl-C's hint says) it resumes on the segments it began with.
-    result = _ok(run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet",
-                     "--workers", "1"))  # fmt: skip
+    result = _ok(
+        run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet", "--workers", "1")
+    )
     assert "segments 1, 2" in result.stdout
     assert {r.damaged for r in ExperimentDir.open(out).store.runs()} == {(1, 2)}
     assert store_rows(out)["individuals"] == store_rows(reference)["individuals"]
@@ -252,8 +374,18 @@ def test_adapt_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path)
 
 def test_an_emptied_config_yaml_on_resume_is_named_not_a_config_never_given(tmp_path):
     out = tmp_path / "exp"
-    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet",
-               "--set", "evolution.max_generations=1", "--set", "runs=1")  # fmt: skip
+    made = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "evolution.max_generations=1",
+        "--set",
+        "runs=1",
+    )
     assert made.exit_code == 0, made.output
     (out / "config.yaml").write_text("")
 

@@ -30,8 +30,18 @@ def generations(out) -> list[tuple]:
 def test_resume_dir_continues_as_out_dir_resume_does(tmp_path):
     one, two = tmp_path / "one", tmp_path / "two"
     for out in (one, two):
-        made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=1",
-                   "--set", "evolution.max_generations=1")  # fmt: skip
+        made = run(
+            "evolve",
+            "--config",
+            SMOKE,
+            "--out",
+            out,
+            "--quiet",
+            "--set",
+            "runs=1",
+            "--set",
+            "evolution.max_generations=1",
+        )
         assert made.exit_code == 0, made.output
     # both resumes continue to the stored config's own end (it says 1 generation), so
     # both give the same store whichever spelling was used
@@ -51,8 +61,18 @@ def test_every_read_only_command_reads_the_experiment_from_dir_and_the_old_spell
     tmp_path,
 ):
     out = tmp_path / "e"
-    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=1",
-               "--set", "evolution.max_generations=1")  # fmt: skip
+    made = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "runs=1",
+        "--set",
+        "evolution.max_generations=1",
+    )
     assert made.exit_code == 0, made.output
     new = run("top", "--from", out, "--json")
     old = run("top", out, "--json")
@@ -72,14 +92,28 @@ def test_every_read_only_command_reads_the_experiment_from_dir_and_the_old_spell
 
 def test_read_only_commands_leave_no_sqlite_side_files(tmp_path):
     out = tmp_path / "e"
-    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=1",
-               "--set", "evolution.max_generations=1")  # fmt: skip
+    made = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "runs=1",
+        "--set",
+        "evolution.max_generations=1",
+    )
     assert made.exit_code == 0, made.output
     before = sorted(p.name for p in out.iterdir())
     assert not [n for n in before if n.endswith(("-wal", "-shm"))]
-    for args in (["top", "--from", out], ["report", "--from", out], ["analyze", "--from", out],
-                 ["analyze", "--from", out, "--run", "run-00"],
-                 ["export", "--from", out, "--out", tmp_path / "x"]):  # fmt: skip
+    for args in (
+        ["top", "--from", out],
+        ["report", "--from", out],
+        ["analyze", "--from", out],
+        ["analyze", "--from", out, "--run", "run-00"],
+        ["export", "--from", out, "--out", tmp_path / "x"],
+    ):
         result = run(*args)
         assert result.exit_code == 0, (args, result.output)
         left = [p.name for p in out.iterdir() if p.name.endswith(("-wal", "-shm"))]
@@ -88,8 +122,18 @@ def test_read_only_commands_leave_no_sqlite_side_files(tmp_path):
 
 def test_analyze_run_is_one_run_and_names_an_unknown_one(tmp_path):
     out = tmp_path / "e"
-    made = run("evolve", "--config", SMOKE, "--out", out, "--quiet", "--set", "runs=2",
-               "--set", "evolution.max_generations=1")  # fmt: skip
+    made = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--quiet",
+        "--set",
+        "runs=2",
+        "--set",
+        "evolution.max_generations=1",
+    )
     assert made.exit_code == 0, made.output
     one = run("analyze", "--from", out, "--run", "run-01", "--json")
     assert one.exit_code == 0, one.output
@@ -115,8 +159,20 @@ def test_the_old_spellings_work_alike_and_say_the_new_one(tmp_path):
     outs = {}
     for spelling in ("--grammar-file", "--bnf"):
         out = tmp_path / spelling.strip("-")
-        result = run("evolve", "--config", SMOKE, "--out", out, spelling, bnf, "--quiet",
-                     "--set", "runs=1", "--set", "evolution.max_generations=1")  # fmt: skip
+        result = run(
+            "evolve",
+            "--config",
+            SMOKE,
+            "--out",
+            out,
+            spelling,
+            bnf,
+            "--quiet",
+            "--set",
+            "runs=1",
+            "--set",
+            "evolution.max_generations=1",
+        )
         assert result.exit_code == 0, result.output
         outs[spelling] = (result, generations(out))
     assert outs["--bnf"][1] == outs["--grammar-file"][1]
@@ -124,15 +180,18 @@ def test_the_old_spellings_work_alike_and_say_the_new_one(tmp_path):
     assert outs["--bnf"][0].stderr.strip() == (
         "note: --bnf is spelt --grammar-file now; the old spelling still works"
     )
-    both = run("evolve", "--config", SMOKE, "--out", tmp_path / "b", "--bnf", bnf,
-               "--grammar-file", bnf)  # fmt: skip
+    both = run(
+        "evolve", "--config", SMOKE, "--out", tmp_path / "b", "--bnf", bnf, "--grammar-file", bnf
+    )
     assert both.exit_code == 2 and "give --grammar-file once (not also --bnf)" in both.output
     healthy = tmp_path / "grammar-file"  # a real experiment, so the values are what fails
-    for old, new, value, named in (("--grammars", "--arms", "G,X", "X"),
-                                   ("--grammar", "--gstar", str(tmp_path / "none.json"),
-                                    "none.json")):  # fmt: skip
-        errors = [run("adapt", "--damaged", "2", "--from", healthy, flag, value)
-                  for flag in (old, new)]  # fmt: skip
+    for old, new, value, named in (
+        ("--grammars", "--arms", "G,X", "X"),
+        ("--grammar", "--gstar", str(tmp_path / "none.json"), "none.json"),
+    ):
+        errors = [
+            run("adapt", "--damaged", "2", "--from", healthy, flag, value) for flag in (old, new)
+        ]
         assert errors[0].exit_code == errors[1].exit_code == 2
         assert named in errors[1].output  # the option's value was read, and refused
         assert errors[0].output == errors[1].output  # the same check, the same one line

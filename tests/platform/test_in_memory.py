@@ -77,8 +77,7 @@ def test_evolve_in_memory_is_the_experiment_snakegp_records(tmp_path):
 def test_an_exports_genotypes_decode_with_the_experiments_grammar(tmp_path):
     path = small_config(tmp_path, grammar_file=str(SERPENOID))
     out = tmp_path / "g"
-    assert run("evolve", "--config", path, "--out", out, "--workers", "1",
-               "--quiet").exit_code == 0  # fmt: skip
+    assert run("evolve", "--config", path, "--out", out, "--workers", "1", "--quiet").exit_code == 0
     assert run("export", out).exit_code == 0
     with open(out / "export" / "individuals.csv", newline="") as fh:
         xmls = [row["genotype_xml"] for row in csv.DictReader(fh)]
@@ -113,16 +112,19 @@ def test_every_seam_at_once_in_memory_and_through_the_cli_alike(tmp_path, monkey
     grammar = (REPO / "snakebot" / "grammar" / "snakebot.bnf").read_text()
     grammar = grammar.replace("| sqr | sqrt", "| sqr | softsign")
     bnf.write_text(grammar)
-    config = small_config(tmp_path, grammar_file=str(bnf),
-                          grammar_functions={"softsign": f"{lab}:softsign"})  # fmt: skip
+    config = small_config(
+        tmp_path, grammar_file=str(bnf), grammar_functions={"softsign": f"{lab}:softsign"}
+    )
     data = yaml.safe_load(config.read_text())
-    data["evolution"].update({
-        "mutation": {"name": f"{lab}:stepped", "params": {"step": 2}},
-        "mutation_probability": 0.5,
-        "selection": {"name": "parsimony", "params": {"parsimony": 1.6}},
-        "fitness": {"name": "velocity_along", "params": {"heading_deg": 90}},
-        "target_fitness": 1000.0,
-    })  # fmt: skip
+    data["evolution"].update(
+        {
+            "mutation": {"name": f"{lab}:stepped", "params": {"step": 2}},
+            "mutation_probability": 0.5,
+            "selection": {"name": "parsimony", "params": {"parsimony": 1.6}},
+            "fitness": {"name": "velocity_along", "params": {"heading_deg": 90}},
+            "target_fitness": 1000.0,
+        }
+    )
     data["fidelity"] = {"trials": 1}
     config.write_text(yaml.safe_dump(data))
     evolved = snakebot.evolve(config)

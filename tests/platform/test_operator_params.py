@@ -24,8 +24,17 @@ from snakebot.evolution.operators import MutationMix, Operators
 from snakebot.grammar import context_free_grammar
 from snakebot.store.database import Store
 
-TINY = ["--set", "runs=1", "--set", "evolution.max_generations=1", "--workers", "1", "--quiet",
-        "--set", "evolution.mutation_probability=1"]  # fmt: skip
+TINY = [
+    "--set",
+    "runs=1",
+    "--set",
+    "evolution.max_generations=1",
+    "--workers",
+    "1",
+    "--quiet",
+    "--set",
+    "evolution.mutation_probability=1",
+]
 
 
 def evolution(**data):
@@ -39,8 +48,10 @@ def test_the_forms_of_an_operator_key():
     assert given.mutation == OperatorChoice("a.b:c", (("step", 2), ("xs", (1, 2))))
     assert to_mapping(given)["mutation"] == {"name": "a.b:c", "params": {"step": 2, "xs": [1, 2]}}
     several = evolution(mutation=[{"name": "grammar", "rate": 3}, {"name": "a:b", "rate": 1}])
-    assert to_mapping(several)["mutation"] == [{"name": "grammar", "rate": 3.0},
-                                               {"name": "a:b", "rate": 1.0}]  # fmt: skip
+    assert to_mapping(several)["mutation"] == [
+        {"name": "grammar", "rate": 3.0},
+        {"name": "a:b", "rate": 1.0},
+    ]
     assert evolution(mutation=[{"name": "grammar"}]).mutation == "grammar"
     again = from_mapping(EvolutionConfig, yaml.safe_load(yaml.safe_dump(to_mapping(several))))
     assert again == several
@@ -71,18 +82,26 @@ def test_a_list_is_for_mutations_only():
 
 def test_reading_a_config_checks_only_the_form_of_parameters():
     # a module that does not exist and a keyword nobody checked: reading it runs nothing
-    config = load_config(ExperimentConfig, SMOKE, {"evolution": {
-        "mutation": {"name": "nowhere.at_all:fn", "params": {"whatever": 1}}}})  # fmt: skip
+    config = load_config(
+        ExperimentConfig,
+        SMOKE,
+        {"evolution": {"mutation": {"name": "nowhere.at_all:fn", "params": {"whatever": 1}}}},
+    )
     assert config.evolution.mutation.kwargs == {"whatever": 1}
 
 
 def test_parameters_are_checked_against_the_keywords_when_loaded(lab):
-    config = load_config(ExperimentConfig, SMOKE, {"evolution": {
-        "mutation": {"name": f"{lab}:stepped", "params": {"stepp": 2}}}})  # fmt: skip
+    config = load_config(
+        ExperimentConfig,
+        SMOKE,
+        {"evolution": {"mutation": {"name": f"{lab}:stepped", "params": {"stepp": 2}}}},
+    )
     with pytest.raises(ConfigError) as caught:
         Operators.chosen(context_free_grammar(), config.evolution, config.gp)
-    assert str(caught.value) == (f"config key 'evolution.mutation.params': {lab}:stepped has no "
-                                 "parameter 'stepp' (its keywords: step)")  # fmt: skip
+    assert str(caught.value) == (
+        f"config key 'evolution.mutation.params': {lab}:stepped has no "
+        "parameter 'stepp' (its keywords: step)"
+    )
     with pytest.raises(ConfigError, match="grammar takes no parameters|no parameter 'x'"):
         evo = evolution(mutation={"name": "grammar", "params": {"x": 1}})
         Operators.chosen(context_free_grammar(), evo, config.gp)
@@ -91,8 +110,9 @@ def test_parameters_are_checked_against_the_keywords_when_loaded(lab):
 def test_a_parameterised_mutation_end_to_end_recorded_and_resumed_only_alike(lab, tmp_path):
     out = tmp_path / "e"
     value = f"{{name: {lab}:stepped, params: {{step: 2}}}}"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.mutation={value}",
-                 *TINY)  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.mutation={value}", *TINY
+    )
     assert result.exit_code == 0, result.output
     written = yaml.safe_load((out / "config.yaml").read_text())
     assert written["evolution"]["mutation"] == {"name": f"{lab}:stepped", "params": {"step": 2}}
@@ -106,8 +126,9 @@ def test_a_parameterised_mutation_end_to_end_recorded_and_resumed_only_alike(lab
     assert recorded["evolution.mutation"]["name"] == f"{lab}:stepped"
     assert mutated  # mutation_probability 1: every offspring
     other = f"{{name: {lab}:stepped, params: {{step: 3}}}}"
-    refused = run("evolve", "--out", out, "--resume", "--quiet", "--set",
-                  f"evolution.mutation={other}")  # fmt: skip
+    refused = run(
+        "evolve", "--out", out, "--resume", "--quiet", "--set", f"evolution.mutation={other}"
+    )
     one_line_error(refused, "evolution.mutation")
 
 
@@ -124,8 +145,20 @@ def test_several_mutations_are_picked_by_their_rates_from_the_rng():
 def test_several_mutations_end_to_end(lab, tmp_path):
     out = tmp_path / "mix"
     value = f"[{{name: grammar, rate: 1}}, {{name: '{lab}:keep', rate: 1}}]"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.mutation={value}",
-                 "--set", "runs=1", "--set", "evolution.max_generations=2", *TINY[4:])  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--set",
+        f"evolution.mutation={value}",
+        "--set",
+        "runs=1",
+        "--set",
+        "evolution.max_generations=2",
+        *TINY[4:],
+    )
     assert result.exit_code == 0, result.output
     store = Store.open(out, readonly=True)
     try:

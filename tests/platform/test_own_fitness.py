@@ -16,8 +16,17 @@ from snakebot.fidelity import full_fidelity, screen_fidelity
 from snakebot.measures import Measures, velocity_along
 from snakebot.physics import REFERENCE_SERPENOID, serpenoid_tables, simulate
 
-ONE_TRIAL = ["--set", "fidelity.trials=1", "--set", "runs=1", "--set",
-             "evolution.max_generations=1", "--workers", "1", "--quiet"]  # fmt: skip
+ONE_TRIAL = [
+    "--set",
+    "fidelity.trials=1",
+    "--set",
+    "runs=1",
+    "--set",
+    "evolution.max_generations=1",
+    "--workers",
+    "1",
+    "--quiet",
+]
 
 
 def smoke(**evolution):
@@ -56,15 +65,17 @@ def test_velocity_along_is_the_cores_displacement_over_the_trial_time(physics):
 def test_an_experiment_keeps_the_measures_and_its_fitness_is_recomputed_from_them(tmp_path):
     out = tmp_path / "v"
     value = "{name: velocity_along, params: {heading_deg: 90}}"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}",
-                 *ONE_TRIAL)  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}", *ONE_TRIAL
+    )
     assert result.exit_code == 0, result.output
     config = load_config(ExperimentConfig, out / "config.yaml")
     duration = config.physics.control_steps * config.physics.control_dt
     db = sqlite3.connect(out / "store.sqlite")
     try:
-        rows = db.execute("SELECT fitness, valid, dx, dy, displacement_m, direction_deg "
-                          "FROM v_trials").fetchall()  # fmt: skip
+        rows = db.execute(
+            "SELECT fitness, valid, dx, dy, displacement_m, direction_deg FROM v_trials"
+        ).fetchall()
         best = db.execute("SELECT best_fitness FROM runs").fetchone()[0]
     finally:
         db.close()
@@ -79,11 +90,27 @@ def test_an_experiment_keeps_the_measures_and_its_fitness_is_recomputed_from_the
 
 def test_a_fitness_of_ones_own_end_to_end_and_checked_at_every_call(lab, tmp_path):
     value = f"{{name: '{lab}:forward', params: {{scale: 2.0}}}}"
-    good = run("evolve", "--config", SMOKE, "--out", tmp_path / "f",
-               "--set", f"evolution.fitness={value}", *ONE_TRIAL)  # fmt: skip
+    good = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        tmp_path / "f",
+        "--set",
+        f"evolution.fitness={value}",
+        *ONE_TRIAL,
+    )
     assert good.exit_code == 0, good.output
-    bad = run("evolve", "--config", SMOKE, "--out", tmp_path / "b",
-              "--set", f"evolution.fitness={lab}:broken", *ONE_TRIAL)  # fmt: skip
+    bad = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        tmp_path / "b",
+        "--set",
+        f"evolution.fitness={lab}:broken",
+        *ONE_TRIAL,
+    )
     one_line_error(bad, f"evolution.fitness ({lab}:broken) returned nan, not a finite number")
 
 
@@ -97,8 +124,9 @@ def test_a_fitness_of_ones_own_end_to_end_and_checked_at_every_call(lab, tmp_pat
 )
 def test_a_wrong_fitness_is_one_line_before_anything_is_made(tmp_path, value, fragment):
     out = tmp_path / "x"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}",
-                 *ONE_TRIAL)  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}", *ONE_TRIAL
+    )
     one_line_error(result, "evolution.fitness", fragment)
     assert not out.exists()
 
@@ -106,11 +134,19 @@ def test_a_wrong_fitness_is_one_line_before_anything_is_made(tmp_path, value, fr
 def test_the_reference_check_measures_the_experiments_own_fitness(tmp_path):
     out = tmp_path / "v"
     value = "{name: velocity_along, params: {heading_deg: 90}}"
-    made = run("evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}",
-               *ONE_TRIAL)  # fmt: skip
+    made = run(
+        "evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.fitness={value}", *ONE_TRIAL
+    )
     assert made.exit_code == 0, made.output
-    checked = run("simulate", "--program", out / "best" / "run-00.xml", "--config",
-                  out / "config.yaml", "--check-fidelity", "--json")  # fmt: skip
+    checked = run(
+        "simulate",
+        "--program",
+        out / "best" / "run-00.xml",
+        "--config",
+        out / "config.yaml",
+        "--check-fidelity",
+        "--json",
+    )
     assert checked.exit_code == 0, checked.output
     import json
 

@@ -71,8 +71,7 @@ def program(rules, horizontal: str, vertical: str = "(nop time)") -> Genotype:
 
 
 def test_a_bound_function_is_evaluated_as_the_grid_says(bnf):
-    rules = load_grammar_file(bnf, {"softsign": lambda x: x / (1 + np.abs(x)),
-                                    "hypot": np.hypot})  # fmt: skip
+    rules = load_grammar_file(bnf, {"softsign": lambda x: x / (1 + np.abs(x)), "hypot": np.hypot})
     g = program(rules, "(softsign (* time 0.3))", "(hypot segment_id time)")
     pitch, yaw = grid_tables(g, steps=5, joints=3, limit=1.5)
     t = np.arange(5.0)[:, None] * np.ones((1, 3))
@@ -102,8 +101,7 @@ def test_an_unbound_symbol_and_a_binding_without_a_symbol_are_refused(bnf):
 
 
 def test_readable_shows_the_function_by_its_symbol(bnf):
-    rules = load_grammar_file(bnf, {"softsign": lambda x: x / (1 + np.abs(x)),
-                                    "hypot": np.hypot})  # fmt: skip
+    rules = load_grammar_file(bnf, {"softsign": lambda x: x / (1 + np.abs(x)), "hypot": np.hypot})
     shown = readable(program(rules, "(softsign (* 2 time))", "(hypot time segment_id)"))
     assert "softsign(2*time)" in shown.horizontal.simplified.replace(" ", "")
     assert shown.vertical.infix == "hypot(time, segment_id)"
@@ -130,8 +128,17 @@ def _own_config(lab: str, bnf, *sets: str) -> list[str]:
     return ["--set", f"grammar_file={bnf}", "--set", f"grammar_functions={value}", *sets]
 
 
-ONE_TRIAL = ["--set", "fidelity.trials=1", "--set", "runs=1", "--set",
-             "evolution.max_generations=1", "--workers", "1", "--quiet"]  # fmt: skip
+ONE_TRIAL = [
+    "--set",
+    "fidelity.trials=1",
+    "--set",
+    "runs=1",
+    "--set",
+    "evolution.max_generations=1",
+    "--workers",
+    "1",
+    "--quiet",
+]
 
 
 def test_evolve_with_functions_of_ones_own_end_to_end(lab, bnf, tmp_path):
@@ -140,8 +147,9 @@ def test_evolve_with_functions_of_ones_own_end_to_end(lab, bnf, tmp_path):
     assert result.exit_code == 0, result.output
     db = sqlite3.connect(out / "store.sqlite")
     try:
-        operators = json.loads(db.execute(
-            "SELECT value FROM meta WHERE key = 'operators'").fetchone()[0])  # fmt: skip
+        operators = json.loads(
+            db.execute("SELECT value FROM meta WHERE key = 'operators'").fetchone()[0]
+        )
         best = db.execute("SELECT best_fitness FROM runs").fetchone()[0]
     finally:
         db.close()
@@ -156,8 +164,12 @@ def test_evolve_with_functions_of_ones_own_end_to_end(lab, bnf, tmp_path):
     # reported where its code cannot be imported (a fresh process without the lab's
     # folder on the path): the programs shown by their symbols, nothing simplified
     env = {k: v for k, v in os.environ.items() if k != "PYTHONPATH"}
-    done = subprocess.run([sys.executable, "-m", "snakegp.main", "report", "--from", str(out)],
-                          capture_output=True, text=True, env=env)  # fmt: skip
+    done = subprocess.run(
+        [sys.executable, "-m", "snakegp.main", "report", "--from", str(out)],
+        capture_output=True,
+        text=True,
+        env=env,
+    )
     assert done.returncode == 0, done.stderr
     programs = (out / "programs.md").read_text()
     best_program = (out / "best" / "run-00.sexp").read_text()
@@ -170,18 +182,36 @@ def test_evolve_with_functions_of_ones_own_end_to_end(lab, bnf, tmp_path):
 def test_a_function_of_the_wrong_arity_is_refused_before_anything_is_made(lab, bnf, tmp_path):
     out = tmp_path / "bad"
     value = f"{{softsign: '{lab}:wrong', hypot: '{lab}:hypot'}}"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"grammar_file={bnf}",
-                 "--set", f"grammar_functions={value}", *ONE_TRIAL)  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--set",
+        f"grammar_file={bnf}",
+        "--set",
+        f"grammar_functions={value}",
+        *ONE_TRIAL,
+    )
     one_line_error(result, "grammar_functions.softsign", "cannot take the 1 arguments")
     assert not out.exists()
 
 
 def test_snakebot_evolve_binds_python_callables(bnf):
-    config = load_config(ExperimentConfig, SMOKE, {
-        "grammar_file": str(bnf), "runs": 1, "evolution": {"max_generations": 1},
-        "fidelity": {"trials": 1}})  # fmt: skip
-    evolved = snakebot.evolve(config, functions={"softsign": lambda x: x / (1 + np.abs(x)),
-                                                 "hypot": np.hypot})  # fmt: skip
+    config = load_config(
+        ExperimentConfig,
+        SMOKE,
+        {
+            "grammar_file": str(bnf),
+            "runs": 1,
+            "evolution": {"max_generations": 1},
+            "fidelity": {"trials": 1},
+        },
+    )
+    evolved = snakebot.evolve(
+        config, functions={"softsign": lambda x: x / (1 + np.abs(x)), "hypot": np.hypot}
+    )
     used = {alt.rhs[0] for alt in evolved.rules.all_rules if alt.meaning is not None}
     assert used == {"softsign", "hypot"}
     assert math.isfinite(evolved.best.best_fitness)
@@ -192,8 +222,10 @@ def test_snakebot_evolve_binds_python_callables(bnf):
 def test_readable_without_the_functions_code_shows_every_clip(bnf):
     from snakebot.gp.functions import NamedFunction
 
-    missing = {"softsign": NamedFunction("softsign", "nowhere_lab:softsign"),
-               "hypot": NamedFunction("hypot", "nowhere_lab:hypot")}  # fmt: skip
+    missing = {
+        "softsign": NamedFunction("softsign", "nowhere_lab:softsign"),
+        "hypot": NamedFunction("hypot", "nowhere_lab:hypot"),
+    }
     rules = load_grammar_file(bnf, missing)
     shown = readable(program(rules, "(* (softsign time) segment_id)"))
     assert math.isnan(shown.horizontal.clamped) and not shown.horizontal.simplified_ok
@@ -219,8 +251,18 @@ def test_the_docs_example_runs_as_written(tmp_path, monkeypatch):
     bnf.write_text(GRAMMAR)  # the rules the example's comments describe
     value = yaml.safe_dump(given["grammar_functions"], default_flow_style=True).strip()
     out = tmp_path / "doc"
-    result = run("evolve", "--config", SMOKE, "--out", out, "--set", f"grammar_file={bnf}",
-                 "--set", f"grammar_functions={value}", *ONE_TRIAL)  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        out,
+        "--set",
+        f"grammar_file={bnf}",
+        "--set",
+        f"grammar_functions={value}",
+        *ONE_TRIAL,
+    )
     assert result.exit_code == 0, result.output
 
 

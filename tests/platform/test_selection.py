@@ -73,14 +73,30 @@ def test_size_first_qualifies_by_size_and_picks_the_fittest():
 
 def test_a_parsimony_tournament_end_to_end(tmp_path):
     value = "{name: parsimony, params: {parsimony: 2}}"
-    result = run("evolve", "--config", SMOKE, "--out", tmp_path / "p",
-                 "--set", f"evolution.selection={value}", *TINY)  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        tmp_path / "p",
+        "--set",
+        f"evolution.selection={value}",
+        *TINY,
+    )
     assert result.exit_code == 0, result.output
 
 
 def test_a_selection_of_ones_own_that_sees_individuals_end_to_end(lab, tmp_path):
-    result = run("evolve", "--config", SMOKE, "--out", tmp_path / "s",
-                 "--set", f"evolution.selection={lab}:smallest", *TINY)  # fmt: skip
+    result = run(
+        "evolve",
+        "--config",
+        SMOKE,
+        "--out",
+        tmp_path / "s",
+        "--set",
+        f"evolution.selection={lab}:smallest",
+        *TINY,
+    )
     assert result.exit_code == 0, result.output
 
 
@@ -94,7 +110,8 @@ def test_a_selection_of_ones_own_that_sees_individuals_end_to_end(lab, tmp_path)
 def test_parsimony_parameters_are_checked_before_anything_is_made(tmp_path, params, fragment):
     out = tmp_path / "bad"
     value = f"{{name: parsimony, params: {params}}}"
-    result = run("evolve", "--config", SMOKE, "--out", out,
-                 "--set", f"evolution.selection={value}", *TINY)  # fmt: skip
+    result = run(
+        "evolve", "--config", SMOKE, "--out", out, "--set", f"evolution.selection={value}", *TINY
+    )
     one_line_error(result, "evolution.selection.params", fragment)
     assert not out.exists()

@@ -29,8 +29,9 @@ def adapt_report(evolve_report, tmp_path_factory) -> dict:
     learned = invoke("learn-grammar", "--from", healthy, "--quiet")
     assert learned.exit_code == 0, learned.output
     out = tmp_path_factory.mktemp("report-adapt") / "smoke"
-    made = invoke("adapt", "--from", healthy, "--config", SMOKE, "--out", out,
-                  "--workers", "2", "--quiet")  # fmt: skip
+    made = invoke(
+        "adapt", "--from", healthy, "--config", SMOKE, "--out", out, "--workers", "2", "--quiet"
+    )
     assert made.exit_code == 0, made.output
     result = invoke("report", out, "--html", "--no-animations")
     assert result.exit_code == 0, result.output

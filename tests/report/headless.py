@@ -55,15 +55,27 @@ def render(page: Path) -> RenderedPage:
     short = "/tmp" if os.path.isdir("/tmp") else None
     with tempfile.TemporaryDirectory(prefix="snakegp-chromium-", dir=short) as profile:
         done = subprocess.run(
-            [chromium(), "--headless", "--disable-gpu", "--no-sandbox", "--no-first-run",
-             f"--user-data-dir={profile}", "--virtual-time-budget=5000", "--window-size=800,600",
-             "--enable-logging=stderr", "--v=0", "--dump-dom", url],
-            capture_output=True, text=True, timeout=120,
+            [
+                chromium(),
+                "--headless",
+                "--disable-gpu",
+                "--no-sandbox",
+                "--no-first-run",
+                f"--user-data-dir={profile}",
+                "--virtual-time-budget=5000",
+                "--window-size=800,600",
+                "--enable-logging=stderr",
+                "--v=0",
+                "--dump-dom",
+                url,
+            ],
+            capture_output=True,
+            text=True,
+            timeout=120,
             env={**os.environ, "TMPDIR": profile},
-        )  # fmt: skip
+        )
     assert done.returncode == 0, done.stderr[-2000:]
     console = [
-        line for line in done.stderr.splitlines()
-        if ":CONSOLE" in line or "Uncaught" in line
-    ]  # fmt: skip
+        line for line in done.stderr.splitlines() if ":CONSOLE" in line or "Uncaught" in line
+    ]
     return RenderedPage(done.stdout, console)

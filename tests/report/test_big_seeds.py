@@ -14,10 +14,25 @@ SEED = 2**64 + 1
 
 def test_a_seed_beyond_64_bits_is_exact_in_v_runs(tmp_path):
     out = tmp_path / "big"
-    result = CliRunner().invoke(main, [
-        "evolve", "--config", str(REPO / "experiments" / "smoke.yaml"), "--out", str(out),
-        "--seed", str(SEED), "--runs", "1", "--generations", "0", "--workers", "1", "--quiet",
-    ])  # fmt: skip
+    result = CliRunner().invoke(
+        main,
+        [
+            "evolve",
+            "--config",
+            str(REPO / "experiments" / "smoke.yaml"),
+            "--out",
+            str(out),
+            "--seed",
+            str(SEED),
+            "--runs",
+            "1",
+            "--generations",
+            "0",
+            "--workers",
+            "1",
+            "--quiet",
+        ],
+    )
     assert result.exit_code == 0, result.output
     db = sqlite3.connect(out / "store.sqlite")
     try:

@@ -41,13 +41,17 @@ def test_csv_reads_back_with_the_store_numbers_and_types(experiment):
     assert generations["generation"].dtype == "int64" and individuals["valid"].dtype == "bool"
     assert individuals["fitness"].dtype == "float64"
     # The same numbers as the store, to the last bit.
-    stored = _store(experiment, "SELECT run_key, generation, best, mean FROM generations "
-                                "ORDER BY run_key, generation")  # fmt: skip
-    got = generations.sort_values(["run_key", "generation"])[["run_key", "generation", "best",
-                                                              "mean"]]  # fmt: skip
+    stored = _store(
+        experiment,
+        "SELECT run_key, generation, best, mean FROM generations ORDER BY run_key, generation",
+    )
+    got = generations.sort_values(["run_key", "generation"])[
+        ["run_key", "generation", "best", "mean"]
+    ]
     assert [tuple(r) for r in got.itertuples(index=False)] == stored
-    fitness = _store(experiment, "SELECT fitness FROM individuals "
-                                 "ORDER BY run_key, generation, idx")  # fmt: skip
+    fitness = _store(
+        experiment, "SELECT fitness FROM individuals ORDER BY run_key, generation, idx"
+    )
     ordered = individuals.sort_values(["run_key", "generation", "idx"])
     assert ordered["fitness"].tolist() == [f for (f,) in fitness]
 
@@ -80,8 +84,9 @@ def test_jsonl_and_parquet(experiment, tmp_path):
     lines = (tmp_path / "j" / "generations.jsonl").read_text().splitlines()
     first = json.loads(lines[0])
     assert set(first) == set(COLUMNS["generations"])
-    result = invoke("export", experiment, "--format", "parquet", "--out", tmp_path / "p",
-                    "--no-individuals")  # fmt: skip
+    result = invoke(
+        "export", experiment, "--format", "parquet", "--out", tmp_path / "p", "--no-individuals"
+    )
     assert result.exit_code == 0, result.output
     table = pd.read_parquet(tmp_path / "p" / "generations.parquet")
     assert len(table) == len(lines) and not (tmp_path / "p" / "individuals.parquet").exists()

@@ -110,11 +110,16 @@ def test_figures_are_embedded_once_and_go_with_their_run(tmp_path):
         ".hidden.png",
         "notes.txt",
     ]:
-        (figures / name).write_bytes(b"x")  # fmt: skip
+        (figures / name).write_bytes(b"x")
     chosen = embedded_figures(tmp_path)
     names = [str(p.relative_to(figures)) for p in chosen]
-    assert names == ["convergence.png", "gait-run-01.png", "only.svg",
-                     "gait/run-01-loop.png", "gait/run-010-loop.png"]  # fmt: skip
+    assert names == [
+        "convergence.png",
+        "gait-run-01.png",
+        "only.svg",
+        "gait/run-01-loop.png",
+        "gait/run-010-loop.png",
+    ]
     by_run, general = figures_by_run(chosen, ["run-00", "run-01"])
     assert [p.name for p in by_run["run-01"]] == ["gait-run-01.png", "run-01-loop.png"]
     assert [p.name for p in general] == ["convergence.png", "only.svg", "run-010-loop.png"]

@@ -19,8 +19,12 @@ from snakebot.results import COLUMNS, DTYPES_NAME, load, tables
 from snakebot.store.database import VIEW_NAMES
 
 DOC = REPO / "docs" / "results.md"
-VIEW_OF = {"runs": "v_runs", "generations": "v_generations", "individuals": "v_individuals",
-           "trials": "v_trials"}  # fmt: skip
+VIEW_OF = {
+    "runs": "v_runs",
+    "generations": "v_generations",
+    "individuals": "v_individuals",
+    "trials": "v_trials",
+}
 
 
 def _view(directory: Path, view: str) -> tuple[list[str], list[tuple]]:
@@ -70,12 +74,17 @@ def test_views_hold_the_values_of_the_exported_tables(experiment):
     rows = tables(experiment)
     for name, view in VIEW_OF.items():
         columns, view_rows = _view(experiment, view)
-        key = {"runs": ["ordinal"], "generations": ["run_key", "generation"],
-               "individuals": ["run_key", "generation", "idx"],
-               "trials": ["run_key", "fidelity", "tables_hash"]}[name]  # fmt: skip
+        key = {
+            "runs": ["ordinal"],
+            "generations": ["run_key", "generation"],
+            "individuals": ["run_key", "generation", "idx"],
+            "trials": ["run_key", "fidelity", "tables_hash"],
+        }[name]
         ours = sorted(rows[name], key=lambda r: [r[k] for k in key])
-        theirs = sorted((dict(zip(columns, r, strict=True)) for r in view_rows),
-                        key=lambda r: [r[k] for k in key])  # fmt: skip
+        theirs = sorted(
+            (dict(zip(columns, r, strict=True)) for r in view_rows),
+            key=lambda r: [r[k] for k in key],
+        )
         assert len(ours) == len(theirs) > 0
         for a, b in zip(ours, theirs, strict=True):
             for column in columns:
@@ -111,8 +120,9 @@ def test_export_is_one_set_without_stale_tables_or_leftovers(experiment):
     names = sorted(p.name for p in (experiment / "export").iterdir())
     assert names == [f"{n}.jsonl" for n in sorted(COLUMNS)]
     for name in COLUMNS:
-        pd.testing.assert_frame_equal(getattr(load(experiment), name),
-                                      getattr(load(experiment / "export"), name))  # fmt: skip
+        pd.testing.assert_frame_equal(
+            getattr(load(experiment), name), getattr(load(experiment / "export"), name)
+        )
 
 
 def test_export_leaves_no_half_set_after_a_kill(experiment):
@@ -148,8 +158,7 @@ def test_an_older_stores_views_are_replaced(experiment):
     assert columns == list(COLUMNS["runs"])
 
 
-def test_the_docs_example_runs_and_recomputes_the_champion(evolve_report, tmp_path,
-                                                            monkeypatch):  # fmt: skip
+def test_the_docs_example_runs_and_recomputes_the_champion(evolve_report, tmp_path, monkeypatch):
     code = DOC.read_text(encoding="utf-8").split("```python\n")[1].split("```")[0]
     runs = tmp_path / "runs"
     runs.mkdir()
@@ -201,15 +210,19 @@ def test_tables_are_one_snapshot_while_an_experiment_commits(experiment, monkeyp
         if not committed:
             db = sqlite3.connect(experiment / "store.sqlite")
             with db:
-                last = db.execute("SELECT max(generation) FROM generations WHERE run_key = ?",
-                                  (run_key,)).fetchone()[0]  # fmt: skip
+                last = db.execute(
+                    "SELECT max(generation) FROM generations WHERE run_key = ?", (run_key,)
+                ).fetchone()[0]
                 for table in ("generations", "individuals"):
                     columns = [r[1] for r in db.execute(f"PRAGMA table_info({table})")]
-                    values = ", ".join("generation + 1" if c == "generation" else c
-                                       for c in columns)  # fmt: skip
-                    db.execute(f"INSERT INTO {table} ({', '.join(columns)}) SELECT {values} "
-                               f"FROM {table} WHERE run_key = ? AND generation = ?",
-                               (run_key, last))  # fmt: skip
+                    values = ", ".join(
+                        "generation + 1" if c == "generation" else c for c in columns
+                    )
+                    db.execute(
+                        f"INSERT INTO {table} ({', '.join(columns)}) SELECT {values} "
+                        f"FROM {table} WHERE run_key = ? AND generation = ?",
+                        (run_key, last),
+                    )
             db.close()
             committed.append((run_key, last + 1))
         return read_generations(self, run_key)

@@ -61,23 +61,43 @@ from snakegp.options import (
 )
 @old_spelling("--grammars", "--arms", "grammars")
 @click.option(
-    "--allow-partial", is_flag=True,
+    "--allow-partial",
+    is_flag=True,
     help="Accept a healthy experiment with unfinished runs (seed from the finished ones).",
-)  # fmt: skip
+)
 @experiment_options
 @click.option("--runs", type=int, help="Runs per damage level and arm (adaptation.runs).")
 @click.option("--population", type=int, help="Population size (adaptation.population).")
 @click.option("--generations", type=int, help="Generations (adaptation.max_generations).")
 @click.option(
-    "--other-physics", is_flag=True,
+    "--other-physics",
+    is_flag=True,
     help="Adapt under a physics or fidelity other than the --from experiment's (Fh is "
     "re-measured under it).",
-)  # fmt: skip
+)
 def adapt(
-    healthy, damaged, segments, grammar_path, bnf, grammars, allow_partial, config_path, out,
-    seed, workers, resume, force, quiet, sets, parallel_runs, dask, runs, population,
-    generations, other_physics,
-) -> None:  # fmt: skip
+    healthy,
+    damaged,
+    segments,
+    grammar_path,
+    bnf,
+    grammars,
+    allow_partial,
+    config_path,
+    out,
+    seed,
+    workers,
+    resume,
+    force,
+    quiet,
+    sets,
+    parallel_runs,
+    dask,
+    runs,
+    population,
+    generations,
+    other_physics,
+) -> None:
     """Adapt the healthy best-of-run gaits to damaged bodies, with G and with G* (and,
     with --arms, G*+: G* learned online).
 
@@ -93,12 +113,18 @@ def adapt(
     check_resume_flags(resume, force, out)
     levels = parse_int_list(damaged, "--damaged", distinct=True, once="each level is run once")
     extra = overrides(
-        seed=seed, workers=workers, parallel_runs=parallel_runs, grammar_file=bnf,
-        **{"adaptation.population": population, "adaptation.runs": runs,
-           "adaptation.max_generations": generations,
-           "adaptation.damage_levels": list(levels) or None,
-           "adaptation.arms": parse_arms(grammars)},
-    )  # fmt: skip
+        seed=seed,
+        workers=workers,
+        parallel_runs=parallel_runs,
+        grammar_file=bnf,
+        **{
+            "adaptation.population": population,
+            "adaptation.runs": runs,
+            "adaptation.max_generations": generations,
+            "adaptation.damage_levels": list(levels) or None,
+            "adaptation.arms": parse_arms(grammars),
+        },
+    )
     from snakebot.experiments.configs import inherited_config
 
     config, note = inherited_config(healthy, config_path, out, resume, extra, sets)
@@ -128,13 +154,26 @@ def adapt(
     )
     total_runs = sweep_size(config, len(damage))
     exp = run_with_progress(
-        config.workers, dask, total_runs, config.adaptation.max_generations, quiet,
+        config.workers,
+        dask,
+        total_runs,
+        config.adaptation.max_generations,
+        quiet,
         lambda executor, on_generation: run_adapt(
-            config, healthy, out, executor, damage, grammar_path, resume=resume, force=force,
-            on_generation=on_generation, other_physics=other_physics,
-            allow_partial=allow_partial, interruption=interruption,
+            config,
+            healthy,
+            out,
+            executor,
+            damage,
+            grammar_path,
+            resume=resume,
+            force=force,
+            on_generation=on_generation,
+            other_physics=other_physics,
+            allow_partial=allow_partial,
+            interruption=interruption,
         ),
-    )  # fmt: skip
+    )
     with exp:
         stats = sweep_stats(exp)  # once: the report and the console's tables share it
         summary = build_report(exp, stats)

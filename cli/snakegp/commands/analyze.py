@@ -40,9 +40,11 @@ _COLUMNS = [
     help="An experiment directory: analyse every best-of-run (figures and JSON go into DIR).",
 )
 @click.option(
-    "--run", "run_key", metavar="RUN_KEY",
+    "--run",
+    "run_key",
+    metavar="RUN_KEY",
     help="With --from: this run only (e.g. run-00); DIR/gait-analysis.json is left as it is.",
-)  # fmt: skip
+)
 @trial_options
 @click.option(
     "--out",
@@ -55,9 +57,18 @@ _COLUMNS = [
     "--force", is_flag=True, help="Replace an --out gait-analysis.json of something else."
 )
 def analyze(
-    program, horizontal, vertical, from_dir, run_key, segments, config_path, sets, out, as_json,
+    program,
+    horizontal,
+    vertical,
+    from_dir,
+    run_key,
+    segments,
+    config_path,
+    sets,
+    out,
+    as_json,
     force,
-) -> None:  # fmt: skip
+) -> None:
     """Measure gaits as the paper's Figure 3 does: the central segment's loop around the
     centre of mass, the ground-contact tracks and their angle to the direction of travel.
 
@@ -114,8 +125,12 @@ def _analyze_genotype(
             "give the genotype's analysis another --out"
         )
     # A genotype's analysis names its source; an experiment's (or anything else) does not.
-    check_output(out_dir / ANALYSIS_NAME, force, lambda p: json_with(p, "source"),
-                 "the gait analysis of a genotype")  # fmt: skip
+    check_output(
+        out_dir / ANALYSIS_NAME,
+        force,
+        lambda p: json_with(p, "source"),
+        "the gait analysis of a genotype",
+    )
     from snakebot.experiments.configs import resolve_config
 
     config = resolve_config(config_path, None, False, {}, sets)
@@ -132,11 +147,17 @@ def _analyze_genotype(
     result = trial.result
     name = Path(program).stem if program is not None else "gait"
     metrics = analyze_recording(
-        trial.recording.trajectory, trial.recording.ground_contacts, physics=physics,
-        fitness=result.fitness, displacement_m=result.displacement_m,
-        direction_deg=result.direction_deg, gait=trial.gait, out_dir=out_dir, name=name,
+        trial.recording.trajectory,
+        trial.recording.ground_contacts,
+        physics=physics,
+        fitness=result.fitness,
+        displacement_m=result.displacement_m,
+        direction_deg=result.direction_deg,
+        gait=trial.gait,
+        out_dir=out_dir,
+        name=name,
         damaged=segments,
-    )  # fmt: skip
+    )
     analysis = {
         **metrics,
         "valid": result.valid,

@@ -9,10 +9,12 @@ from snakegp.options import SET_OPTION, note_old_config_keys
 
 @click.command()
 @click.option(
-    "--config", "config_path", type=click.Path(dir_okay=False), metavar="YAML",
-    help="An experiment config (or an experiment's config.yaml); default: the built-in "
-    "defaults.",
-)  # fmt: skip
+    "--config",
+    "config_path",
+    type=click.Path(dir_okay=False),
+    metavar="YAML",
+    help="An experiment config (or an experiment's config.yaml); default: the built-in defaults.",
+)
 @SET_OPTION
 def config(config_path: str | None, sets: tuple[str, ...]) -> None:
     """Print the resolved config as YAML (every key, defaults filled in) and exit.

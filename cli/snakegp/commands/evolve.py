@@ -28,9 +28,22 @@ from snakegp.options import (
 @click.option("--generations", type=int, help="Maximum generations (evolution.max_generations).")
 @BNF_OPTION
 def evolve(
-    config_path, out, seed, workers, resume, force, quiet, sets, parallel_runs, dask, runs,
-    first_run, population, generations, bnf,
-) -> None:  # fmt: skip
+    config_path,
+    out,
+    seed,
+    workers,
+    resume,
+    force,
+    quiet,
+    sets,
+    parallel_runs,
+    dask,
+    runs,
+    first_run,
+    population,
+    generations,
+    bnf,
+) -> None:
     """Evolve Snakebot gaits with strongly typed GP from the grammar G.
 
     --config is required (a resumed experiment has its own): the built-in defaults are
@@ -49,21 +62,34 @@ def evolve(
             "protocol, about 11 minutes on 2 cores)"
         )
     extra = overrides(
-        runs=runs, first_run=first_run, seed=seed, workers=workers, parallel_runs=parallel_runs,
+        runs=runs,
+        first_run=first_run,
+        seed=seed,
+        workers=workers,
+        parallel_runs=parallel_runs,
         grammar_file=bnf,
         **{"evolution.population": population, "evolution.max_generations": generations},
-    )  # fmt: skip
+    )
     from snakebot.experiments.configs import resolve_config
 
     config = resolve_config(config_path, out, resume, extra, sets)
     out = out or default_out("evolve")
     interruption = set_resume_hint(resume_command("evolve", out), out, replacing=force)
     exp = run_with_progress(
-        config.workers, dask, config.runs, config.evolution.max_generations, quiet,
+        config.workers,
+        dask,
+        config.runs,
+        config.evolution.max_generations,
+        quiet,
         lambda executor, on_generation: run_evolve(
-            config, out, executor, resume=resume, force=force, on_generation=on_generation,
+            config,
+            out,
+            executor,
+            resume=resume,
+            force=force,
+            on_generation=on_generation,
             interruption=interruption,
         ),
-    )  # fmt: skip
+    )
     with exp:
         print_evolve_summary(runs_table(exp), build_report(exp), out)

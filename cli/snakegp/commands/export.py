@@ -29,13 +29,18 @@ def export_files() -> set[str]:
 @click.command()
 @experiment_from
 @click.option(
-    "--format", "fmt", type=click.Choice(FORMATS), default="csv",
-    show_default=True, help="CSV, JSON lines, or Parquet (needs the results extra).",
-)  # fmt: skip
+    "--format",
+    "fmt",
+    type=click.Choice(FORMATS),
+    default="csv",
+    show_default=True,
+    help="CSV, JSON lines, or Parquet (needs the results extra).",
+)
 @click.option(
-    "--out", type=click.Path(file_okay=False, path_type=Path),
+    "--out",
+    type=click.Path(file_okay=False, path_type=Path),
     help="Where the tables go (default: DIR/export), replaced as a whole.",
-)  # fmt: skip
+)
 @click.option(
     "--no-individuals", is_flag=True, help="Leave out the (large) individuals and trials tables."
 )
@@ -56,8 +61,9 @@ def export(directory: Path, fmt: str, out: Path | None, no_individuals: bool) ->
     out = out or directory / "export"
     if out.exists() and not out.is_dir():
         raise ConfigError(f"--out {out} is a file, not a directory")
-    if out.is_dir() and (foreign := sorted(p.name for p in out.iterdir()
-                                           if p.name not in export_files())):  # fmt: skip
+    if out.is_dir() and (
+        foreign := sorted(p.name for p in out.iterdir() if p.name not in export_files())
+    ):
         raise ConfigError(
             f"--out {out} holds {foreign[0]}, which is no table of an export: an export "
             "replaces its directory as a whole, so give an empty or export directory"
@@ -85,8 +91,9 @@ def _parquet_writer(frame: Any) -> Any:
     return lambda fh: frame.to_parquet(fh, index=False)
 
 
-def _write_text(new: Path, rows: dict[str, list[dict[str, Any]]], names: list[str],
-                fmt: str) -> None:  # fmt: skip
+def _write_text(
+    new: Path, rows: dict[str, list[dict[str, Any]]], names: list[str], fmt: str
+) -> None:
     from snakebot.results import COLUMNS, DTYPES_NAME
     from snakebot.store.files import dump_json, write_atomic
 

@@ -71,9 +71,10 @@ def check_not_anothers(source: Path, json_path: Path) -> None:
 )
 @click.option("--table", "show_table", is_flag=True, help="Print the whole table.")
 @click.option(
-    "--allow-partial", is_flag=True,
+    "--allow-partial",
+    is_flag=True,
     help="Accept an experiment with unfinished runs (learn from the finished ones).",
-)  # fmt: skip
+)
 @click.option("--force", is_flag=True, help="Replace --out files that are not learned grammars.")
 @click.option("--quiet", "-q", is_flag=True, help="Print only where the files went.")
 def learn_grammar(
@@ -114,8 +115,13 @@ def learn_grammar(
     inside = json_path.parent.resolve() == into.resolve()
     lock = DirectoryLock.take(into) if inside and (into / DB_NAME).is_file() else None
     try:
-        grammar = learn_from_experiment(directory, context_depth=depth, reward=reward,
-                                        smoothing=pseudo, allow_partial=allow_partial)  # fmt: skip
+        grammar = learn_from_experiment(
+            directory,
+            context_depth=depth,
+            reward=reward,
+            smoothing=pseudo,
+            allow_partial=allow_partial,
+        )
         save_grammar(grammar, json_path, csv_path)
     finally:
         if lock is not None:

@@ -51,9 +51,19 @@ from snakegp.options import (
 )
 @click.option("--force", is_flag=True, help="Replace an existing --out animation.")
 def replay(
-    program, horizontal, vertical, from_dir, run_key, segments, config_path, sets, fps,
-    max_frames, out, force,
-) -> None:  # fmt: skip
+    program,
+    horizontal,
+    vertical,
+    from_dir,
+    run_key,
+    segments,
+    config_path,
+    sets,
+    fps,
+    max_frames,
+    out,
+    force,
+) -> None:
     """Simulate one trial (or load a recorded best-of-run) and write an animation of it."""
     from snakebot.analysis.animation import check_animation_path, render_animation
 

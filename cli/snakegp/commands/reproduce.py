@@ -12,22 +12,35 @@ from snakegp.options import SET_OPTION, note_old_config_keys, run_with_progress,
 
 @click.command("reproduce")
 @click.option(
-    "--config", "config_path", required=True, type=click.Path(dir_okay=False), metavar="YAML",
+    "--config",
+    "config_path",
+    required=True,
+    type=click.Path(dir_okay=False),
+    metavar="YAML",
     help="The experiment config (experiments/paper.yaml, experiments/replication.yaml).",
-)  # fmt: skip
+)
 @click.option(
-    "--out", required=True, type=click.Path(file_okay=False, path_type=Path),
+    "--out",
+    required=True,
+    type=click.Path(file_okay=False, path_type=Path),
     help="The directory of the whole pipeline (healthy/, adapt/, report.html).",
-)  # fmt: skip
+)
 @click.option("--workers", type=int, help="Worker processes, 0 = one per core (workers).")
 @click.option(
-    "--dask", metavar="ADDRESS|local",
+    "--dask",
+    metavar="ADDRESS|local",
     help="Evaluate on a Dask cluster (a scheduler address, or 'local').",
-)  # fmt: skip
+)
 @click.option("--quiet", is_flag=True, help="No progress display.")
 @SET_OPTION
-def reproduce_command(config_path: str, out: Path, workers: int | None, dask: str | None,
-                      quiet: bool, sets: tuple[str, ...]) -> None:  # fmt: skip
+def reproduce_command(
+    config_path: str,
+    out: Path,
+    workers: int | None,
+    dask: str | None,
+    quiet: bool,
+    sets: tuple[str, ...],
+) -> None:
     """Run the healthy experiment, learn G*, run the adaptation sweep at every damage
     level of the config and write the reports, into OUT. Running the same command
     again continues where it stopped (finished stages are kept)."""
@@ -47,10 +60,14 @@ def reproduce_command(config_path: str, out: Path, workers: int | None, dask: st
     try:
         progress_total_runs = len(STAGES)
         done = run_with_progress(
-            pipeline.config.workers, dask, progress_total_runs, 0, quiet,
+            pipeline.config.workers,
+            dask,
+            progress_total_runs,
+            0,
+            quiet,
             lambda executor, on_generation: reproduce(pipeline, executor, on_generation, say),
             total_generations=pipeline.total_generations(),
-        )  # fmt: skip
+        )
     finally:
         lock.release()
     click.echo(f"finished stages: {', '.join(done.get('finished', {}))}")

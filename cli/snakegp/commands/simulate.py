@@ -118,10 +118,12 @@ def simulate(
     if check_fidelity:
         check = reference_check(physics, pitch, yaw, segments, full.fitness)
         out["reference"] = {
-            **check.fidelity.describe(), "fitness": check.result.fitness,
-            "valid": check.result.valid, "trials": [t.fitness for t in check.trials],
+            **check.fidelity.describe(),
+            "fitness": check.result.fitness,
+            "valid": check.result.valid,
+            "trials": [t.fitness for t in check.trials],
             "keeps": check.keeps(result.fitness),
-        }  # fmt: skip
+        }
     if as_json:
         click.echo(json.dumps(out, indent=2))
         return
@@ -146,15 +148,23 @@ def simulate(
             f"{physics.rolling_model}, ODE {settings['ode_version']}"
         )
     if full.trials > 1:
-        click.echo(f"fidelity       {full.aggregate} of {full.trials} trials at headings "
-                   f"{', '.join(f'{h:g}' for h in full.headings_deg)} deg")  # fmt: skip
+        click.echo(
+            f"fidelity       {full.aggregate} of {full.trials} trials at headings "
+            f"{', '.join(f'{h:g}' for h in full.headings_deg)} deg"
+        )
     if check_fidelity:
         ref_out = out["reference"]
         assert isinstance(ref_out, dict)
         keeps = ref_out["keeps"]
-        verdict = "" if keeps is None else (
-            f", keeps {keeps:.0%}"
-            + (f" (an artefact: < {ARTEFACT_KEEP:.0%})" if is_artefact(keeps) else "")
-        )  # fmt: skip
-        click.echo(f"reference      {ref_out['fitness']:.3f} (dWorldStep 1.25 ms, mean of "
-                   f"{', '.join(f'{f:.1f}' for f in ref_out['trials'])}){verdict}")  # fmt: skip
+        verdict = (
+            ""
+            if keeps is None
+            else (
+                f", keeps {keeps:.0%}"
+                + (f" (an artefact: < {ARTEFACT_KEEP:.0%})" if is_artefact(keeps) else "")
+            )
+        )
+        click.echo(
+            f"reference      {ref_out['fitness']:.3f} (dWorldStep 1.25 ms, mean of "
+            f"{', '.join(f'{f:.1f}' for f in ref_out['trials'])}){verdict}"
+        )

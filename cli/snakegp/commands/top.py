@@ -15,10 +15,12 @@ from snakegp.options import experiment_from, parse_int
 @click.option("--run", "run_key", metavar="RUN_KEY", help="Only this run (default: all runs).")
 @click.option("-k", "count", default="10", show_default=True, metavar="K", help="How many.")
 @click.option(
-    "--fidelity", type=click.Choice(["full", "screen", "all"]), default="full",
+    "--fidelity",
+    type=click.Choice(["full", "screen", "all"]),
+    default="full",
     show_default=True,
     help="Rank the full-fidelity fitnesses (the recorded results), the screens, or all.",
-)  # fmt: skip
+)
 @click.option("--json", "as_json", is_flag=True, help="Print the rows as JSON.")
 def top(directory: Path, run_key: str | None, count: str, fidelity: str, as_json: bool) -> None:
     """The K fittest distinct genotypes of a run (or of every run), with the generation
@@ -35,13 +37,29 @@ def top(directory: Path, run_key: str | None, count: str, fidelity: str, as_json
         return
     table = Table(
         f"{directory}: the {len(rows)} fittest distinct genotypes ({fidelity} fidelity)",
-        [Column("#", "rank"), Column("run", "run_key"), Column("gen", "generation"),
-         Column("fitness", "fitness"), Column("fidelity", "fidelity"),
-         Column("origin", "origin"), Column("size h/v", "sizes"),
-         Column("horizontal", "horizontal"), Column("vertical", "vertical")],
-    )  # fmt: skip
+        [
+            Column("#", "rank"),
+            Column("run", "run_key"),
+            Column("gen", "generation"),
+            Column("fitness", "fitness"),
+            Column("fidelity", "fidelity"),
+            Column("origin", "origin"),
+            Column("size h/v", "sizes"),
+            Column("horizontal", "horizontal"),
+            Column("vertical", "vertical"),
+        ],
+    )
     for r in rows:
         sizes = f"{r['size_h']}/{r['size_v']}"
-        table.add(r["rank"], r["run_key"], r["generation"], r["fitness"], r["fidelity"],
-                  r["origin"], sizes, r["horizontal"], r["vertical"])  # fmt: skip
+        table.add(
+            r["rank"],
+            r["run_key"],
+            r["generation"],
+            r["fitness"],
+            r["fidelity"],
+            r["origin"],
+            sizes,
+            r["horizontal"],
+            r["vertical"],
+        )
     print_table(table)
