@@ -12,7 +12,7 @@ import time
 
 import pytest
 import yaml
-from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
+from hardening_helpers import SMOKE, adapt_smoke, one_line_error, run, tree_snapshot
 from store_helpers import committed_generations
 
 from snakebot.store import files as store_files
@@ -21,22 +21,6 @@ from snakebot.store import files as store_files
 def config_file(path, text: str):
     path.write_text(text)
     return path
-
-
-def _adapt(healthy, out, *extra):
-    return run(
-        "adapt",
-        "--from",
-        healthy,
-        "--config",
-        SMOKE,
-        "--out",
-        out,
-        "--workers",
-        "1",
-        "--quiet",
-        *extra,
-    )
 
 
 # -- damaged stores and disks ------------------------------------------------------------
@@ -171,7 +155,7 @@ def test_duplicate_grammar_entries_and_empty_segment_lists_are_refused(healthy, 
     bad = tmp_path / "dup.json"
     bad.write_text(json.dumps(data))
     one_line_error(run("show-grammar", bad), "appears twice")
-    one_line_error(_adapt(healthy, tmp_path / "a", "--grammar", bad), "appears twice")
+    one_line_error(adapt_smoke(healthy, tmp_path / "a", "--grammar", bad), "appears twice")
     one_line_error(
         run("simulate", "--serpenoid", "0.5,0.25,0.3,0.7,1.5", "--segments", ""),
         "--segments is empty",

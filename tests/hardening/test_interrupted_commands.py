@@ -10,32 +10,10 @@ import sys
 import time
 from pathlib import Path
 
-from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
+from hardening_helpers import SMOKE, adapt_smoke, one_line_error, run, succeeded, tree_snapshot
 from store_helpers import store_rows
 
 from snakebot.store.directory import ExperimentDir
-
-
-def _ok(result):
-    assert result.exit_code == 0, (result.output, result.exception)
-    return result
-
-
-def _adapt(healthy, out, *extra):
-    return run(
-        "adapt",
-        "--from",
-        healthy,
-        "--config",
-        SMOKE,
-        "--out",
-        out,
-        "--workers",
-        "1",
-        "--quiet",
-        *extra,
-    )
-
 
 # -- kills while an experiment is created or replaced ------------------------------------
 
@@ -46,7 +24,9 @@ def test_a_creation_killed_before_its_store_existed_is_finished_by_a_rerun(tmp_p
     (out / ".snakegp.lock").write_text("12345\n")
     (out / "config.yaml").write_text("half")
     (out / ".store.sqlite.new").write_bytes(b"SQLite format 3\x00" + b"\x00" * 80)
-    _ok(run("evolve", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet", "--runs", "1"))
+    succeeded(
+        run("evolve", "--config", SMOKE, "--out", out, "--workers", "1", "--quiet", "--runs", "1")
+    )
     assert not (out / ".store.sqlite.new").exists()
     assert json.loads((out / "summary.json").read_text())["finished_runs"] == 1
 
@@ -70,7 +50,7 @@ def test_sigkill_at_every_moment_of_creation_leaves_a_state_the_command_accepts(
         "1",
     ]
     reference = tmp_path / "reference"
-    _ok(run(*cmd[3:], "--out", reference))
+    succeeded(run(*cmd[3:], "--out", reference))
     seen = set()
     for k in range(6):
         out = tmp_path / f"k{k}"
@@ -87,7 +67,7 @@ def test_sigkill_at_every_moment_of_creation_leaves_a_state_the_command_accepts(
         again = run(*cmd[3:], "--out", out)
         if again.exit_code != 0:
             one_line_error(again, "already holds an experiment")
-            _ok(run("evolve", "--out", out, "--resume", "--quiet", "--workers", "1"))
+            succeeded(run("evolve", "--out", out, "--resume", "--quiet", "--workers", "1"))
         assert store_rows(out)["individuals"] == store_rows(reference)["individuals"]
     assert len(seen) >= 2, seen  # the kills met more than one state
 
@@ -100,7 +80,7 @@ def test_a_kill_during_force_is_cleaned_up_by_the_next_run(healthy):
     # killed between its two renames: the old experiment is aside, none in place
     healthy.rename(parent / f".{healthy.name}.old-999999998")
     result = run("evolve", "--out", healthy, "--resume", "--quiet")
-    _ok(result)
+    succeeded(result)
     kept = {name for name in before if not name.endswith(("-wal", "-shm"))}
     assert kept <= set(tree_snapshot(healthy))
     assert sorted(p.name for p in parent.iterdir() if p.name.startswith(".")) == []
@@ -124,12 +104,12 @@ def test_an_unfinished_healthy_experiment_needs_allow_partial(healthy, tmp_path)
     one_line_error(
         run("learn-grammar", "--from", healthy, "-q"), "1 of 2 runs", "run-01", "--allow-partial"
     )
-    one_line_error(_adapt(healthy, tmp_path / "a"), "1 of 2 runs", "--allow-partial")
+    one_line_error(adapt_smoke(healthy, tmp_path / "a"), "1 of 2 runs", "--allow-partial")
     assert (healthy / "grammar.json").read_bytes() == grammar
     assert not (tmp_path / "a").exists()
-    _ok(run("learn-grammar", "--from", healthy, "-q", "--allow-partial"))
+    succeeded(run("learn-grammar", "--from", healthy, "-q", "--allow-partial"))
     assert len(json.loads((healthy / "grammar.json").read_text())["programs"]) == 1
-    _ok(_adapt(healthy, tmp_path / "a", "--allow-partial"))
+    succeeded(adapt_smoke(healthy, tmp_path / "a", "--allow-partial"))
 
 
 def test_report_on_a_run_killed_before_its_first_generation(healthy):
@@ -137,7 +117,7 @@ def test_report_on_a_run_killed_before_its_first_generation(healthy):
         exp.store._db.execute("DELETE FROM individuals WHERE run_key = 'run-01'")
         exp.store._db.execute("DELETE FROM generations WHERE run_key = 'run-01'")
         exp.store._db.execute("UPDATE runs SET status = 'running' WHERE run_key = 'run-01'")
-    _ok(run("report", healthy))
+    succeeded(run("report", healthy))
     summary = json.loads((healthy / "summary.json").read_text())
     assert [r.get("status") for r in summary["runs"]] == [None, "unfinished"]
     assert summary["finished_runs"] == 1

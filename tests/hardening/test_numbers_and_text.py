@@ -8,16 +8,11 @@ import subprocess
 import sys
 
 import pytest
-from hardening_helpers import REPO, SMOKE, one_line_error, run
+from hardening_helpers import REPO, SMOKE, one_line_error, run, succeeded
 
 FIG4 = REPO / "snakebot" / "grammar" / "snakebot.bnf"
 NINES = "9" * 5000
 TINY = ["--set", "runs=1", "--set", "evolution.max_generations=0", "--workers", "1", "--quiet"]
-
-
-def _ok(result):
-    assert result.exit_code == 0, (result.output, result.exception)
-    return result
 
 
 def test_an_integer_of_5000_digits_in_set_or_yaml_is_one_line(tmp_path):
@@ -139,8 +134,8 @@ def test_resume_names_real_options_and_reads_the_stored_config(healthy):
     line = one_line_error(run("evolve", "--out", healthy, "--resume", "--quiet"), "'seed'")
     assert "--batch-size" not in line
     config.unlink()  # the store holds the config: a resume needs no config.yaml
-    _ok(run("evolve", "--out", healthy, "--resume", "--quiet"))
-    _ok(run("report", healthy))
+    succeeded(run("evolve", "--out", healthy, "--resume", "--quiet"))
+    succeeded(run("report", healthy))
 
 
 def test_report_on_a_file_says_it_is_a_file(tmp_path):

@@ -8,13 +8,7 @@ import shutil
 from pathlib import Path
 
 import pytest
-from hardening_helpers import SMOKE, one_line_error, run
-
-
-def _ok(result):
-    assert result.exit_code == 0, (result.output, result.exception)
-    return result
-
+from hardening_helpers import SMOKE, one_line_error, run, succeeded
 
 # -- a store or best/ files of another experiment ----------------------------------------
 
@@ -22,7 +16,9 @@ def _ok(result):
 @pytest.fixture(scope="module")
 def seed4(tmp_path_factory):
     out = tmp_path_factory.mktemp("seed4") / "h4"
-    _ok(run("evolve", "--config", SMOKE, "--seed", "4", "--out", out, "--workers", "1", "--quiet"))
+    succeeded(
+        run("evolve", "--config", SMOKE, "--seed", "4", "--out", out, "--workers", "1", "--quiet")
+    )
     return out
 
 
@@ -44,15 +40,15 @@ def test_a_store_copied_into_another_experiment_is_refused(healthy, seed4):
 def test_best_files_of_another_experiment_are_not_used(healthy, seed4, tmp_path):
     clean = tmp_path / "clean"
     shutil.copytree(healthy, clean)
-    _ok(run("learn-grammar", "--from", clean, "--out", tmp_path / "g-clean", "-q"))
+    succeeded(run("learn-grammar", "--from", clean, "--out", tmp_path / "g-clean", "-q"))
     for name in ("run-00.xml", "run-00.sexp", "run-00.npz"):
         shutil.copy(seed4 / "best" / name, healthy / "best" / name)
-    _ok(run("learn-grammar", "--from", healthy, "--out", tmp_path / "g", "-q"))
+    succeeded(run("learn-grammar", "--from", healthy, "--out", tmp_path / "g", "-q"))
     entries = [
         json.loads((tmp_path / f"{n}.json").read_text())["entries"] for n in ("g-clean", "g")
     ]
     assert entries[0] == entries[1]
-    _ok(run("report", healthy))
+    succeeded(run("report", healthy))
     for name in ("run-00.xml", "run-00.sexp"):  # put back from the store
         assert (healthy / "best" / name).read_bytes() == (clean / "best" / name).read_bytes()
     mine = json.loads((clean / "summary.json").read_text())["runs"][0]
@@ -62,7 +58,7 @@ def test_best_files_of_another_experiment_are_not_used(healthy, seed4, tmp_path)
 
 def _analysis(directory: Path) -> list[dict]:
     """The gait analysis of every best-of-run (but whether it was simulated again)."""
-    runs = json.loads(_ok(run("analyze", "--from", directory, "--json")).stdout)["runs"]
+    runs = json.loads(succeeded(run("analyze", "--from", directory, "--json")).stdout)["runs"]
     return [{k: v for k, v in r.items() if k != "re_recorded"} for r in runs]
 
 
@@ -70,9 +66,9 @@ def test_learn_grammar_and_report_use_the_store_for_best_files(healthy):
     grammar = json.loads((healthy / "grammar.json").read_text())["entries"]
     (healthy / "best" / "run-00.xml").unlink()
     (healthy / "best" / "run-01.xml").write_text("<genotype>garbage")
-    _ok(run("learn-grammar", "--from", healthy, "-q"))
+    succeeded(run("learn-grammar", "--from", healthy, "-q"))
     assert json.loads((healthy / "grammar.json").read_text())["entries"] == grammar
-    _ok(run("report", healthy))
+    succeeded(run("report", healthy))
     from snakebot.gp import load_genotype
 
     for key in ("run-00", "run-01"):
@@ -107,9 +103,9 @@ def test_a_damaged_recording_is_simulated_again(healthy, tmp_path):
             (healthy / "best" / f"{key}.npz").write_bytes(data)
         _damage_recording(healthy / "best" / "run-00.npz", first)
         _damage_recording(healthy / "best" / "run-01.npz", second)
-        _ok(run("report", healthy))
+        succeeded(run("report", healthy))
         assert _analysis(healthy) == expected
-    _ok(
+    succeeded(
         run(
             "replay",
             "--from",

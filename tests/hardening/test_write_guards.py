@@ -11,7 +11,7 @@ import sys
 import uuid
 
 from cli_helpers import fresh_module
-from hardening_helpers import SMOKE, one_line_error, run, tree_snapshot
+from hardening_helpers import SMOKE, adapt_smoke, one_line_error, run, succeeded, tree_snapshot
 from store_helpers import committed_generations, store_rows
 
 from snakebot.store.directory import ExperimentDir
@@ -23,32 +23,11 @@ def files(directory):
     return {k: v for k, v in tree_snapshot(directory).items() if not k.endswith(("-wal", "-shm"))}
 
 
-def _ok(result):
-    assert result.exit_code == 0, (result.output, result.exception)
-    return result
-
-
-def _adapt(healthy, out, *extra):
-    return run(
-        "adapt",
-        "--from",
-        healthy,
-        "--config",
-        SMOKE,
-        "--out",
-        out,
-        "--workers",
-        "1",
-        "--quiet",
-        *extra,
-    )
-
-
 def test_adapt_never_writes_over_the_experiment_it_reads(healthy):
     before = tree_snapshot(healthy)
     for out in (healthy, healthy / "adapt", healthy.parent, healthy / "." / "best" / ".."):
         for extra in ((), ("--force",)):
-            one_line_error(_adapt(healthy, out, *extra), "overlap")
+            one_line_error(adapt_smoke(healthy, out, *extra), "overlap")
     assert tree_snapshot(healthy) == before
     assert not (healthy / "adapt").exists()
 
@@ -57,7 +36,7 @@ def test_adapt_refuses_an_out_that_is_a_symlink_to_its_from(healthy, tmp_path):
     link = tmp_path / "link"
     link.symlink_to(healthy)
     before = tree_snapshot(healthy)
-    one_line_error(_adapt(healthy, link, "--force"), "overlap")
+    one_line_error(adapt_smoke(healthy, link, "--force"), "overlap")
     assert tree_snapshot(healthy) == before
 
 
@@ -104,7 +83,7 @@ def test_replay_does_not_overwrite_without_force(healthy, tmp_path):
     args = ("replay", "--from", healthy, "--run", "run-00", "--frames", "2", "--out", out)
     one_line_error(run(*args), "exists", "--force")
     assert out.read_bytes() == b"mine"
-    _ok(run(*args, "--force"))
+    succeeded(run(*args, "--force"))
     assert out.read_bytes()[:3] == b"GIF"
 
 
@@ -213,7 +192,7 @@ def test_ctrl_c_of_force_after_its_first_commit_keeps_the_new_experiment(healthy
 def test_a_replacement_by_an_earlier_command_is_not_this_ones(healthy, tmp_path, monkeypatch):
     # Two commands in one process (a notebook, a test): what the first replaced is none of
     # the second's business, whose Ctrl-C before its first commit keeps the old experiment.
-    _ok(
+    succeeded(
         run(
             "evolve",
             "--config",
@@ -299,7 +278,7 @@ def test_force_replaces_once_the_new_experiment_committed(healthy, tmp_path):
 def test_force_on_a_symlinked_out_replaces_where_it_points(healthy, tmp_path):
     link = tmp_path / "link"
     link.symlink_to(healthy)
-    _ok(
+    succeeded(
         run(
             "evolve",
             "--config",
@@ -349,9 +328,9 @@ def test_adapt_resume_with_another_grammar_is_refused(healthy, tmp_path):
 
 def test_adapt_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path):
     reference = tmp_path / "reference"
-    _ok(_adapt(healthy, reference, "--segments", "1,2"))
+    succeeded(adapt_smoke(healthy, reference, "--segments", "1,2"))
     out = tmp_path / "a"
-    _ok(_adapt(healthy, out, "--segments", "1,2"))
+    succeeded(adapt_smoke(healthy, out, "--segments", "1,2"))
     with ExperimentDir.open(out, readonly=False) as exp:  # as if killed after generation 0
         exp.store._db.execute("DELETE FROM generations WHERE generation > 0")
         exp.store._db.execute("DELETE FROM individuals WHERE generation > 0")
@@ -364,7 +343,7 @@ def test_adapt_resume_keeps_the_segments_the_sweep_started_on(healthy, tmp_path)
         one_line_error(resumed, "started on damage 2: segments 1,2")
     assert store_rows(out) == before
     # Without --segments (as Ctrl-C's hint says) it resumes on the segments it began with.
-    result = _ok(
+    result = succeeded(
         run("adapt", "--from", healthy, "--out", out, "--resume", "--quiet", "--workers", "1")
     )
     assert "segments 1, 2" in result.stdout
