@@ -150,6 +150,14 @@ STORE_SCHEMAS: tuple[StoreSchema, ...] = (
         "'healthy_seeds': STORED_NAMES). A store migrated from 2 keeps the old names in "
         "what it wrote before; both are read",
     ),
+    StoreSchema(
+        4,
+        "a champion placed unchanged in generation 0 has the origin 'champion' (schema 3 "
+        "and before: 'seed', STORED_VALUES), and the views' usage columns are named "
+        "usage_* (grammar_* before); older code would miss the champions, so it refuses "
+        "this schema. A store migrated from 3 keeps 'seed' in what it wrote before; both "
+        "are read as 'champion'",
+    ),
 )
 #: The schema this snakegp writes (it reads every schema of STORE_SCHEMAS).
 SCHEMA_VERSION = STORE_SCHEMAS[-1].number
@@ -287,8 +295,30 @@ STORED_NAMES: dict[str, dict[str, str]] = {
     # a comparison beyond the paper (levels[i].extension[j])
     "summary arm": {"arm": "grammar"},
     # the tables of snakebot.results, the store's views and `snakegp export`
-    "columns": {"arm": "grammar"},
+    "columns": {
+        "arm": "grammar",
+        "usage_choices": "grammar_choices",
+        "usage_unseen_context": "grammar_unseen_context",
+        "usage_zero_mass": "grammar_zero_mass",
+        "usage_uniform": "grammar_uniform",
+    },
 }
+
+#: Values in what an experiment writes that were spelt otherwise before (store schema
+#: 4), with their meaning unchanged: for each field, new value -> old value.
+STORED_VALUES: dict[str, dict[str, str]] = {
+    # an individual's origin: a champion of the healthy experiment placed unchanged in
+    # generation 0 (snakebot.evolution.loop)
+    "origin": {"champion": "seed"},
+}
+
+
+def current_value(value: str, place: str) -> str:
+    """``value`` of ``place`` (a key of :data:`STORED_VALUES`) under today's spelling."""
+    for new, old in STORED_VALUES[place].items():
+        if value == old:
+            return new
+    return value
 
 
 def current_names(record: Mapping[str, Any], place: str) -> dict[str, Any]:

@@ -60,7 +60,7 @@ class IndividualRecord:
     from, and its fitness at ``fidelity`` with what the trial measured."""
 
     idx: int
-    origin: str  # init | seed | elite | copy | crossover | mutation (snakebot.evolution.loop)
+    origin: str  # init | champion | elite | copy | crossover | mutation (snakebot.evolution.loop)
     genotype_xml: str
     tables_hash: str
     fitness: float

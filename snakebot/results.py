@@ -25,7 +25,7 @@ from pathlib import Path
 from typing import Any
 
 from snakebot.errors import ConfigError
-from snakebot.migrations import STORED_NAMES, current_names
+from snakebot.migrations import STORED_NAMES, current_names, current_value
 from snakebot.reading import read_text
 from snakebot.records import RunRecord
 from snakebot.store.database import FIDELITY_STAT_COLUMNS, SIZE_COLUMNS
@@ -75,10 +75,10 @@ GENERATION_COLUMNS: dict[str, str] = {
     "stopped": "Int64",
     "invalid": "int64",
     "invalid_share": "float64",
-    "grammar_choices": "Int64",
-    "grammar_unseen_context": "Int64",
-    "grammar_zero_mass": "Int64",
-    "grammar_uniform": "Int64",
+    "usage_choices": "Int64",
+    "usage_unseen_context": "Int64",
+    "usage_zero_mass": "Int64",
+    "usage_uniform": "Int64",
     "size_h_mean": "float64",
     "size_h_max": "Int64",
     "depth_h_mean": "float64",
@@ -180,7 +180,7 @@ def _tables(exp: ExperimentDir, individuals: bool) -> dict[str, list[dict[str, A
                     "stopped": g.extra.get("stopped"),
                     "invalid": g.invalid,
                     "invalid_share": g.invalid / max(1, sizes_of.get((run.key, g.generation), 0)),
-                    **_grammar_usage(g.extra.get("usage")),
+                    **_usage_columns(g.extra.get("usage")),
                     **{k: sizes.get(k) for k in SIZE_COLUMNS},
                     "cpu_s": g.cpu_s,
                     "wall_s": g.wall_s,
@@ -306,7 +306,8 @@ def _frame(pd: Any, rows: list[dict[str, Any]], name: str) -> Any:
 
 def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
     """The tables of an export directory; a table it lacks is empty. An export made
-    before a column was renamed (``grammar``, now ``arm``) is read under today's names."""
+    before a column or value was renamed (``grammar``, now ``arm``; the origin ``seed``,
+    now ``champion``) is read under today's names."""
     frames = {}
     for name, columns in COLUMNS.items():
         found = [path / f"{name}.{ext}" for ext in ("csv", "jsonl", "parquet")]
@@ -332,6 +333,8 @@ def _read_export(pd: Any, path: Path, individuals: bool) -> dict[str, Any]:
                     frame[column] = frame[column].map({"True": True, "False": False})
                 elif dtype != "string":
                     frame[column] = pd.to_numeric(frame[column].replace("", None))
+        if "origin" in frame.columns:  # an older export's spelling of an origin
+            frame["origin"] = frame["origin"].map(lambda o: current_value(o, "origin"))
         frames[name] = frame.reindex(columns=list(columns)).astype(columns)
     return frames
 
@@ -400,12 +403,12 @@ def hall_of_fame(
     return out
 
 
-def _grammar_usage(counts: dict[str, int] | None) -> dict[str, int | None]:
+def _usage_columns(counts: dict[str, int] | None) -> dict[str, int | None]:
     """A generation's usage counts, the grammar's choices and fallbacks (None for a
     store written before they were kept)."""
     counts = counts or {}
     names = ("choices", "unseen_context", "zero_mass", "uniform")
-    return {f"grammar_{n}": counts.get(n) for n in names}
+    return {f"usage_{n}": counts.get(n) for n in names}
 
 
 def experiment_grammar(path: str | Path) -> Any:

@@ -105,7 +105,7 @@ class RunOutcome:
 class Newcomer:
     """A genotype new to a generation, not yet measured, and how it was made.
 
-    Origins: ``seed`` (a champion placed unchanged), ``init`` (drawn from the grammar),
+    Origins: ``champion`` (placed unchanged), ``init`` (drawn from the grammar),
     ``copy`` (a selected parent, by default a tournament winner), ``crossover``, ``mutation``
     (of a copy: one parent; of a crossover child: two). Parents are indices in the
     previous generation, the parent whose tree the child keeps first; ``mutated`` is
@@ -262,10 +262,10 @@ def initial_population(
     champions: Sequence[Genotype], ops: Operators, rng: np.random.Generator
 ) -> Offspring:
     """Generation 0: the ``champions`` placed unchanged (at most a population; their
-    origin is ``seed``, as the store has always called it), then the rest made by
+    origin is ``champion``, ``seed`` in a store before schema 4), then the rest made by
     ``ops.initialize`` with the grammar."""
     seeded = list(champions)[: ops.evo.population]
-    newcomers = [Newcomer(genotype, "seed") for genotype in seeded]
+    newcomers = [Newcomer(genotype, "champion") for genotype in seeded]
     grammar = counting(ops.grammar)
     newcomers += [
         Newcomer(genotype, "init")

@@ -507,4 +507,4 @@ def _first_champions(exp: ExperimentDir) -> tuple[str, ...]:
     if not runs:
         return ()
     first = exp.store.individuals(runs[0].key, 0)
-    return tuple(rec.genotype_xml for _, rec in first if rec.origin == "seed")
+    return tuple(rec.genotype_xml for _, rec in first if rec.origin == "champion")

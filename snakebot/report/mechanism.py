@@ -10,18 +10,18 @@ Per damage level and arm (G, G*, G*+), over the finished runs:
     number of choices,
     the mean over those G* allows, the share above log 2 (G* at least twice as
     likely as G) and the share G* forbids (probability 0 under G*);
-(b) ``generation0``: the fitness on the damaged body (as Fd/Fh) of the seed
+(b) ``generation0``: the fitness on the damaged body (as Fd/Fh) of the
     champions and of the grammar-made individuals, and the share of those that
     beat the best champion; all at one fidelity (``fidelity``): the screen's,
     which measured every new individual, when the sweep screens (a generation's
     recorded fitnesses mix the screen's and the full one's: docs/physics.md);
 (c) ``ancestry``: the share of each final best's pedigree that goes back to
-    seed champions and to grammar-made individuals of generation 0 (each parent
+    champions and to grammar-made individuals of generation 0 (each parent
     of a crossover child counts half, the one parent of a copy, elite or
     mutation all of it; the shares of a run sum to 1); the operator that made
     the final best where it first appeared (following elites and copies back);
     and the operator of every new best (a generation whose best beats every
-    earlier one: ``seed`` or ``init`` in generation 0, then ``crossover``,
+    earlier one: ``champion`` or ``init`` in generation 0, then ``crossover``,
     ``mutation`` of a copy, or ``crossover+mutation``); and the number of
     mutations on the final best's main line (it, its main parent, ... back to
     generation 0), i.e. how many grammar-derived subtrees it went through;
@@ -62,7 +62,7 @@ from snakebot.records import GenerationRecord, IndividualRecord
 from snakebot.report.tables import Column, Table
 from snakebot.store.directory import ExperimentDir
 
-FOUNDERS = ("seed", "init")  # the origins of generation 0
+FOUNDERS = ("champion", "init")  # the origins of generation 0
 LOG2 = math.log(2.0)
 
 
@@ -87,7 +87,7 @@ def founder_shares(
     generations: Sequence[Sequence[IndividualRecord]], index: int
 ) -> dict[str, float]:
     """The share of the pedigree of individual ``index`` of the last generation that
-    goes back to each origin of generation 0 (``seed``, ``init``): a child of two
+    goes back to each origin of generation 0 (``champion``, ``init``): a child of two
     parents takes half from each, of one parent all. The shares sum to 1."""
     memo: dict[tuple[int, int], dict[str, float]] = {}
     for g, population in enumerate(generations):  # bottom-up: no deep recursion
@@ -260,8 +260,8 @@ def generation0_fitness(
 
 
 def generation0_best_origin(population: Sequence[IndividualRecord], best: float) -> str:
-    """Where the best of generation 0 (its record's ``best``) came from: ``seed`` (a
-    champion) or ``init`` (drawn from the grammar). Among equal fitnesses the earlier
+    """Where the best of generation 0 (its record's ``best``) came from: ``champion``
+    (placed unchanged) or ``init`` (drawn from the grammar). Among equal fitnesses the earlier
     individual, as the loop ranks them; the fitness is the recorded (full-fidelity)
     one, so a grammar-made program counts only when its confirmed fitness won."""
     for rec in sorted(population, key=lambda r: r.idx):
@@ -275,7 +275,7 @@ def _empty() -> dict[str, Any]:
         "runs": 0,
         "fidelity": set(),
         "ratios": {"init": [], "mutation": []},
-        "gen0": {"seed": [], "init": []},
+        "gen0": {"champion": [], "init": []},
         "gen0_best": Counter(),
         "ancestry": [],
         "first": Counter(),
@@ -288,8 +288,8 @@ def _empty() -> dict[str, Any]:
 
 
 def _finish(a: Mapping[str, Any]) -> dict[str, Any]:
-    seeds, made = a["gen0"]["seed"], a["gen0"]["init"]
-    best_seed = max(seeds) if seeds else math.nan
+    champions, made = a["gen0"]["champion"], a["gen0"]["init"]
+    best_champion = max(champions) if champions else math.nan
     runs = len(a["ancestry"])
     shares = {o: [s.get(o, 0.0) for s in a["ancestry"]] for o in (*FOUNDERS, "unknown")}
     longest = max((len(d) for d in a["diversity"]), default=0)
@@ -300,10 +300,12 @@ def _finish(a: Mapping[str, Any]) -> dict[str, Any]:
         "runs": runs,
         "likelihood": {k: log_ratio_summary(v) for k, v in a["ratios"].items()},
         "generation0": {
-            "seed": _spread(seeds),
+            "champion": _spread(champions),
             "init": _spread(made),
-            "share_init_beating_best_seed": (
-                float(np.mean([x > best_seed for x in made])) if made and seeds else math.nan
+            "share_init_beating_best_champion": (
+                float(np.mean([x > best_champion for x in made]))
+                if made and champions
+                else math.nan
             ),
             "fidelity": ", ".join(sorted(a["fidelity"])),
             "best_made_by": dict(sorted(a["gen0_best"].items())),
@@ -410,11 +412,11 @@ def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) 
             Column("LLR mutations mean", "llr_mutation_mean"),
             Column("LLR mutations > log 2", "llr_mutation_above_log2"),
             Column("mutations forbidden by G*", "llr_mutation_forbidden"),
-            Column("gen 0 champions best Fd/Fh", "gen0_seed_max"),
+            Column("gen 0 champions best Fd/Fh", "gen0_champion_max"),
             Column("gen 0 grammar-made mean / best Fd/Fh", "gen0_init"),
             Column("grammar-made beating the best champion", "gen0_init_beating"),
             Column("gen 0 best made by (runs)", "gen0_best_made_by"),
-            Column("final best's pedigree from champions", "ancestry_seed"),
+            Column("final best's pedigree from champions", "ancestry_champion"),
             Column("final best made by", "final_best_made_by"),
             Column("mutations on its main line (mean)", "mutations_on_main_line"),
             Column("new bests made by", "new_best_made_by"),
@@ -436,11 +438,11 @@ def mechanism_table(diagnostics: Mapping[int, Mapping[str, Mapping[str, Any]]]) 
                 lik["mutation"]["mean"],
                 lik["mutation"]["share_above_log2"],
                 lik["mutation"]["share_forbidden"],
-                gen0["seed"]["max"],
+                gen0["champion"]["max"],
                 f"{_num(gen0['init']['mean'])} / {_num(gen0['init']['max'])}",
-                gen0["share_init_beating_best_seed"],
+                gen0["share_init_beating_best_champion"],
                 _counts(gen0["best_made_by"]),
-                anc["mean_share"].get("seed"),
+                anc["mean_share"].get("champion"),
                 _counts(anc["final_best_made_by"]),
                 float(np.mean(anc["mutations_on_main_line"]))
                 if anc["mutations_on_main_line"]

@@ -25,8 +25,10 @@ from snakebot.migrations import (
     SCHEMA_1_FIDELITY,
     SCHEMA_VERSION,
     STORE_SCHEMAS,
+    STORED_VALUES,
     added_columns,
     current_names,
+    current_value,
 )
 from snakebot.records import (
     GenerationRecord,
@@ -114,6 +116,13 @@ FIDELITY_STAT_COLUMNS = tuple(
     for stat in ("n", "best", "mean", "std", "worst")
 )
 
+
+def _current_origin_sql(column: str) -> str:
+    """SQL giving ``column``'s origin under today's spelling (an older store's ``seed``)."""
+    cases = " ".join(f"WHEN '{old}' THEN '{new}'" for new, old in STORED_VALUES["origin"].items())
+    return f"CASE {column} {cases} ELSE {column} END"
+
+
 #: The store's tables with what JSON text holds as real columns (what
 #: ``sqlite3 store.sqlite 'SELECT * FROM v_generations'`` shows): the same columns, in
 #: the same order, as :data:`snakebot.results.COLUMNS` and ``snakegp export`` (a test
@@ -148,18 +157,21 @@ SELECT g.run_key, r.arm, r.damage, g.generation, g.best, g.mean, g.median, g.wor
        CAST(g.invalid AS REAL) / max(1, (SELECT count(*) FROM individuals i
            WHERE i.run_key = g.run_key AND i.generation = g.generation)) AS invalid_share,
        coalesce(json_extract(g.extra, '$.usage.choices'),
-                json_extract(g.extra, '$.grammar.choices')) AS grammar_choices,
+                json_extract(g.extra, '$.grammar.choices')) AS usage_choices,
        coalesce(json_extract(g.extra, '$.usage.unseen_context'),
-                json_extract(g.extra, '$.grammar.unseen_context')) AS grammar_unseen_context,
+                json_extract(g.extra, '$.grammar.unseen_context')) AS usage_unseen_context,
        coalesce(json_extract(g.extra, '$.usage.zero_mass'),
-                json_extract(g.extra, '$.grammar.zero_mass')) AS grammar_zero_mass,
+                json_extract(g.extra, '$.grammar.zero_mass')) AS usage_zero_mass,
        coalesce(json_extract(g.extra, '$.usage.uniform'),
-                json_extract(g.extra, '$.grammar.uniform')) AS grammar_uniform,
+                json_extract(g.extra, '$.grammar.uniform')) AS usage_uniform,
        g.size_h_mean, g.size_h_max, g.depth_h_mean, g.depth_h_max, g.size_v_mean,
        g.size_v_max, g.depth_v_mean, g.depth_v_max, g.cpu_s, g.wall_s
 FROM generations g JOIN v_runs r USING (run_key)""",
     """CREATE VIEW v_individuals AS
-SELECT i.run_key, r.arm, r.damage, i.generation, i.idx, i.origin, i.parent_a,
+SELECT i.run_key, r.arm, r.damage, i.generation, i.idx,
+       """
+    + _current_origin_sql("i.origin")
+    + """ AS origin, i.parent_a,
        i.parent_b, coalesce(i.mutated_expression, '') AS mutated_expression, i.mutated_node,
        i.fitness, i.fidelity, i.valid,
        i.reason, i.direction_deg, i.displacement_m, i.size_h, i.depth_h, i.size_v, i.depth_v,
@@ -633,7 +645,7 @@ def _individual(r: dict[str, Any]) -> IndividualRecord:
         shape = TreeShape(r["size_h"], r["depth_h"], r["size_v"], r["depth_v"])
     return IndividualRecord(
         idx=r["idx"],
-        origin=r["origin"],
+        origin=current_value(r["origin"], "origin"),
         genotype_xml=r["genotype_xml"],
         tables_hash=r["tables_hash"],
         fitness=r["fitness"],

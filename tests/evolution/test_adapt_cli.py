@@ -75,9 +75,9 @@ def test_damage_level_0_is_the_healthy_body_evolved_on(smoke_evolve, smoke_adapt
     assert {key for key, _, _ in control_runs} == {
         f"d0-{arm}-run-0{k}" for arm in ("G", "Gstar") for k in range(2)
     }
-    assert any(origin == "seed" for _, _, origin in control_runs)
+    assert any(origin == "champion" for _, _, origin in control_runs)
     for _, best, origin in control_runs:
-        assert best == summary["fh"] if origin == "seed" else best > summary["fh"]
+        assert best == summary["fh"] if origin == "champion" else best > summary["fh"]
     assert all(best != summary["fh"] for key, best, _ in first if key.startswith("d2-"))
 
 
@@ -140,9 +140,9 @@ def test_initial_population_holds_healthy_bests_unchanged(smoke_evolve, smoke_ad
             "run_key = ? AND generation = 0 ORDER BY idx",
             key,
         )
-        seeded = [Genotype.from_xml(xml) for idx, origin, xml in gen0 if origin == "seed"]
+        seeded = [Genotype.from_xml(xml) for idx, origin, xml in gen0 if origin == "champion"]
         assert seeded == bests
-        assert [origin for _, origin, _ in gen0[: len(bests)]] == ["seed"] * len(bests)
+        assert [origin for _, origin, _ in gen0[: len(bests)]] == ["champion"] * len(bests)
 
 
 def test_both_arms_see_the_same_seeds(smoke_adapt):

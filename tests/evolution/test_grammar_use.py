@@ -31,7 +31,7 @@ from snakebot.report.mechanism import (
 from snakebot.results import tables
 from snakebot.store.directory import ExperimentDir
 
-ORIGINS_0 = {"seed", "init"}
+ORIGINS_0 = {"champion", "init"}
 ORIGINS = {"elite", "copy", "crossover", "mutation"}
 
 
@@ -117,8 +117,8 @@ def test_the_grammars_choices_and_fallbacks_are_recorded(smoke_evolve, smoke_ada
                         assert set(counts) == {"choices"}
                 assert records[0].extra["usage"]["choices"] > 0  # generation 0 from G / G*
     rows = tables(smoke_adapt)["generations"]
-    assert all(r["grammar_choices"] is not None for r in rows)
-    assert all((r["grammar_zero_mass"] is None) == (r["arm"] == "G") for r in rows)
+    assert all(r["usage_choices"] is not None for r in rows)
+    assert all((r["usage_zero_mass"] is None) == (r["arm"] == "G") for r in rows)
 
 
 def test_mechanism_diagnostics(smoke_adapt):
@@ -133,19 +133,21 @@ def test_mechanism_diagnostics(smoke_adapt):
         assert arm["runs"] == 2
         for run_shares in arm["ancestry"]["per_run"]:
             assert math.isclose(sum(run_shares.values()), 1.0, abs_tol=1e-12)
-            assert set(run_shares) <= {"seed", "init"}
+            assert set(run_shares) <= {"champion", "init"}
         mean = arm["ancestry"]["mean_share"]
-        assert math.isclose(mean["seed"] + mean["init"], 1.0, abs_tol=1e-12)
+        assert math.isclose(mean["champion"] + mean["init"], 1.0, abs_tol=1e-12)
         assert sum(arm["ancestry"]["final_best_made_by"].values()) == 2
         assert all(
             0 <= m <= level["generations"] for m in arm["ancestry"]["mutations_on_main_line"]
         )
         assert len(arm["diversity"]) == level["generations"] + 1
-        assert arm["generation0"]["seed"]["n"] == 2 * 2  # 2 champions in each of 2 runs
+        assert arm["generation0"]["champion"]["n"] == 2 * 2  # 2 champions in each of 2 runs
         init = arm["likelihood"]["init"]
         assert init["choices"] > 0 and 0 <= init["share_above_log2"] <= 1
     # both arms start from the same champions on the same body
-    assert diagnostics["G"]["generation0"]["seed"] == diagnostics["G*"]["generation0"]["seed"]
+    assert (
+        diagnostics["G"]["generation0"]["champion"] == diagnostics["G*"]["generation0"]["champion"]
+    )
     # G*'s own choices are never ones it forbids, except where it fell back
     gstar = diagnostics["G*"]
     usage = gstar["usage"]["generation 0"]
@@ -163,23 +165,23 @@ def rec(idx: int, origin: str, parents: tuple[int, ...] = (), fitness: float = 0
 
 def test_founder_shares_of_a_hand_built_pedigree():
     gens = [
-        [rec(0, "seed", fitness=5), rec(1, "init", fitness=1), rec(2, "init", fitness=2)],
+        [rec(0, "champion", fitness=5), rec(1, "init", fitness=1), rec(2, "init", fitness=2)],
         [rec(0, "elite", (0,), 5), rec(1, "crossover", (0, 1), 6), rec(2, "mutation", (2,), 1)],
         [rec(0, "elite", (1,), 6), rec(1, "mutation", (1, 2), 7), rec(2, "copy", (0,), 5)],
     ]
-    assert founder_shares(gens, 0) == {"seed": 0.5, "init": 0.5}
-    assert founder_shares(gens, 1) == {"seed": 0.25, "init": 0.75}
-    assert founder_shares(gens, 2) == {"seed": 1.0}
+    assert founder_shares(gens, 0) == {"champion": 0.5, "init": 0.5}
+    assert founder_shares(gens, 1) == {"champion": 0.25, "init": 0.75}
+    assert founder_shares(gens, 2) == {"champion": 1.0}
     assert first_appearance(gens, 0) == "crossover"
     assert first_appearance(gens, 1) == "crossover+mutation"
-    assert first_appearance(gens, 2) == "seed"
-    assert new_best_operators(gens) == ["seed", "crossover", "crossover+mutation"]
+    assert first_appearance(gens, 2) == "champion"
+    assert new_best_operators(gens) == ["champion", "crossover", "crossover+mutation"]
     # a screened fitness above the recorded best (a confirmation stopped it) is no best
     stopped = IndividualRecord(3, "copy", "", "", 9.0, True, "", 0.0, 0.0, "screen", (0,))
     raced = [gens[0], [*gens[1], stopped], gens[2]]
-    assert new_best_operators(raced, [5, 6, 7]) == ["seed", "crossover", "crossover+mutation"]
-    assert main_line(gens, 1) == {"crossover+mutation": 1, "crossover": 1, "seed": 1}
-    assert main_line(gens, 0) == {"elite": 1, "crossover": 1, "seed": 1}
+    assert new_best_operators(raced, [5, 6, 7]) == ["champion", "crossover", "crossover+mutation"]
+    assert main_line(gens, 1) == {"crossover+mutation": 1, "crossover": 1, "champion": 1}
+    assert main_line(gens, 0) == {"elite": 1, "crossover": 1, "champion": 1}
 
 
 def contrast_config(tmp_path: Path, **adaptation: object) -> Path:
@@ -222,7 +224,7 @@ def test_the_contrasts_run(smoke_evolve, smoke_adapt, tmp_path, contrast):
         if "place_champions" in contrast:
             assert {r.origin for r in gens[0]} == {"init"}
         else:
-            assert any(r.origin == "seed" for r in gens[0])
+            assert any(r.origin == "champion" for r in gens[0])
             for population in gens[1:]:
                 assert {r.origin for r in population} <= {"elite", "mutation"}
                 assert all(len(r.parents) == 1 for r in population)
@@ -363,7 +365,7 @@ def test_where_generation_0_s_best_came_from(smoke_adapt):
         for arm, made_by in (
             (a, d["generation0"]["best_made_by"]) for a, d in summary["mechanism"]["2"].items()
         ):
-            assert sum(made_by.values()) == 2 and set(made_by) <= {"seed", "init"}
+            assert sum(made_by.values()) == 2 and set(made_by) <= {"champion", "init"}
             expected: dict[str, int] = {}
             for run in (r for r in exp.store.finished_runs() if r.arm == arm):
                 best = exp.store.generations(run.key)[0].best
@@ -376,7 +378,7 @@ def test_where_generation_0_s_best_came_from(smoke_adapt):
             assert made_by == dict(sorted(expected.items()))
         run = exp.store.finished_runs()[0]
         gen0 = [rec for gen, rec in exp.store.individuals(run.key, 0) if gen == 0]
-    seed = next(r for r in gen0 if r.origin == "seed")
+    seed = next(r for r in gen0 if r.origin == "champion")
     made = next(r for r in gen0 if r.origin == "init")
     full = dict(fidelity="full")
     champion = dataclasses.replace(seed, idx=0, fitness=10.0, **full)
@@ -384,5 +386,5 @@ def test_where_generation_0_s_best_came_from(smoke_adapt):
     tied = dataclasses.replace(made, idx=5, fitness=10.0, **full)
     screened = dataclasses.replace(made, idx=5, fitness=12.0, fidelity="screen")
     assert generation0_best_origin([champion, better], 12.0) == "init"
-    assert generation0_best_origin([tied, champion], 10.0) == "seed"
-    assert generation0_best_origin([champion, screened], 10.0) == "seed"
+    assert generation0_best_origin([tied, champion], 10.0) == "champion"
+    assert generation0_best_origin([champion, screened], 10.0) == "champion"

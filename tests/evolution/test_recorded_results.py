@@ -42,7 +42,11 @@ def fingerprint(directory: Path) -> dict[str, object]:
     try:
         individuals = hashlib.sha256()
         for row in db.execute(
-            "SELECT run_key, generation, idx, origin, genotype_xml, tables_hash, fitness, valid, "
+            # the digests were taken when a placed champion's origin was spelt 'seed'
+            # (store schema 4 renamed it: snakebot.migrations.STORED_VALUES)
+            "SELECT run_key, generation, idx, "
+            "CASE origin WHEN 'champion' THEN 'seed' ELSE origin END, "
+            "genotype_xml, tables_hash, fitness, valid, "
             "reason, direction_deg, displacement_m FROM individuals "
             "ORDER BY run_key, generation, idx"
         ):

@@ -28,7 +28,7 @@ from snakebot.config import (
 )
 from snakebot.errors import ConfigError
 from snakebot.experiments.adapt import HealthySnapshot, snapshot_meta
-from snakebot.migrations import RENAMED_CONFIG_KEYS, STORED_NAMES, current_names
+from snakebot.migrations import RENAMED_CONFIG_KEYS, STORED_NAMES, current_names, current_value
 from snakebot.report import write_reports
 from snakebot.report.adapt import summary_arm_runs
 from snakebot.results import COLUMNS, load, tables
@@ -68,8 +68,8 @@ def _rows(directory: Path, query: str) -> list[tuple]:
 def written_before_the_rename(source: Path, out: Path) -> Path:
     """A copy of the experiment ``source`` at ``out`` as the code before the rename
     would have written it: store schema 2 with the older names in every spec, extra and
-    meta, no views of today's columns, the older manifest, and the config key
-    ``adaptation.seed_champions``."""
+    meta, a placed champion's origin ``seed``, no views of today's columns, the older
+    manifest, and the config key ``adaptation.seed_champions``."""
     shutil.copytree(source, out)
     db = _db(out)
     try:
@@ -92,6 +92,7 @@ def written_before_the_rename(source: Path, out: Path) -> Path:
             (config,) = db.execute("SELECT value FROM meta WHERE key = 'config'").fetchone()
             older_config = config.replace("  place_champions:", "  seed_champions:")
             db.execute("UPDATE meta SET value = ? WHERE key = 'config'", (older_config,))
+            db.execute("UPDATE individuals SET origin = 'seed' WHERE origin = 'champion'")
             db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
             for (view,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'view'"):
                 db.execute(f"DROP VIEW {view}")
@@ -119,7 +120,11 @@ def test_a_new_experiment_writes_the_new_names(smoke_evolve, smoke_adapt, tmp_pa
         extras = [json.loads(e) for (e,) in _rows(directory, "SELECT extra FROM generations")]
         assert all("usage" in e and "grammar" not in e for e in extras)
         meta = dict(_rows(directory, "SELECT key, value FROM meta"))
-        assert meta["schema_version"] == "3"
+        assert meta["schema_version"] == "4"
+        origins = {o for (o,) in _rows(directory, "SELECT DISTINCT origin FROM individuals")}
+        assert "seed" not in origins and ("champion" in origins) == (directory == smoke_adapt)
+        view = _db(directory).execute("SELECT * FROM v_generations")
+        assert {f"usage_{c}" for c in ("choices", "zero_mass")} <= {d[0] for d in view.description}
         assert "seed_champions" not in meta["config"] and "place_champions" in meta["config"]
         manifest = json.loads((directory / "manifest.json").read_text())
         assert set(manifest["random_streams"]) == {s["key"] for s in specs}
@@ -211,8 +216,17 @@ def test_the_older_names_resume_bit_for_bit(smoke_evolve, smoke_adapt, older_ada
     assert resumed.exit_code == 0, resumed.output
     assert "note:" not in resumed.output  # its own config.yaml: nothing to say
     old, new = store_rows(older_adapt), store_rows(smoke_adapt)
-    for table in ("runs", "individuals", "trials"):
+    for table in ("runs", "trials"):
         assert old[table] == new[table], table
+    origin = 3  # the column of store_rows' individuals that holds the origin
+    assert [r[:origin] + r[origin + 1 :] for r in old["individuals"]] == [
+        r[:origin] + r[origin + 1 :] for r in new["individuals"]
+    ]
+    # generation 0 keeps the older spelling it was written with, read as today's
+    assert {r[origin] for r in old["individuals"] if r[1] == 0} == {"seed", "init"}
+    assert [current_value(r[origin], "origin") for r in old["individuals"]] == [
+        r[origin] for r in new["individuals"]
+    ]
     extra = 12  # the column of store_rows' generations that holds extra
     assert [r[:extra] + r[extra + 1 :] for r in old["generations"]] == [
         r[:extra] + r[extra + 1 :] for r in new["generations"]
@@ -225,7 +239,7 @@ def test_the_older_names_resume_bit_for_bit(smoke_evolve, smoke_adapt, older_ada
         ("grammar" in e) == (r[1] == 0) for e, r in zip(kept, old["generations"], strict=True)
     )
     meta = dict(_rows(older_adapt, "SELECT key, value FROM meta"))
-    assert meta["migrated_from"] == "2" and meta["schema_version"] == "3"
+    assert meta["migrated_from"] == "2" and meta["schema_version"] == "4"
     assert "healthy_seeds" in meta and "grammar" in meta  # read as they are, not rewritten
     assert "seed_champions" in (older_adapt / "config.yaml").read_text()
 
@@ -240,7 +254,8 @@ def test_an_older_export_loads_under_the_new_names(smoke_adapt, tmp_path):
             path = out / f"{table}.{fmt}"
             if fmt == "csv":
                 lines = path.read_text().splitlines(keepends=True)
-                lines[0] = lines[0].replace(",arm,", ",grammar,")
+                lines[0] = lines[0].replace(",arm,", ",grammar,").replace(",usage_", ",grammar_")
+                lines[1:] = [line.replace(",champion,", ",seed,") for line in lines[1:]]
                 path.write_text("".join(lines))
             else:
                 rows = [json.loads(line) for line in path.read_text().splitlines()]
@@ -249,10 +264,16 @@ def test_an_older_export_loads_under_the_new_names(smoke_adapt, tmp_path):
         for table in COLUMNS:
             assert getattr(older, table).equals(getattr(made[fmt], table)), (fmt, table)
         assert set(older.runs["arm"]) == {"G", "G*"}
+        assert "champion" in set(older.individuals["origin"])
 
 
 def _older_row(row: dict) -> dict:
-    return {("grammar" if k == "arm" else k): v for k, v in row.items()}
+    older = {
+        ("grammar" if k == "arm" else k.replace("usage_", "grammar_")): v for k, v in row.items()
+    }
+    if older.get("origin") == "champion":
+        older["origin"] = "seed"
+    return older
 
 
 def test_the_committed_summaries_of_older_versions_still_read():
