@@ -354,8 +354,10 @@ def keep(out: Path, levels: dict[str, int], args: argparse.Namespace) -> None:
 
 def _summarise_store(out: Path, levels: dict[str, int]) -> dict[str, Any]:
     rows = json.loads((out / "champions.json").read_text())
+    # a store of schema 3 and before names the last generation index 'generations'
     runs = {
-        r["run_key"]: r for r in query(out, "SELECT run_key, termination, generations FROM runs")
+        r["run_key"]: {**r, "last_generation": r.get("last_generation", r.get("generations"))}
+        for r in query(out, "SELECT * FROM runs")
     }
     n = len(rows)
     passed = [
@@ -382,7 +384,7 @@ def _summarise_store(out: Path, levels: dict[str, int]) -> dict[str, Any]:
         "runs": n,
         "passed_target": len(passed),
         "generations_to_target": (
-            sum(p["generations"] for p in passed) / len(passed) if passed else None
+            sum(p["last_generation"] for p in passed) / len(passed) if passed else None
         ),
         "sidewinding": sum(r["gait"] == "sidewinding" for r in rows),
         "travelling_wave": sum(bool(r["wave"]["travelling"]) for r in rows),

@@ -154,11 +154,18 @@ STORE_SCHEMAS: tuple[StoreSchema, ...] = (
         4,
         "a champion placed unchanged in generation 0 has the origin 'champion' (schema 3 "
         "and before: 'seed', STORED_VALUES), and the views' usage columns are named "
-        "usage_* (grammar_* before); older code would miss the champions, so it refuses "
-        "this schema. A store migrated from 3 keeps 'seed' in what it wrote before; both "
-        "are read as 'champion'",
+        "usage_* (grammar_* before); a run's last generation index is the runs table's "
+        "column last_generation (renamed from generations, RENAMED_COLUMNS, when the store "
+        "is opened for writing) and summaries' 'last_generation'. Older code would miss "
+        "the champions, so it refuses this schema. A store migrated from 3 keeps 'seed' in "
+        "what it wrote before; both are read as 'champion'",
     ),
 )
+
+#: Store columns renamed in place (``ALTER TABLE ... RENAME COLUMN``) when a store of an
+#: older schema is opened for writing: table -> {new: old}; a store opened only to be
+#: read keeps the old name, which the readers take too (schema 4).
+RENAMED_COLUMNS: dict[str, dict[str, str]] = {"runs": {"last_generation": "generations"}}
 #: The schema this snakegp writes (it reads every schema of STORE_SCHEMAS).
 SCHEMA_VERSION = STORE_SCHEMAS[-1].number
 #: The fidelity of every fitness of a schema-1 store (individuals without a fidelity).
@@ -290,7 +297,9 @@ STORED_NAMES: dict[str, dict[str, str]] = {
     # manifest.json: each run's entropy and spawn key; an adaptation's G* file
     "manifest": {"random_streams": "seeds", "gstar": "grammar"},
     # summary.json of an evolve experiment: a run's entropy and spawn key (runs[i])
-    "summary run": {"random_stream": "seed"},
+    "summary run": {"random_stream": "seed", "last_generation": "generations"},
+    # summary.json of an adaptation: a damage level's last generation index (levels[i])
+    "summary level": {"last_generation": "generations"},
     # summary.json of an adaptation: the arm of its statistics (levels[i].arms[A]) and of
     # a comparison beyond the paper (levels[i].extension[j])
     "summary arm": {"arm": "grammar"},
@@ -301,6 +310,7 @@ STORED_NAMES: dict[str, dict[str, str]] = {
         "usage_unseen_context": "grammar_unseen_context",
         "usage_zero_mass": "grammar_zero_mass",
         "usage_uniform": "grammar_uniform",
+        "last_generation": "generations",
     },
 }
 

@@ -22,7 +22,7 @@ class RunRecord:
     best_fitness: float | None = None
     best_generation: int | None = None
     best_index: int | None = None
-    # the last generation's number (the store's column and the export's "generations")
+    # the last generation index (the store's and the export's column "last_generation")
     last_generation: int | None = None
     result: dict[str, Any] = field(default_factory=dict)  # best files, direction, gait
 

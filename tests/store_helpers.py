@@ -16,7 +16,7 @@ def store_rows(directory: Path) -> dict[str, list[tuple]]:
         return {
             "runs": db.execute(
                 "SELECT run_key, status, termination, best_fitness, "
-                "best_generation, best_index, generations, result FROM runs "
+                "best_generation, best_index, last_generation, result FROM runs "
                 "ORDER BY ordinal"
             ).fetchall(),
             "generations": db.execute(

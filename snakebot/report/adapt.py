@@ -203,7 +203,7 @@ class LevelStats:
 
     damage: int
     segments: tuple[int, ...]
-    generations: int  # the last generation of the curves
+    last_generation: int  # the last generation index of the curves
     arms: dict[str, ArmStats]
     p_final: float
     a12_final: float  # A12 of G* over G
@@ -226,7 +226,7 @@ class LevelStats:
                 for arm, a in self.arms.items()
             )
             return (
-                f"{_damaged(self.damage)}: {present} after {self.generations} "
+                f"{_damaged(self.damage)}: {present} after {self.last_generation} "
                 "generations; the sweep has not both of the paper's G and G*."
             )
         g, gs = self.arms["G"], self.arms["G*"]
@@ -238,7 +238,7 @@ class LevelStats:
         )
         return (
             f"{_damaged(self.damage)}: G* recovered to {gs.final_mean:.2f} of Fh against "
-            f"{g.final_mean:.2f} for G after {self.generations} generations (n = {gs.runs} and "
+            f"{g.final_mean:.2f} for G after {self.last_generation} generations (n = {gs.runs} and "
             f"{g.runs}; Mann-Whitney p = {self.p_final:.2g}, A12 = {self.a12_final:.2f}; "
             f"{self.paired.phrase()}){said}."
         )
@@ -675,8 +675,8 @@ def build_adapt_report(exp: ExperimentDir, stats: SweepStats | None = None) -> d
         panels = [
             Panel(
                 label=_plural(lv.damage) if lv.damage else "no damage (the control)",
-                generations=np.arange(lv.generations + 1),
-                arms={arm: _curves(exp, lv.damage, arm, lv.generations + 1) for arm in lv.arms},
+                generations=np.arange(lv.last_generation + 1),
+                arms={arm: _curves(exp, lv.damage, arm, lv.last_generation + 1) for arm in lv.arms},
             )
             for lv in levels
         ]

@@ -19,8 +19,8 @@ def run_gaits(exp: ExperimentDir) -> dict[str, str]:
 
 
 def runs_table(exp: ExperimentDir) -> Table:
-    """One row per run: its seed and spawn key, best fitness, generations, termination,
-    gait and direction."""
+    """One row per run: its seed and spawn key, best fitness, last generation index,
+    termination, gait and direction."""
     gaits = run_gaits(exp)
     table = Table(
         f"{exp.config().name}: best of each run",
@@ -30,7 +30,7 @@ def runs_table(exp: ExperimentDir) -> Table:
             Column("seed", "seed"),
             Column("spawn key", "spawn_key"),
             Column("best fitness", "best_fitness"),
-            Column("generations", "generations"),
+            Column("last generation", "last_generation"),
             Column("termination", "termination"),
             Column("gait", "gait"),
             Column("direction (deg)", "direction_deg", 1),
@@ -41,10 +41,8 @@ def runs_table(exp: ExperimentDir) -> Table:
         seed = str(run.spec.get("seed"))
         spawn = ";".join(map(str, run.spec.get("spawn_key", [])))
         if not run.finished:
-            generations = len(exp.store.generations(run.key)) - 1
-            table.add(
-                run.ordinal, run.key, seed, spawn, None, generations, "unfinished", None, None
-            )
+            last = len(exp.store.generations(run.key)) - 1
+            table.add(run.ordinal, run.key, seed, spawn, None, last, "unfinished", None, None)
             continue
         table.add(
             run.ordinal,
@@ -63,14 +61,15 @@ def runs_table(exp: ExperimentDir) -> Table:
 def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> dict[str, Any]:
     """One run as summary.json lists it: its random stream (the experiment's seed as
     ``entropy`` and the run's spawn key; ``seed`` in a summary written before store
-    schema 3), best fitness, generations, termination, gait, direction and best-of-run
-    files (only its key and progress if unfinished)."""
+    schema 3), best fitness, last generation index (``generations`` before schema 4),
+    termination, gait, direction and best-of-run files (only its key and progress if
+    unfinished)."""
     if not run.finished:
         return {
             "run": run.ordinal,
             "key": run.key,
             "status": "unfinished",
-            "generations": len(exp.store.generations(run.key)) - 1,
+            "last_generation": len(exp.store.generations(run.key)) - 1,
         }
     result = run.result
     return {
@@ -78,7 +77,7 @@ def summary_run(exp: ExperimentDir, run: RunRecord, gait: str | None = None) -> 
         "key": run.key,
         "random_stream": {"entropy": run.spec["seed"], "spawn_key": run.spec["spawn_key"]},
         "best_fitness": run.best_fitness,
-        "generations": run.last_generation,
+        "last_generation": run.last_generation,
         "termination": run.termination,
         "gait": gait or result["gait"],
         "direction_deg": result["direction_deg"],

@@ -22,6 +22,7 @@ from typing import Any
 
 from snakebot.errors import OutputError, StoreError
 from snakebot.migrations import (
+    RENAMED_COLUMNS,
     SCHEMA_1_FIDELITY,
     SCHEMA_VERSION,
     STORE_SCHEMAS,
@@ -51,7 +52,7 @@ CREATE TABLE IF NOT EXISTS runs (
     best_fitness REAL,
     best_generation INTEGER,
     best_index INTEGER,
-    generations INTEGER,
+    last_generation INTEGER,
     result TEXT
 );
 CREATE TABLE IF NOT EXISTS generations (
@@ -139,7 +140,7 @@ SELECT run_key, ordinal, (SELECT value FROM meta WHERE key = 'kind') AS kind,
        coalesce((SELECT group_concat(value, ';')
                  FROM json_each(json_extract(spec, '$.spawn_key'))), '') AS spawn_key,
        json_extract(spec, '$.fh') AS fh,
-       status, termination, best_fitness, best_generation, best_index, generations,
+       status, termination, best_fitness, best_generation, best_index, last_generation,
        json_extract(result, '$.gait') AS gait,
        json_extract(result, '$.direction_deg') AS direction_deg,
        json_extract(result, '$.displacement_m') AS displacement_m,
@@ -223,6 +224,10 @@ class Store:
             self._columns["trials"] = {
                 row[1] for row in self._db.execute("PRAGMA table_info(trials)")
             }
+            runs = {row[1] for row in self._db.execute("PRAGMA table_info(runs)")}
+            for new, old in RENAMED_COLUMNS["runs"].items():
+                if old in runs and new not in runs:
+                    self._db.execute(f"ALTER TABLE runs RENAME COLUMN {old} TO {new}")
             for table, columns in ADDED_COLUMNS.items():
                 for name, decl in columns:
                     if name not in self._columns[table]:
@@ -328,7 +333,7 @@ class Store:
         with self._transaction():
             self._db.execute(
                 "UPDATE runs SET status = 'finished', termination = ?, best_fitness = ?, "
-                "best_generation = ?, best_index = ?, generations = ?, result = ? "
+                "best_generation = ?, best_index = ?, last_generation = ?, result = ? "
                 "WHERE run_key = ?",
                 (
                     termination,
@@ -355,7 +360,8 @@ class Store:
                 best_fitness=r["best_fitness"],
                 best_generation=r["best_generation"],
                 best_index=r["best_index"],
-                last_generation=r["generations"],
+                # a store of schema 3 and before opened only to be read: the old name
+                last_generation=r.get("last_generation", r.get("generations")),
                 result=json.loads(r["result"]) if r["result"] else {},
             )
             for r in rows

@@ -110,7 +110,7 @@ def test_outputs(smoke_adapt):
         assert arm["runs"] == 2 and len(arm["final"]) == 2
         low, high = arm["final_ci95"]
         assert low <= arm["final_mean"] <= high and low >= 0
-        assert len(arm["curve_mean"]) == level["generations"] + 1
+        assert len(arm["curve_mean"]) == level["last_generation"] + 1
         assert all(
             lo <= m <= hi
             for lo, m, hi in zip(

@@ -45,7 +45,7 @@ def test_directory_holds_everything(smoke_evolve):
         for key in [
             "random_stream",
             "best_fitness",
-            "generations",
+            "last_generation",
             "termination",
             "gait",
             "best_xml",

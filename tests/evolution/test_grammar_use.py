@@ -138,9 +138,9 @@ def test_mechanism_diagnostics(smoke_adapt):
         assert math.isclose(mean["champion"] + mean["init"], 1.0, abs_tol=1e-12)
         assert sum(arm["ancestry"]["final_best_made_by"].values()) == 2
         assert all(
-            0 <= m <= level["generations"] for m in arm["ancestry"]["mutations_on_main_line"]
+            0 <= m <= level["last_generation"] for m in arm["ancestry"]["mutations_on_main_line"]
         )
-        assert len(arm["diversity"]) == level["generations"] + 1
+        assert len(arm["diversity"]) == level["last_generation"] + 1
         assert arm["generation0"]["champion"]["n"] == 2 * 2  # 2 champions in each of 2 runs
         init = arm["likelihood"]["init"]
         assert init["choices"] > 0 and 0 <= init["share_above_log2"] <= 1

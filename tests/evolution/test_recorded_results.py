@@ -61,7 +61,7 @@ def fingerprint(directory: Path) -> dict[str, object]:
             list(r)
             for r in db.execute(
                 "SELECT run_key, termination, best_fitness, best_generation, best_index, "
-                "generations FROM runs ORDER BY ordinal"
+                "last_generation FROM runs ORDER BY ordinal"
             )
         ]
     finally:

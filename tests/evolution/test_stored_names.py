@@ -68,8 +68,9 @@ def _rows(directory: Path, query: str) -> list[tuple]:
 def written_before_the_rename(source: Path, out: Path) -> Path:
     """A copy of the experiment ``source`` at ``out`` as the code before the rename
     would have written it: store schema 2 with the older names in every spec, extra and
-    meta, a placed champion's origin ``seed``, no views of today's columns, the older
-    manifest, and the config key ``adaptation.seed_champions``."""
+    meta, a placed champion's origin ``seed``, the runs column ``generations``, no views
+    of today's columns, the older manifest, and the config key
+    ``adaptation.seed_champions``."""
     shutil.copytree(source, out)
     db = _db(out)
     try:
@@ -93,9 +94,10 @@ def written_before_the_rename(source: Path, out: Path) -> Path:
             older_config = config.replace("  place_champions:", "  seed_champions:")
             db.execute("UPDATE meta SET value = ? WHERE key = 'config'", (older_config,))
             db.execute("UPDATE individuals SET origin = 'seed' WHERE origin = 'champion'")
-            db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
             for (view,) in db.execute("SELECT name FROM sqlite_master WHERE type = 'view'"):
                 db.execute(f"DROP VIEW {view}")
+            db.execute("ALTER TABLE runs RENAME COLUMN last_generation TO generations")
+            db.execute("UPDATE meta SET value = '2' WHERE key = 'schema_version'")
     finally:
         db.close()
     (out / "config.yaml").write_text(older_config)
@@ -141,12 +143,17 @@ def test_a_new_experiment_writes_the_new_names(smoke_evolve, smoke_adapt, tmp_pa
     assert json.loads((smoke_adapt / "manifest.json").read_text())["gstar"].endswith("grammar.json")
     summary = json.loads((smoke_adapt / "summary.json").read_text())
     for level in summary["levels"]:
+        assert level["last_generation"] == 2 and "generations" not in level
         for arm, stats in level["arms"].items():
             assert stats["arm"] == arm and "grammar" not in stats
     with open(smoke_adapt / "recovery.csv") as fh:
         assert "arm" in next(csv.reader(fh))
     evolve = json.loads((smoke_evolve / "summary.json").read_text())
     assert all("random_stream" in r and "seed" not in r for r in evolve["runs"])
+    assert all("last_generation" in r and "generations" not in r for r in evolve["runs"])
+    for directory in (smoke_evolve, smoke_adapt):
+        columns = {c[1] for c in _rows(directory, "PRAGMA table_info(runs)")}
+        assert "last_generation" in columns and "generations" not in columns
     assert isinstance(evolve["seed"], int)  # the experiment's seed keeps its name
     out = tmp_path / "export"
     assert invoke("export", "--from", smoke_adapt, "--out", out).exit_code == 0
@@ -240,6 +247,8 @@ def test_the_older_names_resume_bit_for_bit(smoke_evolve, smoke_adapt, older_ada
     )
     meta = dict(_rows(older_adapt, "SELECT key, value FROM meta"))
     assert meta["migrated_from"] == "2" and meta["schema_version"] == "4"
+    columns = {c[1] for c in _rows(older_adapt, "PRAGMA table_info(runs)")}
+    assert "last_generation" in columns and "generations" not in columns  # renamed in place
     assert "healthy_seeds" in meta and "grammar" in meta  # read as they are, not rewritten
     assert "seed_champions" in (older_adapt / "config.yaml").read_text()
 
