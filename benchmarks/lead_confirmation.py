@@ -12,7 +12,7 @@ the recovery curve was larger than G's (paired Wilcoxon p = 0.048), one of 8 tes
 so a lead and not a finding. The test, declared here before its runs were made:
 
 - **confirmatory**: the two-sided Wilcoxon signed-rank test of the 40 new pairs'
-  AUC differences (G* - G) at alpha 0.05 (runs 20..59 of damage 1, whose seeds share
+  AUC differences (G* - G) at alpha 0.05 (runs 20..59 of damage 1, whose random streams share
   nothing with the decisive run's runs 0..19: ``adaptation.first_run: 20``);
 - reported beside it: the same test of the final Fd/Fh, the mean AUC difference with
   its 95% Student-t interval, Vargha-Delaney A12 of the AUCs, and the minimal

@@ -1,6 +1,6 @@
 # The confirmatory test of the damage-1 lead (docs/replication.md, "Confirmation"), under
 # the reading where it was seen (config_version 4): 40 new pairs of G and G* at damage 1,
-# runs 20..59 (adaptation.first_run: 20), whose seeds share nothing with the decisive
+# runs 20..59 (adaptation.first_run: 20), whose random streams share nothing with the decisive
 # run's runs 0..19; otherwise the paper's adaptation (population 200, 30 generations).
 #
 #   snakegp adapt --from runs/paper/healthy --config experiments/confirm-damage1.yaml \

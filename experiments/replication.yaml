@@ -4,7 +4,7 @@
 # 10 runs of 200, binary tournament, elitism 4, stop at fitness > 100 or 30
 # generations): its runs are exactly those of `snakegp evolve --config
 # experiments/paper.yaml`. The adaptation sweep keeps the paper's four damage
-# levels, both grammars, the shared seeds and mutation probability 0.1, and is
+# levels, both grammars, the shared random streams and mutation probability 0.1, and is
 # smaller where the paper's would take days here:
 #   adaptation.runs: 4 per damage level and grammar (paper: 20),
 #   adaptation.population: 100 (paper: 200, as in the healthy runs),

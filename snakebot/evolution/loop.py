@@ -264,12 +264,12 @@ def initial_population(
     """Generation 0: the ``champions`` placed unchanged (at most a population; their
     origin is ``champion``, ``seed`` in a store before schema 4), then the rest made by
     ``ops.initialize`` with the grammar."""
-    seeded = list(champions)[: ops.evo.population]
-    newcomers = [Newcomer(genotype, "champion") for genotype in seeded]
+    placed = list(champions)[: ops.evo.population]
+    newcomers = [Newcomer(genotype, "champion") for genotype in placed]
     grammar = counting(ops.grammar)
     newcomers += [
         Newcomer(genotype, "init")
-        for genotype in ops.initialize(grammar, rng, ops.evo.population - len(seeded), ops.limits)
+        for genotype in ops.initialize(grammar, rng, ops.evo.population - len(placed), ops.limits)
     ]
     return Offspring(tuple(newcomers), usage(grammar))
 

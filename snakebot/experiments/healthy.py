@@ -1,12 +1,11 @@
 """The best-of-run programs of a healthy (evolve) experiment directory.
 
-``learn-grammar`` learns G* from these programs, ``adapt`` seeds its runs with
-them. They come from the experiment's store (its best/ files and summary.json
-may be deleted, damaged or another experiment's); an experiment with unfinished
-runs is refused unless ``allow_partial``. A directory without a store (made by
-hand) is read from its ``summary.json``, whose runs name their best-of-run
-genotype file (``best_xml`` or ``best_sexp``, inside the directory) and fitness.
-"""
+``learn-grammar`` learns G* from these programs; ``adapt`` places them (the champions)
+in generation 0 of its runs. They come from the experiment's store (its best/ files and
+summary.json may be deleted, damaged or another experiment's); an experiment with
+unfinished runs is refused unless ``allow_partial``. A directory without a store (made
+by hand) is read from its ``summary.json``, whose runs name their best-of-run genotype
+file (``best_xml`` or ``best_sexp``, inside the directory) and fitness."""
 
 from __future__ import annotations
 
@@ -91,7 +90,7 @@ def _stored_programs(
         if kind is not None and exp.kind != kind:
             raise StoreError(
                 f"{directory} is an {exp.kind} experiment, not an {kind} one (the healthy "
-                "experiment whose best-of-run programs G* is learned from and adapt seeds with)"
+                "experiment whose best-of-run programs G* is learned from and adapt starts from)"
             )
         config = exp.config()  # refuses a store that is not its directory's
         runs = exp.store.runs()

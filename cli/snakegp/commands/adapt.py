@@ -63,7 +63,7 @@ from snakegp.options import (
 @click.option(
     "--allow-partial",
     is_flag=True,
-    help="Accept a healthy experiment with unfinished runs (seed from the finished ones).",
+    help="Accept a healthy experiment with unfinished runs (the champions of the finished ones).",
 )
 @experiment_options
 @click.option("--runs", type=int, help="Runs per damage level and arm (adaptation.runs).")
