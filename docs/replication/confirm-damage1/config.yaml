@@ -1,0 +1,88 @@
+config_version: 4
+name: confirm-damage1
+purpose: results
+seed: 2007
+runs: 10
+first_run: 0
+workers: 0
+batch_size: 8
+parallel_runs: 0
+grammar_file: ''
+grammar_functions: {}
+physics:
+  segments: 15
+  radius: 0.05
+  mass: 0.1
+  angle_limit: 0.7853981633974483
+  servo_gain: 10.0
+  max_torque: 1.0
+  friction_mu: 1.0
+  rolling_friction: 0.01
+  rolling_model: torque
+  friction_directions: slip
+  contact_erp: 0.2
+  contact_cfm: 0.0001
+  self_collision: true
+  damage_mode: limp
+  time_unit: step
+  angle_saturation: clamp
+  gravity: 9.81
+  erp: 0.2
+  cfm: 1.0e-05
+  solver: quickstep
+  substeps: 40
+  iterations: 20
+  ode_seed: 0
+  step_memory_reserve: 65536
+  initial_heading: 0.0
+  control_steps: 180
+  control_dt: 0.05
+  max_speed: 50.0
+  max_joint_gap: 0.025
+gp:
+  max_depth: 8
+  max_size: 60
+  init_min_depth: 2
+  init_max_depth: 6
+evolution:
+  population: 200
+  tournament_size: 2
+  elitism: 4
+  reproduction_ratio: 0.1
+  mutation_probability: 0.01
+  target_fitness: 100.0
+  max_generations: 30
+  stagnation_generations: 16
+  initialization: ramped
+  selection: tournament
+  crossover: subtree
+  mutation: grammar
+  fitness: distance
+adaptation:
+  damage_levels:
+  - 1
+  runs: 40
+  first_run: 20
+  population: 0
+  mutation_probability: 0.1
+  max_generations: 30
+  stop_early: false
+  initialization: grammar
+  place_champions: true
+  crossover: true
+  arms:
+  - G
+  - G*
+  online_programs: 1
+  online_rate: 0.01
+fidelity:
+  trials: 4
+  heading_step_deg: 5.7295779513082324e-08
+  aggregate: mean
+  screen_substeps: 5
+  screen_rolling_model: same
+  screen_solver: quickstep
+  racing: true
+  racing_spread: 0.2
+  racing_z: 2.0
+  stop_confirmation: full
