@@ -149,6 +149,11 @@ def collect(replication: Path = REPLICATION) -> tuple[list[dict], list[str]]:
     return tests, missing
 
 
+def _markdown(text: str) -> str:
+    """``text`` as literal markdown: G*'s star is not emphasis."""
+    return text.replace("*", "\\*")
+
+
 def table(tests: list[dict], missing: list[str]) -> str:
     """The markdown table of docs/replication.md."""
     family = sum(not t["confirmatory"] for t in tests)
@@ -160,7 +165,7 @@ def table(tests: list[dict], missing: list[str]) -> str:
         kind = "confirmatory" if t["confirmatory"] else "exploratory"
         holm = "-" if t["confirmatory"] else f"{t['p_holm']:.3g}"
         lines.append(
-            f"| {kind} | {t['source']} | {t['damage']} | {t['test']} | {t['pairs']} "
+            f"| {kind} | {t['source']} | {t['damage']} | {_markdown(t['test'])} | {t['pairs']} "
             f"| {t['p']:.3g} | {holm} | {'yes' if t['significant'] else 'no'} |"
         )
     if missing:
