@@ -224,10 +224,11 @@ class Store:
             self._columns["trials"] = {
                 row[1] for row in self._db.execute("PRAGMA table_info(trials)")
             }
-            runs = {row[1] for row in self._db.execute("PRAGMA table_info(runs)")}
-            for new, old in RENAMED_COLUMNS["runs"].items():
-                if old in runs and new not in runs:
-                    self._db.execute(f"ALTER TABLE runs RENAME COLUMN {old} TO {new}")
+            for table, renamed in RENAMED_COLUMNS.items():
+                have = {row[1] for row in self._db.execute(f"PRAGMA table_info({table})")}
+                for new, old in renamed.items():
+                    if old in have and new not in have:
+                        self._db.execute(f"ALTER TABLE {table} RENAME COLUMN {old} TO {new}")
             for table, columns in ADDED_COLUMNS.items():
                 for name, decl in columns:
                     if name not in self._columns[table]:
